@@ -1,0 +1,57 @@
+"""Shared fixtures: seeded RNG, the optional real-data folder, small thermal-like images."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+# ../shared/data/thermal beside the checkout (CI lays shared/ next to the clone).
+_ROOT = Path(__file__).resolve().parents[1]
+SHARED_THERMAL = Path(os.environ.get("TIDY_SHARED_THERMAL", _ROOT.parent / "shared" / "data" / "thermal"))
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(1234)
+
+
+@pytest.fixture(scope="session")
+def shared_thermal() -> Path:
+    """The real-image folder; tests that take this fixture skip cleanly when it is absent."""
+    if not SHARED_THERMAL.is_dir():
+        pytest.skip(f"real thermal data not found at {SHARED_THERMAL}")
+    return SHARED_THERMAL
+
+
+@pytest.fixture(scope="session")
+def real_clean_image(shared_thermal: Path) -> np.ndarray:
+    """One real clean 8-bit thermal image (640x512 RoadScene frame) as uint8 [H, W]."""
+    import cv2
+
+    files = sorted((shared_thermal / "clean" / "roadscene").glob("*.png"))
+    if not files:
+        pytest.skip("no clean/roadscene images")
+    img = cv2.imread(str(files[0]), cv2.IMREAD_UNCHANGED)
+    if img.ndim == 3:
+        img = img[..., 0]
+    return img
+
+
+def smooth_thermal_image(h: int = 256, w: int = 320, seed: int = 0) -> np.ndarray:
+    """A synthetic, low-noise thermal-like uint8 image: smooth blobs plus a few warm edges."""
+    r = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    img = 90 + 30 * np.sin(xx / 37.0) * np.cos(yy / 53.0)
+    for _ in range(6):
+        cy, cx, rad, amp = r.uniform(0, h), r.uniform(0, w), r.uniform(10, 50), r.uniform(-40, 60)
+        img += amp * np.exp(-((yy - cy) ** 2 + (xx - cx) ** 2) / (2 * rad**2))
+    img[h // 3 : h // 3 + 40, w // 4 : w // 4 + 60] += 50  # a warm box with sharp edges
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+@pytest.fixture
+def synthetic_image() -> np.ndarray:
+    return smooth_thermal_image()
