@@ -1,0 +1,197 @@
+"""Trajectory accuracy through ``evo`` as a library: associate by time, align, ATE and RPE.
+
+Definitions (what the numbers in ``metrics.json`` and the Table II-like summary mean):
+
+* **Association**: ``evo.core.sync.associate_trajectories`` with ``max_diff_s`` (seconds).
+* **Alignment**: Umeyama on the matched positions, ``sim3`` (rotation, translation and scale, the
+  right choice for a monocular estimate), ``se3`` (no scale) or ``none``. One transform for the
+  whole trajectory: an estimate that re-initialised with a new, arbitrary scale is not forgiven.
+* **ATE**: ``evo.core.metrics.APE`` on the translation part after alignment, metres
+  (``rmse``/``mean``/``median``).
+* **RPE**: ``evo.core.metrics.RPE`` after alignment, between matched poses about **1 s** apart:
+  ``delta = round(1 s / median matched frame interval)`` frames (at least 1), consecutive pairs.
+  ``rpe_trans_rmse`` in metres per that delta, ``rpe_rot_deg`` the RMSE of the rotation angle in
+  degrees. ``rpe_delta_frames`` records the delta used.
+* **Coverage**: matched estimate poses / ground-truth poses over the whole ground-truth time span
+  (so an estimate that starts late or is lost for a while is penalised here, not in ATE).
+* **Failure**: no estimate, fewer than ``min_poses`` matched poses, or a degenerate geometry for
+  the alignment (all matched positions identical). A failed result carries ``nan`` numbers and a
+  one-line ``reason``; reports show it as ``Fail`` (the paper's Table II).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from harness.datasets.base import Trajectory
+from harness.errors import HarnessError
+
+ALIGNMENTS = ("sim3", "se3", "none")
+
+
+@dataclass
+class TrajectoryMetrics:
+    """Accuracy of one estimated trajectory against ground truth (see the module docstring)."""
+
+    ate_rmse: float = math.nan  # metres
+    ate_mean: float = math.nan
+    ate_median: float = math.nan
+    rpe_trans_rmse: float = math.nan  # metres per ``rpe_delta_frames`` (about 1 s)
+    rpe_rot_deg: float = math.nan  # degrees per ``rpe_delta_frames``
+    rpe_delta_frames: int = 0
+    n_matched: int = 0
+    coverage: float = 0.0  # matched / ground-truth poses
+    scale: float = math.nan  # Sim(3) scale applied to the estimate (1 for se3/none)
+    gt_length_m: float = math.nan  # ground-truth path length over the matched poses
+    failed: bool = True
+    reason: str = ""
+    n_trials: int = 1  # > 1 for a median over trials
+    n_failed: int = 0
+
+    @property
+    def rpe_rmse(self) -> float:
+        """Alias of ``rpe_trans_rmse`` (the name in the interface note)."""
+        return self.rpe_trans_rmse
+
+    @property
+    def ate_percent(self) -> float:
+        """ATE RMSE as a percentage of the matched ground-truth path length."""
+        if self.failed or not self.gt_length_m > 0:
+            return math.nan
+        return 100.0 * self.ate_rmse / self.gt_length_m
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain data for JSON (``nan`` stays ``nan``; writers turn it into ``null``)."""
+        d = asdict(self)
+        d["ate_percent"] = self.ate_percent
+        return d
+
+    def label(self, digits: int = 3) -> str:
+        """``"Fail"`` or the ATE RMSE in metres, for tables."""
+        return "Fail" if self.failed else f"{self.ate_rmse:.{digits}f}"
+
+
+def _failed(reason: str, **kw: Any) -> TrajectoryMetrics:
+    return TrajectoryMetrics(failed=True, reason=reason, **kw)
+
+
+def evaluate_trajectory(
+    gt: Trajectory,
+    est: Trajectory | None,
+    max_diff_s: float = 0.01,
+    align: str = "sim3",
+    min_poses: int = 3,
+) -> TrajectoryMetrics:
+    """ATE/RPE of ``est`` against ``gt`` (both ``T_world_cam``), aligned by ``align``.
+
+    Neither input is modified. Bad arguments (unknown ``align``, empty ground truth) raise
+    :class:`HarnessError`; an estimate that cannot be evaluated returns ``failed=True``.
+    """
+    from evo.core import metrics, sync
+    from evo.core.metrics import PoseRelation, StatisticsType
+
+    if align not in ALIGNMENTS:
+        raise HarnessError(f"evaluate_trajectory: unknown align {align!r}; valid: {', '.join(ALIGNMENTS)}")
+    if gt is None or len(gt) < 2:
+        raise HarnessError("evaluate_trajectory: ground truth needs at least 2 poses")
+    if est is None or len(est) == 0:
+        return _failed("no estimate (never initialised)")
+    if len(est) < min_poses:
+        return _failed(f"only {len(est)} estimated poses (< {min_poses})", n_matched=len(est))
+
+    ref_evo, est_evo = gt.to_evo(), est.to_evo()
+    try:
+        ref_m, est_m = sync.associate_trajectories(ref_evo, est_evo, max_diff=max_diff_s)
+    except Exception as exc:  # evo raises SyncException when nothing matches
+        return _failed(f"association failed: {str(exc).splitlines()[0]}")
+    n = int(ref_m.num_poses)
+    coverage = n / len(gt)
+    if n < min_poses:
+        return _failed(f"only {n} poses matched in time (< {min_poses})", n_matched=n, coverage=coverage)
+    if np.allclose(est_m.positions_xyz, est_m.positions_xyz[0], atol=1e-12) or np.allclose(
+        ref_m.positions_xyz, ref_m.positions_xyz[0], atol=1e-12
+    ):
+        return _failed("degenerate: matched positions do not move", n_matched=n, coverage=coverage)
+
+    est_a = copy.deepcopy(est_m)  # evo aligns in place
+    scale = 1.0
+    if align != "none":
+        try:
+            _r, _t, s = est_a.align(ref_m, correct_scale=(align == "sim3"))
+        except Exception as exc:  # Umeyama fails on degenerate geometry
+            return _failed(f"alignment failed: {str(exc).splitlines()[0]}", n_matched=n, coverage=coverage)
+        scale = float(s)
+    if not np.all(np.isfinite(est_a.positions_xyz)):
+        return _failed("alignment produced non-finite positions", n_matched=n, coverage=coverage)
+
+    ape = metrics.APE(PoseRelation.translation_part)
+    ape.process_data((ref_m, est_a))
+    dt = np.diff(ref_m.timestamps)
+    delta = max(1, int(round(1.0 / float(np.median(dt))))) if len(dt) and np.median(dt) > 0 else 1
+    delta = min(delta, n - 1)
+    rpe_t = metrics.RPE(PoseRelation.translation_part, delta=delta, delta_unit=metrics.Unit.frames)
+    rpe_t.process_data((ref_m, est_a))
+    rpe_r = metrics.RPE(PoseRelation.rotation_angle_deg, delta=delta, delta_unit=metrics.Unit.frames)
+    rpe_r.process_data((ref_m, est_a))
+    gt_len = float(np.linalg.norm(np.diff(ref_m.positions_xyz, axis=0), axis=1).sum())
+    return TrajectoryMetrics(
+        ate_rmse=float(ape.get_statistic(StatisticsType.rmse)),
+        ate_mean=float(ape.get_statistic(StatisticsType.mean)),
+        ate_median=float(ape.get_statistic(StatisticsType.median)),
+        rpe_trans_rmse=float(rpe_t.get_statistic(StatisticsType.rmse)),
+        rpe_rot_deg=float(rpe_r.get_statistic(StatisticsType.rmse)),
+        rpe_delta_frames=int(delta),
+        n_matched=n,
+        coverage=float(coverage),
+        scale=scale,
+        gt_length_m=gt_len,
+        failed=False,
+        reason="",
+    )
+
+
+def median_of_trials(trials: Sequence[TrajectoryMetrics]) -> TrajectoryMetrics:
+    """Combine trials (different RANSAC seeds) into one result.
+
+    The result is ``Fail`` when more than half of the trials failed (a tie, e.g. 1 of 2, is not a
+    failure). Otherwise every number is the median over the **non-failed** trials only, so one
+    unlucky seed neither turns a working variant into ``Fail`` nor drags its ATE; ``n_failed``
+    says how many were dropped.
+    """
+    trials = list(trials)
+    if not trials:
+        raise HarnessError("median_of_trials: no trials given")
+    ok = [t for t in trials if not t.failed]
+    n_failed = len(trials) - len(ok)
+    if n_failed * 2 > len(trials):
+        reasons = sorted({t.reason for t in trials if t.failed})
+        return _failed(
+            f"{n_failed} of {len(trials)} trials failed: " + "; ".join(reasons),
+            n_trials=len(trials),
+            n_failed=n_failed,
+        )
+
+    def med(name: str) -> float:
+        return float(np.median([getattr(t, name) for t in ok]))
+
+    return TrajectoryMetrics(
+        ate_rmse=med("ate_rmse"),
+        ate_mean=med("ate_mean"),
+        ate_median=med("ate_median"),
+        rpe_trans_rmse=med("rpe_trans_rmse"),
+        rpe_rot_deg=med("rpe_rot_deg"),
+        rpe_delta_frames=int(np.median([t.rpe_delta_frames for t in ok])),
+        n_matched=int(np.median([t.n_matched for t in ok])),
+        coverage=med("coverage"),
+        scale=med("scale"),
+        gt_length_m=med("gt_length_m"),
+        failed=False,
+        reason="",
+        n_trials=len(trials),
+        n_failed=n_failed,
+    )
