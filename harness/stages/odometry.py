@@ -1,0 +1,429 @@
+"""Monocular visual odometry front-end on KLT tracks. It never sees ground truth.
+
+States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again).
+
+* **Initialisation** (two views): a reference frame is kept while its tracks survive. When at
+  least ``init_min_tracks`` features are shared with it and their median undistorted flow exceeds
+  ``init_parallax_px``, the essential matrix is estimated with RANSAC (``cv2.findEssentialMat``
+  with ``K`` on undistorted pixels, USAC_MAGSAC), ``cv2.recoverPose`` gives ``R, t`` with
+  ``|t| = 1`` (the first segment's unit of length is the initial baseline), the inliers are
+  triangulated and kept when in front of both cameras, re-projecting within ``tri_max_reproj_px``
+  and seen under a parallax angle of at least ``tri_min_angle_deg``. At least
+  ``init_min_points`` such points are required; with a gyro, ``R`` must also agree with the
+  gyro-integrated rotation within ``init_gyro_tol_deg`` (guards against the degenerate
+  solutions of a near-pure rotation). Frames between the reference and the initialising frame are
+  then located by PnP too.
+* **Tracking**: ``cv2.solvePnPRansac`` of the live tracks that have a map point, started from a
+  motion prior (gyro rotation when an IMU is given, else constant velocity; translation from
+  constant velocity) and refined with ``cv2.solvePnPRefineLM`` on the inliers. PnP outliers leave
+  the map (they may be re-triangulated later).
+* **Local map**: 3-D points keyed by KLT feature id. KLT ids never come back once lost, so map
+  points of dead tracks are dropped. A new **keyframe** is taken when the median flow since the
+  last keyframe exceeds ``kf_parallax_px`` or fewer than ``kf_min_tracked`` map points are
+  tracked; at a keyframe, features without a map point are triangulated between their first
+  posed observation and the current frame (same reprojection and parallax checks).
+* **Lost**: fewer than ``min_pnp_inliers`` inliers. After ``max_lost_frames`` lost frames in a
+  row the map is cleared and initialisation starts again. The new segment is anchored at the last
+  good pose and its scale is a guess (the previous segment's speed times the new baseline's
+  duration), so it is generally wrong: a Sim(3) evaluation of the whole trajectory shows it.
+
+Randomness: ``cv2.setRNGSeed(seed + frame)`` before every RANSAC, so a seed gives one result.
+Poses are ``T_world_cam`` with the world = the first reference camera.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from harness.datasets.base import CameraModel, ImuBatch, Trajectory
+from harness.errors import HarnessError
+
+STATUSES = ("initialising", "tracking", "lost")
+
+
+@dataclass
+class OdometryConfig:
+    """Front-end parameters; pixel values refer to the undistorted full-resolution image."""
+
+    seed: int = 0
+    """RANSAC seed (a trial)."""
+    init_parallax_px: float = 25.0
+    """Median undistorted flow to the reference frame needed to try initialising."""
+    init_min_tracks: int = 40
+    """Tracks shared with the reference frame needed to try initialising."""
+    init_min_points: int = 30
+    """Triangulated points needed to accept an initialisation."""
+    init_max_frames: int = 60
+    """Frames to wait on one reference before taking a fresh reference."""
+    init_gyro_tol_deg: float = 5.0
+    """Largest disagreement between E's rotation and the gyro's when an IMU is given."""
+    ransac_threshold_px: float = 1.0
+    """Essential-matrix RANSAC threshold (px)."""
+    ransac_prob: float = 0.999
+    pnp_reproj_px: float = 2.0
+    """PnP RANSAC inlier threshold (px)."""
+    pnp_iterations: int = 100
+    min_pnp_points: int = 10
+    """Fewer map points than this in a frame: lost without trying."""
+    min_pnp_inliers: int = 10
+    """Fewer PnP inliers: lost."""
+    max_lost_frames: int = 5
+    """Lost frames in a row before re-initialising."""
+    kf_parallax_px: float = 12.0
+    """Median flow since the last keyframe that makes a new keyframe."""
+    kf_min_tracked: int = 50
+    """Fewer tracked map points than this makes a new keyframe."""
+    tri_min_angle_deg: float = 1.0
+    """Smallest ray angle for a triangulated point."""
+    tri_max_reproj_px: float = 2.0
+    """Largest reprojection error (both views) of a triangulated point."""
+    use_gyro: bool = True
+    """Use the gyro as a rotation prior when IMU samples are given."""
+
+
+@dataclass
+class OdometryResult:
+    """What the front-end estimated: poses where it had one and its own account of the run."""
+
+    trajectory: Trajectory  # T_world_cam of the frames with a pose
+    init_frame: int | None  # frame index (0-based, in step order) of the first initialisation
+    lost_frames: list[int]  # frames after the first initialisation without a pose
+    reinitialisations: int
+    status: str  # final state: "initialising" (never or re-), "tracking", "lost"
+    frames: int = 0
+    keyframes: int = 0
+    map_points: int = 0
+    segments: list[int] = field(default_factory=list)  # frame index where each segment starts
+
+
+def _rodrigues(R: np.ndarray) -> np.ndarray:
+    import cv2
+
+    return cv2.Rodrigues(np.asarray(R, dtype=np.float64))[0].reshape(3)
+
+
+def _rot_angle_deg(R: np.ndarray) -> float:
+    return math.degrees(math.acos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)))
+
+
+@dataclass
+class _Obs:
+    """A feature's first posed observation: undistorted pixel and the camera ``T_cam_world``."""
+
+    uv: np.ndarray
+    T_cw: np.ndarray
+
+
+class MonoOdometry:
+    """Feed :meth:`step` once per frame with the tracker's output; read :meth:`result`."""
+
+    def __init__(self, config: OdometryConfig | None = None, camera: CameraModel | None = None,
+                 T_imu_cam: np.ndarray | None = None) -> None:
+        if camera is None:
+            raise HarnessError("MonoOdometry: a CameraModel is required")
+        self.config = config or OdometryConfig()
+        self.camera = camera
+        self.K = camera.K.copy()
+        self.T_imu_cam = None if T_imu_cam is None else np.asarray(T_imu_cam, dtype=np.float64)
+        self._frame = -1
+        self._state = "initialising"
+        self._poses: dict[int, tuple[int, np.ndarray]] = {}  # frame -> (t_ns, T_world_cam)
+        self._init_frame: int | None = None
+        self._lost: list[int] = []
+        self._reinit = 0
+        self._keyframes = 0
+        self._segments: list[int] = []
+        self._prev_t: int | None = None
+        self._anchor_T_wc: np.ndarray | None = None  # where a re-initialised segment starts
+        self._anchor_speed: float | None = None
+        self._reset_map()
+        self._window: deque = deque()  # init: frames since the reference (frame, t, ids, uv, R_gyro_ref_cur)
+
+    # ---------------------------------------------------------------- state helpers
+    def _reset_map(self) -> None:
+        self._map: dict[int, np.ndarray] = {}
+        self._first_obs: dict[int, _Obs] = {}
+        self._kf: tuple[dict[int, np.ndarray], np.ndarray] | None = None  # (id -> uv, T_cw) of the last keyframe
+        self._last_T_cw: np.ndarray | None = None
+        self._prev_T_cw: np.ndarray | None = None
+        self._lost_run = 0
+
+    def _seed(self) -> None:
+        import cv2
+
+        cv2.setRNGSeed(int(self.config.seed) * 1_000_003 + self._frame)
+
+    # ---------------------------------------------------------------- public API
+    def step(self, tf, imu: ImuBatch | None = None) -> np.ndarray | None:
+        """Process one :class:`~harness.stages.klt.TrackFrame`; returns its ``T_world_cam`` or ``None``."""
+        from harness.stages.klt import OUTLIER, gyro_rotation
+
+        self._frame += 1
+        live = tf.status != OUTLIER
+        ids = np.asarray(tf.ids[live], dtype=np.int64)
+        uv = np.asarray(tf.pts_undist[live], dtype=np.float64)
+        R_gyro = None  # R_prev_cur (camera frames)
+        if self.config.use_gyro and imu is not None and self._prev_t is not None:
+            R_gyro = gyro_rotation(imu, self._prev_t, int(tf.t_ns), self.T_imu_cam)
+        self._prev_t = int(tf.t_ns)
+
+        T_cw = None
+        if self._state == "initialising":
+            T_cw = self._initialise(int(tf.t_ns), ids, uv, R_gyro)
+        else:
+            T_cw = self._track(ids, uv, R_gyro)
+            if T_cw is None:
+                self._lost_run += 1
+                self._state = "lost"
+                if self._lost_run >= self.config.max_lost_frames:
+                    self._start_reinit()
+                    self._window.append((self._frame, int(tf.t_ns), ids, uv, np.eye(3)))
+            else:
+                self._lost_run = 0
+                self._state = "tracking"
+                self._after_pose(ids, uv, T_cw)
+        if T_cw is not None:
+            self._poses[self._frame] = (int(tf.t_ns), np.linalg.inv(T_cw))
+        elif self._init_frame is not None:
+            self._lost.append(self._frame)
+        return None if T_cw is None else np.linalg.inv(T_cw)
+
+    def result(self) -> OdometryResult:
+        frames = sorted(self._poses)
+        # frames located retroactively after initialisation are not lost
+        lost = sorted(set(self._lost) - set(frames))
+        if frames:
+            traj = Trajectory.from_matrices(np.array([self._poses[f][0] for f in frames], np.int64),
+                                            np.array([self._poses[f][1] for f in frames]))
+        else:
+            traj = Trajectory(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 4)))
+        return OdometryResult(
+            trajectory=traj,
+            init_frame=self._init_frame,
+            lost_frames=lost,
+            reinitialisations=self._reinit,
+            status=self._state,
+            frames=self._frame + 1,
+            keyframes=self._keyframes,
+            map_points=len(self._map),
+            segments=list(self._segments),
+        )
+
+    # ---------------------------------------------------------------- initialisation
+    def _start_reinit(self) -> None:
+        last = [f for f in sorted(self._poses) if f < self._frame]
+        if last:
+            self._anchor_T_wc = self._poses[last[-1]][1]
+            if len(last) >= 2:
+                seg = [f for f in last if f >= (self._segments[-1] if self._segments else 0)]
+                if len(seg) >= 2:
+                    P = np.array([self._poses[f][1][:3, 3] for f in seg])
+                    self._anchor_speed = float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum() / (seg[-1] - seg[0]))
+        self._reinit += 1
+        self._state = "initialising"
+        self._reset_map()
+        self._window.clear()
+
+    def _initialise(self, t_ns: int, ids: np.ndarray, uv: np.ndarray, R_gyro: np.ndarray | None) -> np.ndarray | None:
+        cfg = self.config
+        if not self._window:
+            self._window.append((self._frame, t_ns, ids, uv, np.eye(3)))
+            return None
+        ref_frame, ref_t, ref_ids, ref_uv, _ = self._window[0]
+        prev_R = self._window[-1][4]
+        R_acc_store = prev_R @ R_gyro if (prev_R is not None and R_gyro is not None) else None  # R_ref_cur
+        self._window.append((self._frame, t_ns, ids, uv, R_acc_store))
+        common, ia, ib = np.intersect1d(ref_ids, ids, return_indices=True)
+        if len(common) < cfg.init_min_tracks or self._frame - ref_frame > cfg.init_max_frames:
+            if len(common) < cfg.init_min_tracks:
+                # the reference has lost too many tracks: restart from this frame
+                self._window.clear()
+                self._window.append((self._frame, t_ns, ids, uv, np.eye(3)))
+            else:
+                self._window.popleft()
+            return None
+        p0, p1 = ref_uv[ia], uv[ib]
+        if np.median(np.linalg.norm(p1 - p0, axis=1)) < cfg.init_parallax_px:
+            return None
+        got = self._two_view(p0, p1, R_acc_store)
+        if got is None:
+            return None
+        R, t, X, good = got
+        scale = 1.0
+        if self._anchor_speed is not None:
+            scale = max(self._anchor_speed * (self._frame - ref_frame), 1e-6)
+        T_c1_c0 = np.eye(4)
+        T_c1_c0[:3, :3], T_c1_c0[:3, 3] = R, t * scale
+        T_w_c0 = np.eye(4) if self._anchor_T_wc is None else self._anchor_T_wc
+        T_c0_w = np.linalg.inv(T_w_c0)
+        T_c1_w = T_c1_c0 @ T_c0_w
+        Xw = (T_w_c0[:3, :3] @ (X[good] * scale).T).T + T_w_c0[:3, 3]
+        self._map = {int(i): x for i, x in zip(common[good], Xw)}
+        self._first_obs = {int(i): _Obs(u.copy(), T_c0_w) for i, u in zip(ref_ids, ref_uv)}
+        for i, u in zip(ids, uv):
+            self._first_obs.setdefault(int(i), _Obs(u.copy(), T_c1_w))
+        self._poses[ref_frame] = (ref_t, T_w_c0.copy())
+        # locate the frames between the reference and now by PnP against the fresh map
+        for f, ft, fids, fuv, _ in list(self._window)[1:-1]:
+            T = self._pnp(fids, fuv, None, drop_outliers=False)
+            if T is not None:
+                self._poses[f] = (ft, np.linalg.inv(T))
+        self._window.clear()
+        if self._init_frame is None:
+            self._init_frame = self._frame
+        self._segments.append(ref_frame)
+        self._state = "tracking"
+        self._kf = ({int(i): u for i, u in zip(ids, uv)}, T_c1_w)
+        self._keyframes += 2
+        self._prev_T_cw, self._last_T_cw = T_c0_w, T_c1_w
+        self._anchor_T_wc = None
+        return T_c1_w
+
+    def _two_view(self, p0: np.ndarray, p1: np.ndarray, R_gyro: np.ndarray | None):
+        """E + recoverPose + triangulation; returns (R, t, X [N,3] in cam0, good mask) or None."""
+        import cv2
+
+        cfg = self.config
+        self._seed()
+        E, mask = cv2.findEssentialMat(p0, p1, self.K, method=cv2.USAC_MAGSAC, prob=cfg.ransac_prob,
+                                       threshold=cfg.ransac_threshold_px)
+        if E is None or E.shape != (3, 3) or mask is None:
+            return None
+        n_in, R, t, mask2 = cv2.recoverPose(E, p0, p1, self.K, mask=mask.copy())
+        if n_in < cfg.init_min_points:
+            return None
+        if R_gyro is not None and _rot_angle_deg(R @ R_gyro) > cfg.init_gyro_tol_deg:
+            return None  # E's R is R_c1_c0; the gyro gives R_c0_c1
+        t = t.reshape(3) / max(np.linalg.norm(t), 1e-12)
+        inl = mask2.reshape(-1) > 0
+        X, good = self._triangulate(p0, p1, np.eye(4), _rt(R, t))
+        good &= inl
+        if good.sum() < cfg.init_min_points:
+            return None
+        return R, t, X, good
+
+    # ---------------------------------------------------------------- geometry
+    def _triangulate(self, uv0: np.ndarray, uv1: np.ndarray, T0_cw: np.ndarray, T1_cw: np.ndarray):
+        """Points ``[N, 3]`` in the world (frame of ``T*_cw``) and a mask passing all checks."""
+        import cv2
+
+        cfg = self.config
+        P0, P1 = self.K @ T0_cw[:3], self.K @ T1_cw[:3]
+        Xh = cv2.triangulatePoints(P0, P1, uv0.T.astype(np.float64), uv1.T.astype(np.float64))
+        w = Xh[3]
+        ok = np.abs(w) > 1e-12
+        X = (Xh[:3] / np.where(ok, w, 1.0)).T
+        good = ok & np.all(np.isfinite(X), axis=1)
+        for T, uv in ((T0_cw, uv0), (T1_cw, uv1)):
+            Xc = X @ T[:3, :3].T + T[:3, 3]
+            z = Xc[:, 2]
+            good &= z > 1e-6
+            proj = Xc @ self.K.T
+            proj = proj[:, :2] / np.where(np.abs(proj[:, 2:3]) > 1e-12, proj[:, 2:3], 1e-12)
+            good &= np.linalg.norm(proj - uv, axis=1) < cfg.tri_max_reproj_px
+        c0 = -T0_cw[:3, :3].T @ T0_cw[:3, 3]
+        c1 = -T1_cw[:3, :3].T @ T1_cw[:3, 3]
+        r0, r1 = X - c0, X - c1
+        cos = np.sum(r0 * r1, 1) / np.maximum(np.linalg.norm(r0, axis=1) * np.linalg.norm(r1, axis=1), 1e-12)
+        good &= cos < math.cos(math.radians(cfg.tri_min_angle_deg))
+        return X, good
+
+    def _prior(self, R_gyro: np.ndarray | None) -> np.ndarray | None:
+        """Predicted ``T_cam_world`` of the current frame (constant velocity, gyro rotation)."""
+        if self._last_T_cw is None:
+            return None
+        if self._prev_T_cw is not None:
+            T_rel = self._last_T_cw @ np.linalg.inv(self._prev_T_cw)  # T_last_prev... as a motion step
+        else:
+            T_rel = np.eye(4)
+        if R_gyro is not None:
+            T_rel = T_rel.copy()
+            T_rel[:3, :3] = R_gyro.T  # R_cur_prev
+        return T_rel @ self._last_T_cw
+
+    def _pnp(self, ids: np.ndarray, uv: np.ndarray, T_prior: np.ndarray | None, drop_outliers: bool = True):
+        """``T_cam_world`` from map points, or ``None``. Drops PnP outliers from the map."""
+        import cv2
+
+        cfg = self.config
+        sel = [k for k, i in enumerate(ids) if int(i) in self._map]
+        if len(sel) < max(cfg.min_pnp_points, 6):
+            return None
+        obj = np.array([self._map[int(ids[k])] for k in sel], np.float64)
+        img = uv[sel].astype(np.float64)
+        self._seed()
+        if T_prior is not None:
+            rvec0, tvec0 = _rodrigues(T_prior[:3, :3]).reshape(3, 1), T_prior[:3, 3].reshape(3, 1).copy()
+            ok, rvec, tvec, inl = cv2.solvePnPRansac(obj, img, self.K, None, rvec0, tvec0, True,
+                                                     cfg.pnp_iterations, cfg.pnp_reproj_px, 0.99, None,
+                                                     cv2.SOLVEPNP_ITERATIVE)
+        else:
+            ok, rvec, tvec, inl = cv2.solvePnPRansac(obj, img, self.K, None, iterationsCount=cfg.pnp_iterations,
+                                                     reprojectionError=cfg.pnp_reproj_px, confidence=0.99,
+                                                     flags=cv2.SOLVEPNP_EPNP)
+        if not ok or inl is None or len(inl) < cfg.min_pnp_inliers:
+            return None
+        inl = inl.reshape(-1)
+        rvec, tvec = cv2.solvePnPRefineLM(obj[inl], img[inl], self.K, None, rvec, tvec)
+        R = cv2.Rodrigues(rvec)[0]
+        T = _rt(R, tvec.reshape(3))
+        if not np.all(np.isfinite(T)):
+            return None
+        if not drop_outliers:
+            return T
+        out = np.ones(len(sel), bool)
+        out[inl] = False
+        for k in np.flatnonzero(out):
+            self._map.pop(int(ids[sel[k]]), None)
+        return T
+
+    # ---------------------------------------------------------------- tracking
+    def _track(self, ids: np.ndarray, uv: np.ndarray, R_gyro: np.ndarray | None) -> np.ndarray | None:
+        alive = set(int(i) for i in ids)
+        for i in [i for i in self._map if i not in alive]:
+            del self._map[i]
+        for i in [i for i in self._first_obs if i not in alive]:
+            del self._first_obs[i]
+        prior = self._prior(R_gyro)
+        T = self._pnp(ids, uv, prior)
+        if T is None and prior is not None:
+            T = self._pnp(ids, uv, None)  # the prior may be bad (a jump): try unguided
+        return T
+
+    def _after_pose(self, ids: np.ndarray, uv: np.ndarray, T_cw: np.ndarray) -> None:
+        cfg = self.config
+        self._prev_T_cw, self._last_T_cw = self._last_T_cw, T_cw
+        for i, u in zip(ids, uv):
+            if int(i) not in self._first_obs:
+                self._first_obs[int(i)] = _Obs(u.copy(), T_cw)
+        kf_uv, _kf_T = self._kf
+        common = [k for k, i in enumerate(ids) if int(i) in kf_uv]
+        flow = np.median([np.linalg.norm(uv[k] - kf_uv[int(ids[k])]) for k in common]) if common else np.inf
+        tracked = sum(1 for i in ids if int(i) in self._map)
+        if flow < cfg.kf_parallax_px and tracked >= cfg.kf_min_tracked:
+            return
+        # keyframe: triangulate features without a map point from their first posed observation
+        self._keyframes += 1
+        self._kf = ({int(i): u for i, u in zip(ids, uv)}, T_cw)
+        cand = [k for k, i in enumerate(ids) if int(i) not in self._map and self._first_obs[int(i)].T_cw is not T_cw]
+        groups: dict[int, list[int]] = {}
+        for k in cand:
+            groups.setdefault(id(self._first_obs[int(ids[k])].T_cw), []).append(k)
+        for ks in groups.values():
+            T0 = self._first_obs[int(ids[ks[0]])].T_cw
+            uv0 = np.array([self._first_obs[int(ids[k])].uv for k in ks])
+            X, good = self._triangulate(uv0, uv[ks], T0, T_cw)
+            for k, x, g in zip(ks, X, good):
+                if g:
+                    self._map[int(ids[k])] = x
+
+
+def _rt(R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = np.asarray(t).reshape(3)
+    return T
