@@ -1,0 +1,132 @@
+"""SCaN-TIR (the TIDY authors' data): 8-bit clean/noisy training pairs and 14-bit raw folders.
+
+Pairs: ``<root>/left_clean/<name>`` and ``<root>/right_noisy/<name>`` 8-bit PNGs with equal names
+(:class:`PairDataset` yields ``(clean, noisy, name)``; training uses it). Test sequences such as
+``303_floor7`` are folders of 14-bit raw images, read with :class:`ScanTirRawSequence`.
+:func:`write_pairs` writes a sequence's clean and noisy frames in the pair layout.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+from typing import Callable, Iterator
+
+import numpy as np
+
+from harness.datasets.base import Sequence
+from harness.datasets.folder import FolderSequence, list_images
+from harness.errors import HarnessError
+
+CLEAN_DIR = "left_clean"
+NOISY_DIR = "right_noisy"
+
+
+class PairDataset:
+    """Clean/noisy 8-bit pairs matched by file name: ``ds[i] -> (clean u8 [H, W], noisy u8 [H, W], name)``."""
+
+    def __init__(self, root: str | Path, clean_dir: str = CLEAN_DIR, noisy_dir: str = NOISY_DIR):
+        self.root = Path(root)
+        self.clean_dir, self.noisy_dir = self.root / clean_dir, self.root / noisy_dir
+        for d in (self.clean_dir, self.noisy_dir):
+            if not d.is_dir():
+                raise HarnessError(f"{d}: pair folder not found (expected {clean_dir}/ and {noisy_dir}/ under {self.root})")
+        clean = {p.name for p in list_images(self.clean_dir)}
+        noisy = {p.name for p in list_images(self.noisy_dir)}
+        if clean != noisy:
+            only_c, only_n = sorted(clean - noisy), sorted(noisy - clean)
+            raise HarnessError(
+                f"{self.root}: unpaired images: {len(only_c)} only in {clean_dir}/ (e.g. {only_c[:3]}), "
+                f"{len(only_n)} only in {noisy_dir}/ (e.g. {only_n[:3]})"
+            )
+        if not clean:
+            raise HarnessError(f"{self.root}: no image pairs")
+        self.names = [p.name for p in list_images(self.clean_dir)]
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def _read(self, path: Path) -> np.ndarray:
+        import cv2
+
+        img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        if img is None:
+            raise HarnessError(f"{path}: unreadable image")
+        if img.ndim == 3:
+            img = img[..., 0]
+        if img.dtype != np.uint8:
+            raise HarnessError(f"{path}: pair images must be 8-bit, found {img.dtype}")
+        return img
+
+    def __getitem__(self, i: int) -> tuple[np.ndarray, np.ndarray, str]:
+        name = self.names[i]
+        c, n = self._read(self.clean_dir / name), self._read(self.noisy_dir / name)
+        if c.shape != n.shape:
+            raise HarnessError(f"{self.noisy_dir / name}: size {n.shape} differs from the clean image {c.shape}")
+        return c, n, name
+
+    def __iter__(self) -> Iterator[tuple[np.ndarray, np.ndarray, str]]:
+        for i in range(len(self)):
+            yield self[i]
+
+
+class ScanTirRawSequence(FolderSequence):
+    """A SCaN-TIR raw test folder (14-bit counts in uint16 images)."""
+
+    def __init__(self, folder: str | Path, **kw):
+        kw.setdefault("bit_depth", 14)
+        kw.setdefault("dataset", "scantir")
+        super().__init__(folder, **kw)
+
+
+def to_8bit_pair(clean: np.ndarray, noisy: np.ndarray, lo_pct: float = 0.5, hi_pct: float = 99.5) -> tuple[np.ndarray, np.ndarray]:
+    """Map a raw clean/noisy pair to 8 bits with **one** range (the clean frame's percentiles), so
+    the noisy image keeps its offsets relative to the target. 8-bit input passes through."""
+    if clean.dtype == np.uint8 and noisy.dtype == np.uint8:
+        return clean, noisy
+    lo, hi = np.percentile(clean, [lo_pct, hi_pct])
+    scale = 255.0 / max(float(hi - lo), 1.0)
+
+    def m(x):
+        return np.clip(np.round((x.astype(np.float64) - lo) * scale), 0, 255).astype(np.uint8)
+
+    return m(clean), m(noisy)
+
+
+def write_pairs(seq: Sequence, folder: str | Path, progress: Callable[[int, int], None] | None = None,
+                max_frames: int | None = None) -> Path:
+    """Write ``left_clean/%06d.png`` (from ``Frame.clean``) and ``right_noisy/%06d.png`` (``Frame.image``),
+    8-bit (see :func:`to_8bit_pair`); written to a temporary folder renamed at the end."""
+    import cv2
+
+    folder = Path(folder)
+    if folder.exists():
+        raise HarnessError(f"{folder}: already exists; remove it or choose another folder")
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = folder.with_name(f".{folder.name}.part{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    (tmp / CLEAN_DIR).mkdir(parents=True)
+    (tmp / NOISY_DIR).mkdir(parents=True)
+    try:
+        total = len(seq)
+    except TypeError:
+        total = 0
+    n = 0
+    try:
+        for fr in seq.frames(max_frames=max_frames):
+            if fr.clean is None:
+                raise HarnessError(f"{seq.source or seq.name}: frame {fr.index} has no clean image; pairs need one")
+            c, z = to_8bit_pair(fr.clean, fr.image)
+            name = f"{n:06d}.png"
+            if not (cv2.imwrite(str(tmp / CLEAN_DIR / name), c) and cv2.imwrite(str(tmp / NOISY_DIR / name), z)):
+                raise HarnessError(f"{tmp}: cannot write pair {name}")
+            n += 1
+            if progress is not None:
+                progress(n, max(total, n))
+        if n == 0:
+            raise HarnessError(f"{folder}: sequence {seq.name!r} yielded no frames; nothing written")
+        tmp.rename(folder)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return folder
