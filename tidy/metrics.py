@@ -153,7 +153,10 @@ def wavelet_entropy(img: np.ndarray, levels: int = 3, gamma: float = 1.0) -> flo
         gamma: the power transform. The paper uses one but does not give its value; 1 (no
             transform) is our default.
     """
-    details = _details(img, levels, "image")
+    return _we_of(_details(img, levels, "image"), gamma)
+
+
+def _we_of(details: list[Bands], gamma: float) -> float:
     mean_entropy = sum(band_entropy(*d) for d in details) / (len(details) * math.log(3.0))
     return float(mean_entropy**gamma)
 
@@ -186,7 +189,10 @@ def wdsi(img: np.ndarray, levels: int = 3) -> float:
         img: ``[H, W]`` uint8 / uint16 / float image; the value does not depend on its scale.
         levels: ``J`` (paper: 3). ``H, W >= 2 ** (J + 1)``.
     """
-    details = _details(img, levels, "image")
+    return _wdsi_of(_details(img, levels, "image"))
+
+
+def _wdsi_of(details: list[Bands]) -> float:
     total = 0.0
     for cH, cV, _ in details:
         total += 0.5 * (stripe_ratio(cH, axis=1) + stripe_ratio(cV, axis=0))
@@ -267,9 +273,8 @@ class ImageMetrics:
 def measure(img: np.ndarray, ref: np.ndarray | None = None, levels: int = 3, gamma: float = 1.0,
             data_range: float | None = None) -> ImageMetrics:
     """All metrics of one ``[H, W]`` image (PSNR/SSIM only when ``ref`` is given)."""
-    x = as_image(img, "image")  # validate once; the wavelet metrics then take the float64 copy
-    we = wavelet_entropy(x, levels=levels, gamma=gamma)
-    wd = wdsi(x, levels=levels)
+    details = _details(img, levels, "image")  # one transform for both wavelet metrics
+    we, wd = _we_of(details, gamma), _wdsi_of(details)
     if ref is None:
         return ImageMetrics(we=we, wdsi=wd)
     return ImageMetrics(we=we, wdsi=wd, psnr=psnr(img, ref, data_range), ssim=ssim(img, ref, data_range))
