@@ -1,0 +1,711 @@
+"""Synthetic indoor thermal scenes: axis-aligned boxes with painted temperature textures, ray cast.
+
+A scene is a *shell* box the camera stands inside (walls, floor, ceiling) plus solid boxes seen
+from outside (pillars, radiators, lamps, doors' frames, cabinets, desks, people). Each box face
+carries a temperature texture in degrees Celsius, painted once per seed at 1 cm per texel:
+
+* a smooth field: base temperature per material, a vertical gradient (warm air under the
+  ceiling), warm spots in world space (the wall above a radiator, the ceiling around a lamp);
+* fine structure so a KLT tracker has corners even at indoor contrast (a few C): value noise at
+  four scales, panel seams, floor tiles, ceiling panels, doors with frames and handles, posters
+  with text-like blocks, sockets, radiator fins.
+
+Rendering (:class:`Renderer`) is vectorised numpy ray casting: per-pixel ray directions are
+precomputed in the camera frame (with z = 1, so the ray parameter *is* the z-depth, and the
+distorted pixel grid is handled by undistorting the pixel coordinates once); per frame they are
+rotated into the world, the shell is hit in closed form, and each solid box is slab-tested only
+inside its projected bounding rectangle. The texture is then sampled bilinearly from a mipmap
+chosen by the pixel's footprint on the surface (trilinear between two levels), which keeps far
+surfaces from aliasing into flicker. Everything is float32.
+
+World frame: z up, metres. Temperatures: degrees Celsius.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from harness.errors import HarnessError
+
+SCENES: tuple[str, ...] = ("corridor", "atrium", "room")
+
+TEXEL_M = 0.01  # texture resolution at mip level 0
+MIP_LEVELS = 5  # 1, 2, 4, 8, 16 cm
+
+
+# ------------------------------------------------------------------------------------------------
+# Geometry
+
+
+@dataclass
+class Box:
+    """Axis-aligned box ``lo..hi`` (metres). ``inside``: the camera is inside it (the shell)."""
+
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+    material: str
+    inside: bool = False
+    options: dict = field(default_factory=dict)
+
+    def corners(self) -> np.ndarray:
+        lo, hi = np.asarray(self.lo), np.asarray(self.hi)
+        idx = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+        return np.where(idx == 0, lo, hi)
+
+
+@dataclass(frozen=True)
+class Spot:
+    """A warm (or cold) spot in world space: Gaussian of ``sigma`` metres, ``amp`` Celsius."""
+
+    center: tuple[float, float, float]
+    sigma: float
+    amp: float
+
+
+def face_axes(axis: int) -> tuple[int, int]:
+    """In-plane (u, v) world axes of a face with normal ``axis``: x->(y,z), y->(x,z), z->(x,y)."""
+    return [(1, 2), (0, 2), (0, 1)][axis]
+
+
+# ------------------------------------------------------------------------------------------------
+# Texture painting (1-D coordinate vectors, separable masks: cheap even for 14 m x 9 m walls)
+
+
+def _noise(nv: int, nu: int, scale_m: float, rng: np.random.Generator) -> np.ndarray:
+    """Smooth value noise with feature size ``scale_m``, unit std, float32 [nv, nu]."""
+    import cv2
+
+    step = scale_m / TEXEL_M  # texels per noise cell
+    gv, gu = int(np.ceil(nv / step)) + 2, int(np.ceil(nu / step)) + 2
+    coarse = rng.standard_normal((gv, gu)).astype(np.float32)
+    big = cv2.resize(coarse, (max(2, int(round(gu * step))), max(2, int(round(gv * step)))), interpolation=cv2.INTER_CUBIC)
+    return big[:nv, :nu] if big.shape[0] >= nv and big.shape[1] >= nu else cv2.resize(big, (nu, nv))
+
+
+def _octaves(nv: int, nu: int, rng: np.random.Generator, amps=(0.05, 0.07, 0.10, 0.15), scales=(0.04, 0.12, 0.4, 1.5)) -> np.ndarray:
+    out = np.zeros((nv, nu), np.float32)
+    for a, s in zip(amps, scales):
+        if a:
+            out += np.float32(a) * _noise(nv, nu, s, rng)
+    return out
+
+
+def _step(x: np.ndarray, x0: float, x1: float, soft: float = TEXEL_M) -> np.ndarray:
+    """1-D soft box: ~1 inside ``[x0, x1]``, 0 outside, edges one texel wide (float32)."""
+    return np.clip(np.minimum(x - x0, x1 - x) / soft + 0.5, 0.0, 1.0).astype(np.float32)
+
+
+def _lines(x: np.ndarray, period: float, width: float, phase: float = 0.0) -> np.ndarray:
+    """1-D periodic thin lines (1 on a line of ``width`` metres every ``period``)."""
+    d = np.abs(((x - phase) % period) - period / 2) - (period / 2 - width / 2)
+    return np.clip(d / TEXEL_M + 0.5, 0.0, 1.0).astype(np.float32)
+
+
+def _rect(tex: np.ndarray, u: np.ndarray, v: np.ndarray, u0, u1, v0, v1, value) -> None:
+    """Add ``value`` (scalar or [nv, nu] array) inside a soft rectangle, in place."""
+    mu, mv = _step(u, u0, u1), _step(v, v0, v1)
+    iu, iv = np.nonzero(mu)[0], np.nonzero(mv)[0]
+    if len(iu) == 0 or len(iv) == 0:
+        return
+    su, sv = slice(iu[0], iu[-1] + 1), slice(iv[0], iv[-1] + 1)
+    m = mv[sv, None] * mu[None, su]
+    val = value[sv, su] if isinstance(value, np.ndarray) else value
+    tex[sv, su] += m * val
+
+
+def _text_blocks(tex, u, v, u0, u1, v0, v1, amp, rng) -> None:
+    """Rows of small rectangles (lines of text, pictograms) inside a poster or sign."""
+    row_h = rng.uniform(0.03, 0.06)
+    vv = v1 - 1.5 * row_h
+    while vv - row_h > v0 + 0.02:
+        uu = u0 + 0.03
+        while uu < u1 - 0.05:
+            w = rng.uniform(0.03, 0.15)
+            if rng.random() < 0.8:
+                _rect(tex, u, v, uu, min(uu + w, u1 - 0.03), vv - row_h * 0.7, vv, amp * rng.uniform(0.6, 1.0))
+            uu += w + rng.uniform(0.02, 0.05)
+        vv -= row_h * rng.uniform(1.4, 2.2)
+
+
+def _paint_wall(u, v, rng, opts) -> np.ndarray:
+    """Painted plaster wall: panels, skirting, doors, posters, sockets; ``v`` is height (m)."""
+    nv, nu = len(v), len(u)
+    base = opts.get("base", 21.0)
+    tex = np.full((nv, nu), base, np.float32) + _octaves(nv, nu, rng)
+    tex += np.float32(0.35) * (v[:, None] / max(v[-1], 1.0)).astype(np.float32)  # warmer near the ceiling
+    seam = _lines(u, opts.get("panel", 1.2), 0.012, rng.uniform(0, 1.2))
+    tex -= np.float32(0.25) * seam[None, :]
+    tex -= np.float32(0.12) * _lines(v, 1.0, 0.01, 0.45)[:, None]
+    _rect(tex, u, v, u[0] - 1, u[-1] + 1, -1.0, 0.10, -0.5)  # skirting board
+    _rect(tex, u, v, u[0] - 1, u[-1] + 1, 0.095, 0.11, 0.3)  # its top edge
+    length = u[-1] - u[0]
+    pos = u[0] + rng.uniform(0.3, 1.5)
+    while pos < u[-1] - 1.0:
+        kind = rng.choice(["door", "poster", "poster", "window", "sign"], p=opts.get("p", [0.3, 0.3, 0.15, 0.1, 0.15]))
+        if kind == "door" and opts.get("doors", True) and pos + 1.1 < u[-1]:
+            w = 0.9
+            _rect(tex, u, v, pos - 0.06, pos + w + 0.06, 0.0, 2.11, 0.45)  # frame
+            leaf = rng.uniform(-0.7, -0.3) + _octaves(nv, nu, rng, amps=(0.03, 0.05, 0.05, 0.0))
+            _rect(tex, u, v, pos, pos + w, 0.0, 2.05, leaf - 0.45)
+            _rect(tex, u, v, pos + 0.08, pos + w - 0.08, 0.0, 0.25, -0.3)  # kick plate
+            hu = pos + w - 0.12
+            _rect(tex, u, v, hu - 0.08, hu + 0.02, 0.98, 1.02, 3.0)  # handle (touched: warm)
+            _rect(tex, u, v, hu - 0.01, hu + 0.02, 0.9, 1.1, 1.0)
+            _rect(tex, u, v, pos + w + 0.15, pos + w + 0.23, 1.05, 1.15, 0.6)  # light switch
+            _rect(tex, u, v, pos + 0.25, pos + w - 0.25, 1.6, 1.75, -0.4)  # name plate
+            pos += w + rng.uniform(0.8, 2.5)
+        elif kind == "window" and opts.get("windows", False) and pos + 1.6 < u[-1]:
+            w = rng.uniform(1.0, 1.5)
+            top = min(v[-1] - 0.3, 2.4)
+            _rect(tex, u, v, pos - 0.05, pos + w + 0.05, 0.85, top + 0.05, -1.5)  # frame
+            glass = -5.0 + _octaves(nv, nu, rng, amps=(0.0, 0.1, 0.2, 0.4))
+            _rect(tex, u, v, pos, pos + w, 0.9, top, glass)
+            _rect(tex, u, v, pos + w / 2 - 0.03, pos + w / 2 + 0.03, 0.9, top, 3.0)  # mullion
+            pos += w + rng.uniform(0.6, 1.5)
+        elif kind == "sign":
+            w, h = rng.uniform(0.2, 0.4), rng.uniform(0.1, 0.25)
+            vc = rng.uniform(1.6, 2.1)
+            _rect(tex, u, v, pos, pos + w, vc, vc + h, rng.choice([-1, 1]) * rng.uniform(0.3, 0.6))
+            _text_blocks(tex, u, v, pos, pos + w, vc, vc + h, rng.choice([-1, 1]) * 0.3, rng)
+            pos += w + rng.uniform(0.5, 1.5)
+        else:  # poster
+            w, h = rng.uniform(0.4, 0.9), rng.uniform(0.5, 1.0)
+            vc = rng.uniform(1.1, 1.4)
+            if vc + h < v[-1] - 0.1:
+                amp = rng.choice([-1, 1]) * rng.uniform(0.3, 0.8)
+                _rect(tex, u, v, pos, pos + w, vc, vc + h, amp)
+                _text_blocks(tex, u, v, pos, pos + w, vc, vc + h, -np.sign(amp) * rng.uniform(0.3, 0.6), rng)
+            pos += w + rng.uniform(0.4, 1.5)
+        if rng.random() < 0.4:  # a socket near the floor
+            su = pos - rng.uniform(0.2, 0.4)
+            _rect(tex, u, v, su, su + 0.08, 0.28, 0.36, 0.5)
+            _rect(tex, u, v, su + 0.02, su + 0.06, 0.31, 0.33, 1.0)
+    del length
+    return tex
+
+
+def _paint_floor(u, v, rng, opts) -> np.ndarray:
+    nv, nu = len(v), len(u)
+    tile = opts.get("tile", 0.6)
+    tex = np.full((nv, nu), opts.get("base", 19.8), np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.06, 0.08, 0.12))
+    iu = np.floor(u / tile).astype(int)
+    iv = np.floor(v / tile).astype(int)
+    tid = rng.standard_normal((iv.max() - iv.min() + 1, iu.max() - iu.min() + 1)).astype(np.float32)
+    tex += np.float32(0.12) * tid[(iv - iv.min())[:, None], (iu - iu.min())[None, :]]
+    grout = np.maximum(_lines(u, tile, 0.012)[None, :], _lines(v, tile, 0.012)[:, None])
+    tex += np.float32(0.25) * grout
+    for _ in range(int(0.05 * nu * nv * TEXEL_M**2) + 2):  # scuffs / stains
+        cu, cv_ = rng.uniform(u[0], u[-1]), rng.uniform(v[0], v[-1])
+        s = rng.uniform(0.05, 0.2)
+        _rect(tex, u, v, cu, cu + s, cv_, cv_ + s * rng.uniform(0.3, 1.0), rng.uniform(-0.3, 0.3))
+    return tex
+
+
+def _paint_ceiling(u, v, rng, opts) -> np.ndarray:
+    nv, nu = len(v), len(u)
+    p = opts.get("panel", 0.6)
+    tex = np.full((nv, nu), opts.get("base", 22.6), np.float32) + _octaves(nv, nu, rng, amps=(0.04, 0.05, 0.08, 0.1))
+    iu = np.floor(u / p).astype(int)
+    iv = np.floor(v / p).astype(int)
+    pid = rng.standard_normal((iv.max() - iv.min() + 1, iu.max() - iu.min() + 1)).astype(np.float32)
+    tex += np.float32(0.1) * pid[(iv - iv.min())[:, None], (iu - iu.min())[None, :]]
+    tbar = np.maximum(_lines(u, p, 0.025)[None, :], _lines(v, p, 0.025)[:, None])
+    tex -= np.float32(0.4) * tbar
+    return tex
+
+
+def _paint_solid(material: str, axis: int, side: int, u, v, rng, opts) -> np.ndarray:
+    """Textures of solid boxes; ``axis``/``side`` say which face (axis 2, side 1 = top)."""
+    nv, nu = len(v), len(u)
+    top = axis == 2 and side == 1
+    if material == "lamp":
+        tex = np.full((nv, nu), 30.0, np.float32)
+        # Three fluorescent tubes along the lamp's long axis, under a diffuser.
+        long_u = (u[-1] - u[0]) >= (v[-1] - v[0])
+        x = v if long_u else u
+        x0, x1 = x[0], x[-1]
+        for k in range(3):
+            c = x0 + (k + 1) * (x1 - x0) / 4
+            m = _step(x, c - 0.02, c + 0.02, 0.015) * np.float32(12.0)
+            tex += m[:, None] if long_u else m[None, :]
+        return tex + _octaves(nv, nu, rng, amps=(0.1, 0.2, 0.0, 0.0))
+    if material == "radiator":
+        tex = np.full((nv, nu), opts.get("base", 44.0), np.float32)
+        if axis != 2:
+            fins = np.cos(2 * np.pi * u / 0.045).astype(np.float32)
+            tex += np.float32(2.5) * fins[None, :]
+            tex -= np.float32(3.0) * (1.0 - (v - v[0]) / max(v[-1] - v[0], 0.1))[:, None].astype(np.float32)
+        return tex + _octaves(nv, nu, rng, amps=(0.1, 0.1, 0.2, 0.0))
+    if material == "person":
+        tex = np.full((nv, nu), opts.get("base", 29.0), np.float32) + _octaves(nv, nu, rng, amps=(0.15, 0.3, 0.4, 0.3))
+        if axis == 2:
+            return tex + np.float32(2.0 if top else -2.0)
+        h = v - v[0]
+        H = v[-1] - v[0]
+        head = _step(h, H - 0.24, H + 1.0, 0.03)
+        tex += np.float32(4.5) * head[:, None]
+        tex += np.float32(-1.5) * _step(h, -1, 0.85, 0.03)[:, None]  # trousers: cooler
+        tex += np.float32(1.5) * _step(h, H - 0.32, H - 0.24, 0.02)[:, None]  # neck
+        w = u[-1] - u[0]
+        belt = _step(h, 0.85, 0.9)[:, None] * _step(u, u[0] + 0.05 * w, u[-1] - 0.05 * w)[None, :]
+        tex -= np.float32(1.0) * belt
+        return tex
+    if material == "pillar":
+        tex = np.full((nv, nu), opts.get("base", 20.6), np.float32) + _octaves(nv, nu, rng, amps=(0.08, 0.1, 0.15, 0.2))
+        if axis != 2:
+            tex -= np.float32(0.3) * _lines(v, 0.3, 0.01)[:, None]
+            tex -= np.float32(0.2) * _lines(u, 0.6, 0.01, 0.1)[None, :]
+            _rect(tex, u, v, u[0] + 0.1, u[0] + 0.3, 1.3, 1.6, rng.uniform(-0.8, 0.8))
+        return tex
+    if material == "cabinet":
+        tex = np.full((nv, nu), opts.get("base", 20.9), np.float32) + _octaves(nv, nu, rng, amps=(0.03, 0.05, 0.05, 0.05))
+        if axis != 2:
+            tex -= np.float32(0.35) * _lines(v, opts.get("drawer", 0.35), 0.01, v[0])[:, None]
+            tex -= np.float32(0.3) * _lines(u, max(u[-1] - u[0], 0.2) / 2, 0.01, u[0])[None, :]
+            for vv in np.arange(v[0] + 0.25, v[-1] - 0.05, opts.get("drawer", 0.35)):
+                cu = (u[0] + u[-1]) / 2
+                _rect(tex, u, v, cu - 0.08, cu + 0.08, vv - 0.01, vv + 0.01, 0.8)
+        return tex
+    if material == "desk":
+        tex = np.full((nv, nu), opts.get("base", 21.2), np.float32) + _octaves(nv, nu, rng, amps=(0.04, 0.06, 0.08, 0.0))
+        if top:
+            for _ in range(4):  # papers, a keyboard, a warm mug
+                cu, cv_ = rng.uniform(u[0] + 0.1, u[-1] - 0.4), rng.uniform(v[0] + 0.05, v[-1] - 0.3)
+                _rect(tex, u, v, cu, cu + 0.21, cv_, cv_ + 0.3, -0.4)
+            cu, cv_ = rng.uniform(u[0] + 0.1, u[-1] - 0.2), rng.uniform(v[0] + 0.05, v[-1] - 0.2)
+            _rect(tex, u, v, cu, cu + 0.08, cv_, cv_ + 0.08, 25.0)
+        return tex
+    if material == "monitor":
+        tex = np.full((nv, nu), 27.0, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.1, 0.1, 0.0))
+        if axis != 2:
+            w, h = u[-1] - u[0], v[-1] - v[0]
+            _rect(tex, u, v, u[0] + 0.02, u[0] + w - 0.02, v[0] + 0.02, v[0] + h - 0.03, 4.0)
+        return tex
+    if material == "bench":
+        tex = np.full((nv, nu), 20.4, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.08, 0.1, 0.0))
+        if top:
+            tex -= np.float32(0.4) * _lines(v if (v[-1] - v[0]) < (u[-1] - u[0]) else u, 0.12, 0.01)[:, None] if (v[-1] - v[0]) < (u[-1] - u[0]) else np.float32(0.4) * _lines(u, 0.12, 0.01)[None, :]
+        return tex
+    if material == "extinguisher":
+        tex = np.full((nv, nu), 19.5, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.05, 0.0, 0.0))
+        _rect(tex, u, v, u[0] - 1, u[-1] + 1, v[0] + 0.15, v[0] + 0.3, 0.6)
+        return tex
+    raise HarnessError(f"synthetic: no painter for material {material!r}")
+
+
+# ------------------------------------------------------------------------------------------------
+# Scene
+
+
+@dataclass
+class SceneSpec:
+    """What a scene builder returns: the shell, the solids, warm spots and the walkable region."""
+
+    name: str
+    shell: Box
+    solids: list[Box]
+    spots: list[Spot]
+    region: "object"  # trajectories.WalkRegion
+
+
+class Scene:
+    """A painted scene ready for ray casting: boxes, face tables and the texture atlas (mipmapped).
+
+    Face ``f`` of box ``b`` has global id ``6 * b + 2 * axis + side`` (side 0 = low coordinate).
+    Box 0 is the shell. Tables are indexed ``[level, face]``.
+    """
+
+    def __init__(self, spec: SceneSpec, seed: int = 0):
+        import cv2
+
+        self.name = spec.name
+        self.spec = spec
+        self.region = spec.region
+        self.boxes = [spec.shell] + list(spec.solids)
+        nb = len(self.boxes)
+        self.lo = np.array([b.lo for b in self.boxes], np.float64)
+        self.hi = np.array([b.hi for b in self.boxes], np.float64)
+        nf = 6 * nb
+        L = MIP_LEVELS
+        self.n_faces = nf
+        self.offset = np.zeros((L, nf), np.int64)
+        self.nu = np.zeros((L, nf), np.int32)
+        self.nv = np.zeros((L, nf), np.int32)
+        self.inv_tu = np.zeros((L, nf), np.float32)
+        self.inv_tv = np.zeros((L, nf), np.float32)
+        self.u0 = np.zeros(nf, np.float32)
+        self.v0 = np.zeros(nf, np.float32)
+        self.normal_axis = np.zeros(nf, np.int8)
+        chunks: list[np.ndarray] = []
+        total = 0
+        rng_root = np.random.SeedSequence([seed, 77, SCENES.index(spec.name) if spec.name in SCENES else 99])
+        face_rngs = rng_root.spawn(nf)
+        for b, box in enumerate(self.boxes):
+            for axis in range(3):
+                ua, va = face_axes(axis)
+                for side in (0, 1):
+                    f = 6 * b + 2 * axis + side
+                    rng = np.random.default_rng(face_rngs[f])
+                    u0, u1 = box.lo[ua], box.hi[ua]
+                    v0, v1 = box.lo[va], box.hi[va]
+                    nu = max(2, int(np.ceil((u1 - u0) / TEXEL_M)))
+                    nv = max(2, int(np.ceil((v1 - v0) / TEXEL_M)))
+                    u = (u0 + (np.arange(nu) + 0.5) * (u1 - u0) / nu).astype(np.float64)
+                    v = (v0 + (np.arange(nv) + 0.5) * (v1 - v0) / nv).astype(np.float64)
+                    tex = self._paint(box, axis, side, u, v, rng)
+                    tex = self._apply_spots(tex, axis, box.hi[axis] if side else box.lo[axis], u, v, spec.spots)
+                    self.u0[f], self.v0[f] = u0, v0
+                    self.normal_axis[f] = axis
+                    level = tex.astype(np.float32)
+                    for lv in range(L):
+                        if lv:
+                            h, w = level.shape
+                            level = cv2.resize(level, (max(2, (w + 1) // 2), max(2, (h + 1) // 2)), interpolation=cv2.INTER_AREA)
+                        h, w = level.shape
+                        self.offset[lv, f] = total
+                        self.nu[lv, f] = w
+                        self.nv[lv, f] = h
+                        self.inv_tu[lv, f] = w / (u1 - u0)
+                        self.inv_tv[lv, f] = h / (v1 - v0)
+                        chunks.append(level.reshape(-1))
+                        total += level.size
+        self.atlas = np.concatenate(chunks).astype(np.float32)
+        if self.atlas.size >= 2**31:
+            raise HarnessError(f"synthetic: scene {spec.name!r} texture atlas too large ({self.atlas.size} texels)")
+        # Flat [level * n_faces + face] views for per-pixel gathers.
+        self.flat = {
+            "offset": self.offset.reshape(-1).astype(np.int32), "nu": self.nu.reshape(-1),
+            "nu1": (self.nu - np.float32(1.001)).astype(np.float32).reshape(-1),
+            "nv1": (self.nv - np.float32(1.001)).astype(np.float32).reshape(-1),
+            "inv_tu": self.inv_tu.reshape(-1), "inv_tv": self.inv_tv.reshape(-1),
+        }  # fmt: skip
+        self.temp_range = (float(self.atlas.min()), float(self.atlas.max()))
+
+    def _paint(self, box: Box, axis: int, side: int, u, v, rng) -> np.ndarray:
+        if box.inside:
+            if axis == 2:
+                return (_paint_ceiling if side else _paint_floor)(u, v, rng, box.options.get("ceiling" if side else "floor", {}))
+            wall_opts = dict(box.options.get("wall", {}))
+            wall_opts.update(box.options.get(f"wall{axis}{side}", {}))
+            return _paint_wall(u, v - v[0] + 0.5 * (v[1] - v[0]), rng, wall_opts)
+        return _paint_solid(box.material, axis, side, u, v, rng, box.options)
+
+    @staticmethod
+    def _apply_spots(tex, axis, plane, u, v, spots) -> np.ndarray:
+        ua, va = face_axes(axis)
+        for s in spots:
+            c = np.asarray(s.center, dtype=np.float64)
+            d2n = (plane - c[axis]) ** 2
+            gu = np.exp(-((u - c[ua]) ** 2) / (2 * s.sigma**2))
+            gv = np.exp(-((v - c[va]) ** 2) / (2 * s.sigma**2))
+            k = s.amp * np.exp(-d2n / (2 * s.sigma**2))
+            if abs(k) * gu.max() * gv.max() > 1e-3:
+                tex = tex + np.float32(k) * np.outer(gv, gu).astype(np.float32)
+        return tex
+
+
+# ------------------------------------------------------------------------------------------------
+# Scene builders
+
+
+def _corridor():
+    from harness.datasets.trajectories import WalkRegion
+
+    L, W, H = 26.0, 2.6, 2.8
+    y0, y1 = -W / 2, W / 2
+    shell = Box((-2.0, y0, 0.0), (L - 2.0, y1, H), "shell", inside=True,
+                options={"wall": {"panel": 1.2}, "wall01": {"doors": True, "p": [0.35, 0.35, 0.0, 0.05, 0.25]},
+                         "wall00": {"doors": True}})  # fmt: skip
+    solids, spots = [], []
+    for k, x in enumerate(np.arange(-0.5, L - 2.5, 2.6)):  # ceiling lamps
+        solids.append(Box((x, -0.35, H - 0.06), (x + 1.2, 0.35, H), "lamp"))
+        spots.append(Spot((x + 0.6, 0.0, H), 0.6, 1.0))
+    for x, side in ((3.2, 1), (8.8, -1), (14.0, 1), (19.5, -1)):  # radiators on the walls
+        ys = (y1 - 0.1, y1) if side > 0 else (y0, y0 + 0.1)
+        solids.append(Box((x, ys[0], 0.15), (x + 1.0, ys[1], 0.75), "radiator"))
+        spots.append(Spot((x + 0.5, side * W / 2, 1.0), 0.45, 1.6))
+    solids.append(Box((6.0, y0, 0.0), (6.6, y0 + 0.45, 1.9), "cabinet"))
+    solids.append(Box((11.5, y1 - 0.4, 0.0), (13.0, y1, 0.45), "bench"))
+    solids.append(Box((10.2, y0, 0.55), (10.4, y0 + 0.15, 1.0), "extinguisher"))
+    solids.append(Box((16.0, 0.3, 0.0), (16.4, 0.6, 1.76), "person"))
+    solids.append(Box((21.0, -0.8, 0.0), (21.35, -0.5, 1.68), "person", options={"base": 28.0}))
+    solids.append(Box((L - 3.0, y0, 0.0), (L - 2.6, y0 + 0.4, H), "pillar"))
+    solids.append(Box((L - 3.0, y1 - 0.4, 0.0), (L - 2.6, y1, H), "pillar"))
+    region = WalkRegion(cx=2.2, cy=0.0, ax=2.0, ay=0.45, z=1.45, yaw0=0.0)
+    return SceneSpec("corridor", shell, solids, spots, region)
+
+
+def _atrium():
+    from harness.datasets.trajectories import WalkRegion
+
+    S, H = 7.0, 9.0
+    shell = Box((-S, -S, 0.0), (S, S, H), "shell", inside=True,
+                options={"wall": {"panel": 2.0, "windows": True, "p": [0.25, 0.3, 0.25, 0.05, 0.15]},
+                         "floor": {"tile": 0.8}, "ceiling": {"panel": 1.2, "base": 23.5}})  # fmt: skip
+    solids, spots = [], []
+    for px in (-4.5, 4.5):
+        for py in (-4.5, 4.5):
+            solids.append(Box((px - 0.3, py - 0.3, 0.0), (px + 0.3, py + 0.3, H), "pillar"))
+    for px in (-3.0, 0.0, 3.0):
+        for py in (-3.0, 0.0, 3.0):
+            solids.append(Box((px - 0.4, py - 0.4, H - 0.1), (px + 0.4, py + 0.4, H), "lamp"))
+            spots.append(Spot((px, py, H), 1.0, 1.2))
+    solids.append(Box((5.5, -2.0, 0.0), (6.1, 2.0, 0.45), "bench"))
+    solids.append(Box((-2.0, 5.6, 0.0), (2.0, 6.2, 0.45), "bench"))
+    for x, y in ((6.9, -4.0), (-6.9, 1.0), (2.0, -6.9)):
+        ax_ = 0 if abs(x) > 6 else 1
+        lo = [x - 0.5, y - 0.5, 0.15]
+        hi = [x + 0.5, y + 0.5, 0.75]
+        if ax_ == 0:
+            lo[0], hi[0] = (x - 0.1, S) if x > 0 else (-S, x + 0.1)
+        else:
+            lo[1], hi[1] = (-S, y + 0.1)
+        solids.append(Box(tuple(lo), tuple(hi), "radiator"))
+        spots.append(Spot((x, y, 1.0), 0.5, 1.5))
+    solids.append(Box((4.0, 2.5, 0.0), (4.4, 2.85, 1.75), "person"))
+    solids.append(Box((-5.0, -3.0, 0.0), (-4.6, -2.7, 1.8), "person", options={"base": 28.5}))
+    solids.append(Box((5.6, 4.6, 0.0), (6.3, 5.4, 1.1), "desk"))
+    solids.append(Box((-6.5, -6.5, 0.0), (-5.8, -5.9, 2.0), "cabinet"))
+    region = WalkRegion(cx=0.0, cy=0.0, ax=2.6, ay=2.2, z=1.45, yaw0=0.0)
+    return SceneSpec("atrium", shell, solids, spots, region)
+
+
+def _room():
+    from harness.datasets.trajectories import WalkRegion
+
+    X, Y, H = 3.8, 2.6, 2.9
+    shell = Box((-X, -Y, 0.0), (X, Y, H), "shell", inside=True,
+                options={"wall": {"panel": 0.9, "windows": True}, "wall01": {"windows": False},
+                         "floor": {"tile": 0.5}})  # fmt: skip
+    solids, spots = [], []
+    solids.append(Box((2.4, -2.0, 0.0), (X, 0.0, 0.75), "desk"))
+    solids.append(Box((2.6, -1.5, 0.75), (2.7, -0.9, 1.15), "monitor"))
+    solids.append(Box((2.6, -0.8, 0.75), (2.7, -0.3, 1.1), "monitor"))
+    solids.append(Box((1.6, -1.5, 0.0), (2.0, -1.1, 1.25), "person"))  # someone sitting
+    solids.append(Box((-X, 1.6, 0.0), (-2.6, Y, 1.9), "cabinet"))
+    solids.append(Box((-1.0, Y - 0.6, 0.0), (1.2, Y, 0.75), "desk"))
+    solids.append(Box((0.1, Y - 0.3, 0.75), (0.7, Y - 0.2, 1.15), "monitor"))
+    solids.append(Box((2.2, Y - 0.1, 0.15), (3.2, Y, 0.7), "radiator"))
+    spots.append(Spot((2.7, Y, 1.0), 0.45, 1.5))
+    solids.append(Box((-X, -2.3, 0.0), (-3.3, -0.9, 0.8), "cabinet", options={"drawer": 0.25}))
+    for px in (-1.8, 1.8):
+        solids.append(Box((px - 0.6, -0.3, H - 0.05), (px + 0.6, 0.3, H), "lamp"))
+        spots.append(Spot((px, 0.0, H), 0.6, 1.0))
+    region = WalkRegion(cx=-0.3, cy=-0.4, ax=1.2, ay=0.6, z=1.4, yaw0=0.0)
+    return SceneSpec("room", shell, solids, spots, region)
+
+
+_BUILDERS = {"corridor": _corridor, "atrium": _atrium, "room": _room}
+
+
+@lru_cache(maxsize=4)
+def build_scene(name: str, seed: int = 0) -> Scene:
+    """The named scene painted with ``seed`` (cached: painting takes a second or so)."""
+    if name not in _BUILDERS:
+        raise HarnessError(f"synthetic: unknown scene {name!r}; choose one of {list(SCENES)}")
+    return Scene(_BUILDERS[name](), seed=seed)
+
+
+# ------------------------------------------------------------------------------------------------
+# Rendering
+
+
+@dataclass
+class RenderResult:
+    celsius: np.ndarray  # [H, W] float32
+    depth: np.ndarray  # [H, W] float32 z-depth (metres)
+
+
+class Renderer:
+    """Ray caster for one camera (intrinsics fixed): ``render(R_world_cam, p_world_cam)``.
+
+    Args:
+        scene: a :class:`Scene`.
+        K: [3, 3] intrinsics; dist: OpenCV ``(k1, k2, p1, p2, k3)`` or ``None``; the rendered image
+            is the *distorted* image when ``dist`` is given.
+        width, height: image size.
+        supersample: 1 (no anti-aliasing) or 2 (2x2 rays per pixel, averaged; depth from the
+            pixel-centre ray).
+        psf_sigma_px: Gaussian blur of the optics (thermal lenses are soft), 0 to disable.
+        trilinear: blend two mip levels (smooth in time); ``False`` takes the nearest level
+            (about 30 % faster, slight popping where the level changes).
+    """
+
+    def __init__(self, scene: Scene, K: np.ndarray, width: int, height: int, dist=None,
+                 supersample: int = 1, psf_sigma_px: float = 0.5, trilinear: bool = True):  # fmt: skip
+        if supersample not in (1, 2):
+            raise HarnessError(f"synthetic: supersample must be 1 or 2, got {supersample}")
+        self.scene = scene
+        self.K = np.asarray(K, np.float64)
+        self.width, self.height = int(width), int(height)
+        self.dist = None if dist is None or not np.any(dist) else np.asarray(dist, np.float64)
+        self.supersample = supersample
+        self.psf_sigma_px = float(psf_sigma_px)
+        self.trilinear = bool(trilinear)
+        self.fx = float(self.K[0, 0])
+        self.rays = self._rays(1)
+        self.rays_ss = self._rays(2) if supersample == 2 else None
+
+    def _rays(self, ss: int):
+        """Normalised camera-frame directions ``(xn, yn)`` for every (sub)pixel, [h, w] float32 each."""
+        h, w = self.height * ss, self.width * ss
+        off = (np.arange(ss) + 0.5) / ss - 0.5
+        us = (np.arange(self.width)[:, None] + off[None, :]).reshape(-1)
+        vs = (np.arange(self.height)[:, None] + off[None, :]).reshape(-1)
+        uu, vv = np.meshgrid(us, vs)
+        if self.dist is None:
+            xn = (uu - self.K[0, 2]) / self.K[0, 0]
+            yn = (vv - self.K[1, 2]) / self.K[1, 1]
+        else:
+            import cv2
+
+            pts = np.stack([uu, vv], axis=-1).reshape(-1, 1, 2).astype(np.float64)
+            crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-10)
+            und = cv2.undistortPointsIter(pts, self.K, self.dist, None, None, crit).reshape(h, w, 2)
+            xn, yn = und[..., 0], und[..., 1]
+        xn, yn = xn.astype(np.float32), yn.astype(np.float32)
+        return {
+            "xn": xn, "yn": yn, "norm": np.sqrt(xn * xn + yn * yn + 1).astype(np.float32),
+            "colmin": xn.min(axis=0), "colmax": xn.max(axis=0), "rowmin": yn.min(axis=1), "rowmax": yn.max(axis=1),
+        }  # fmt: skip
+
+    # -- casting ----------------------------------------------------------------------------------
+    def cast(self, R: np.ndarray, p: np.ndarray, rays: dict) -> tuple[np.ndarray, np.ndarray, list]:
+        """Nearest hit per ray: z-depth [h, w] float32, global face id [h, w] int32, world dirs."""
+        sc = self.scene
+        xn, yn = rays["xn"], rays["yn"]
+        R32 = R.astype(np.float32)
+        d = [R32[i, 0] * xn + R32[i, 1] * yn + R32[i, 2] for i in range(3)]
+        for i in range(3):
+            tiny = np.abs(d[i]) < 1e-9
+            if tiny.any():
+                d[i][tiny] = 1e-9
+        inv = [np.float32(1.0) / di for di in d]
+        o = p.astype(np.float64)
+        # Shell (box 0): the far hit, per axis the wall the ray points at.
+        lo, hi = sc.lo[0], sc.hi[0]
+        if np.any(o <= lo) or np.any(o >= hi):
+            raise HarnessError(f"synthetic: camera at {np.round(o, 3).tolist()} is outside the {sc.name} scene")
+        # Arithmetic selects throughout: np.where costs ~10x a multiply on noisy masks.
+        ts, poss = [], []
+        for i in range(3):
+            pos = d[i] > 0
+            ts.append((np.float32(lo[i] - o[i]) + pos * np.float32(hi[i] - lo[i])) * inv[i])
+            poss.append(pos)
+        t01 = np.minimum(ts[0], ts[1])
+        t = np.minimum(t01, ts[2])
+        a1 = ts[1] < ts[0]
+        a2 = ts[2] < t01
+        axis = (a1 & ~a2).astype(np.int32) + 2 * a2
+        side = np.where(a2, poss[2], np.where(a1, poss[1], poss[0]))
+        face = 2 * axis + side
+        # Solids: slab test inside each box's projected rectangle.
+        h, w = xn.shape
+        Rt = R.T
+        for b in range(1, len(sc.boxes)):
+            corners = (sc.boxes[b].corners() - o) @ Rt.T  # camera frame, [8, 3]
+            if np.all(corners[:, 2] > 1e-3):
+                a_, b_ = (corners[:, 0] / corners[:, 2]).min(), (corners[:, 0] / corners[:, 2]).max()
+                c_, d_ = (corners[:, 1] / corners[:, 2]).min(), (corners[:, 1] / corners[:, 2]).max()
+                cols = np.nonzero((rays["colmax"] >= a_) & (rays["colmin"] <= b_))[0]
+                rows = np.nonzero((rays["rowmax"] >= c_) & (rays["rowmin"] <= d_))[0]
+                if len(cols) == 0 or len(rows) == 0:
+                    continue
+                sl = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+            elif np.all(corners[:, 2] <= 1e-3):
+                continue  # entirely behind the camera
+            else:
+                sl = (slice(0, h), slice(0, w))
+            tn = None
+            tf = None
+            ax_n = None
+            for i in range(3):
+                ii = inv[i][sl]
+                t1 = np.float32(sc.lo[b, i] - o[i]) * ii
+                t2 = np.float32(sc.hi[b, i] - o[i]) * ii
+                tmin = np.minimum(t1, t2)
+                tmax = np.maximum(t1, t2)
+                if tn is None:
+                    tn, tf, ax_n = tmin, tmax, np.zeros(tmin.shape, np.int32)
+                else:
+                    bigger = tmin > tn
+                    tn = np.where(bigger, tmin, tn)
+                    ax_n = np.where(bigger, np.int32(i), ax_n)
+                    tf = np.minimum(tf, tmax)
+            tsub = t[sl]
+            hit = (tn <= tf) & (tn > 1e-4) & (tn < tsub)
+            if not hit.any():
+                continue
+            # Entering face: the low side when the ray goes up that axis.
+            dsel = np.where(ax_n == 0, d[0][sl], np.where(ax_n == 1, d[1][sl], d[2][sl]))
+            fsub = (6 * b + 2 * ax_n + (dsel < 0)).astype(np.int32)
+            t[sl] = np.where(hit, tn, tsub)
+            face[sl] = np.where(hit, fsub, face[sl])
+        return t, face, d
+
+    # -- shading ----------------------------------------------------------------------------------
+    def shade(self, t, face, d, p, rays) -> np.ndarray:
+        """Temperature (Celsius) [h, w] float32 at the hits, mipmapped by pixel footprint."""
+        sc = self.scene
+        o = p.astype(np.float32)
+        P = [o[i] + t * d[i] for i in range(3)]
+        ax = np.take(sc.normal_axis, face)
+        is0, is1, is2 = ax == 0, ax == 1, ax == 2
+        # Arithmetic selects: np.where is ~10x slower than a multiply on 640x512 float32.
+        u = P[0] + is0 * (P[1] - P[0]) - np.take(sc.u0, face)
+        v = P[2] + is2 * (P[1] - P[2]) - np.take(sc.v0, face)
+        # Footprint of a pixel on the surface (metres): ray length / f, stretched by obliquity.
+        dn = np.abs(d[0] * is0 + d[1] * is1 + d[2] * is2)
+        norm = rays["norm"]
+        ss = 2 if rays is self.rays_ss else 1
+        foot = (t * norm) * np.sqrt(norm / np.maximum(dn, np.float32(1e-3))) * np.float32(1.0 / (self.fx * ss * TEXEL_M))
+        lvl = np.clip(np.log2(np.maximum(foot, np.float32(1.0))), np.float32(0.0), np.float32(MIP_LEVELS - 1))
+        if not self.trilinear:
+            return self._lookup((lvl + np.float32(0.5)).astype(np.int32), face, u, v)
+        l0 = lvl.astype(np.int32)
+        l1 = np.minimum(l0 + 1, MIP_LEVELS - 1)
+        fr = lvl - l0
+        a = self._lookup(l0, face, u, v)
+        b = self._lookup(l1, face, u, v)
+        return a + fr * (b - a)
+
+    def _lookup(self, lvl, face, u, v) -> np.ndarray:
+        """Bilinear sample of mip level ``lvl`` [h, w] of face ``face`` at face coords ``(u, v)`` m."""
+        sc = self.scene
+        F = sc.flat
+        k = lvl * sc.n_faces + face
+        nu = np.take(F["nu"], k)
+        fu = np.clip(u * np.take(F["inv_tu"], k) - np.float32(0.5), np.float32(0.0), np.take(F["nu1"], k))
+        fv = np.clip(v * np.take(F["inv_tv"], k) - np.float32(0.5), np.float32(0.0), np.take(F["nv1"], k))
+        iu = fu.astype(np.int32)
+        iv = fv.astype(np.int32)
+        au = fu - iu
+        av = fv - iv
+        idx = np.take(F["offset"], k) + iv * nu + iu
+        A = sc.atlas
+        a00 = np.take(A, idx)
+        top = a00 + au * (np.take(A, idx + 1) - a00)
+        idx += nu
+        a10 = np.take(A, idx)
+        bot = a10 + au * (np.take(A, idx + 1) - a10)
+        return top + av * (bot - top)
+
+    def render(self, R_world_cam: np.ndarray, p_world_cam: np.ndarray) -> RenderResult:
+        """Temperature image (Celsius) and z-depth (metres) for camera pose ``(R, p)``."""
+        import cv2
+
+        R = np.asarray(R_world_cam, np.float64)
+        p = np.asarray(p_world_cam, np.float64)
+        t, face, d = self.cast(R, p, self.rays)
+        if self.supersample == 2:
+            t2, face2, d2 = self.cast(R, p, self.rays_ss)
+            img = self.shade(t2, face2, d2, p, self.rays_ss)
+            img = img.reshape(self.height, 2, self.width, 2).mean(axis=(1, 3))
+        else:
+            img = self.shade(t, face, d, p, self.rays)
+        if self.psf_sigma_px > 0:
+            img = cv2.GaussianBlur(img, (0, 0), self.psf_sigma_px, borderType=cv2.BORDER_REFLECT)
+        return RenderResult(img.astype(np.float32, copy=False), t.astype(np.float32, copy=False))

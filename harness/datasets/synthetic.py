@@ -1,0 +1,245 @@
+"""A synthetic thermal sequence with exact ground truth: scene x trajectory x camera noise.
+
+``SyntheticSequence("corridor", "circle", frames=300, noise="indoor_severe")`` streams
+:class:`~harness.datasets.base.Frame` objects rendered on the fly (never holding more than one
+frame): ``image`` is the noisy raw uint16 frame from a :class:`tidy.noise.SimulatedCamera`
+(one camera per sequence, so its fixed pattern is constant across frames), ``clean`` the
+noise-free raw frame of the same instant, ``gt_depth`` the z-depth in metres from the same ray
+cast, ``gt_pose`` ``T_world_cam``, ``imu`` the IMU samples in ``(previous frame t, this frame t]``
+(the first frame gets the samples of the preceding frame interval), and ``right`` /
+``clean_right`` for the optional rectified right camera (its own simulated camera and noise).
+
+Everything is deterministic in ``seed`` (scene textures, camera fixed pattern and temporal noise,
+IMU noise and bias). Geometry and IMU conventions: :mod:`harness.datasets.trajectories`;
+scenes and rendering: :mod:`harness.datasets.scene`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Iterator
+
+import numpy as np
+
+from harness.datasets.base import CameraModel, Frame, ImuBatch, Pose, Sequence, SequenceInfo, StereoExtrinsics, Trajectory
+from harness.datasets.scene import SCENES, Renderer, build_scene
+from harness.datasets.trajectories import (
+    IMU_NOISE_OFF,
+    T_IMU_CAM,
+    TRAJECTORIES,
+    ImuModel,
+    ImuNoiseConfig,
+    make_path,
+)
+from harness.errors import HarnessError
+
+# Milder than the OdomBeyondVision calibration (k1 -0.448, k2 0.280, k3 -0.106): that polynomial
+# folds over (stops increasing with radius) before the corners of a 640x512 image with fx 418, so
+# it cannot be inverted there. This one is strongly barrel (corners pulled in by ~25 %) and
+# monotonic over the whole frame.
+OBV_LIKE_DISTORTION = np.array([-0.30, 0.10, 0.0, 0.0, -0.01])
+
+START_TIME_NS = 1_000_000_000  # frame 0 at t = 1 s on the camera clock (writers dislike t = 0)
+
+
+@dataclass(frozen=True)
+class SyntheticConfig:
+    """Everything that defines a synthetic sequence (all plain values, so it can be saved)."""
+
+    scene: str = "corridor"
+    """Scene name: corridor, atrium or room."""
+    trajectory: str = "circle"
+    """Camera path: circle, linear or eight."""
+    frames: int = 300
+    """Number of frames."""
+    noise: str = "indoor_severe"
+    """A preset of tidy.noise.NOISE_PRESETS ("clean" gives image == clean)."""
+    seed: int = 0
+    """Seeds scene textures, camera fixed pattern, temporal noise and IMU noise."""
+    stereo: bool = False
+    """Also render a rectified right camera."""
+    fps: float = 30.0
+    """Frame rate (Hz)."""
+    imu_rate_hz: float = 200.0
+    """IMU sample rate (Hz)."""
+    width: int = 640
+    """Image width (pixels); intrinsics scale with it."""
+    height: int = 512
+    """Image height (pixels)."""
+    distortion: bool = False
+    """Render through an OBV-like barrel distortion (CameraModel.dist carries it)."""
+    baseline_m: float = 0.2
+    """Stereo baseline (metres), right camera along +x of the left one."""
+    speed_mps: float = 0.75
+    """Mean walking speed (m/s)."""
+    imu_noise: bool = True
+    """Add IMU white noise and bias (False: ideal readings)."""
+    supersample: int = 1
+    """1, or 2 for 2x2 anti-aliasing (about 4x slower)."""
+    psf_sigma_px: float = 0.5
+    """Optical blur (Gaussian sigma, pixels)."""
+
+    def __post_init__(self) -> None:
+        if self.scene not in SCENES:
+            raise HarnessError(f"synthetic: unknown scene {self.scene!r}; choose one of {list(SCENES)}")
+        if self.trajectory not in TRAJECTORIES:
+            raise HarnessError(f"synthetic: unknown trajectory {self.trajectory!r}; choose one of {list(TRAJECTORIES)}")
+        from tidy.noise import NOISE_PRESETS
+
+        if self.noise not in NOISE_PRESETS:
+            raise HarnessError(f"synthetic: unknown noise preset {self.noise!r}; choose one of {sorted(NOISE_PRESETS)}")
+        if self.frames < 1:
+            raise HarnessError(f"synthetic: frames must be >= 1, got {self.frames}")
+        if self.fps <= 0 or self.imu_rate_hz <= 0:
+            raise HarnessError(f"synthetic: fps and imu_rate_hz must be positive, got {self.fps}, {self.imu_rate_hz}")
+        if self.width < 8 or self.height < 8:
+            raise HarnessError(f"synthetic: image size {self.width}x{self.height} is too small")
+
+
+def synthetic_camera(width: int = 640, height: int = 512, distortion: bool = False) -> CameraModel:
+    """Pinhole intrinsics of the synthetic camera: fx = fy = 420 at 640x512, principal point
+    at (320, 256), all scaled with the width (square pixels)."""
+    s = width / 640.0
+    K = np.array([[420.0 * s, 0.0, 320.0 * s], [0.0, 420.0 * s, height / 2.0], [0.0, 0.0, 1.0]])
+    return CameraModel(width, height, K, OBV_LIKE_DISTORTION.copy() if distortion else np.zeros(5))
+
+
+def _rot_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    xyzw = Rotation.from_matrix(R).as_quat()
+    return xyzw[..., [3, 0, 1, 2]]
+
+
+class SyntheticSequence(Sequence):
+    """A rendered synthetic thermal sequence (see the module docstring).
+
+    Args: the fields of :class:`SyntheticConfig` as keywords (or ``config=``).
+    """
+
+    dataset = "synthetic"
+    bit_depth = 16
+    has_imu = True
+    has_depth = True
+
+    def __init__(self, scene: str = "corridor", trajectory: str = "circle", frames: int = 300,
+                 noise: str = "indoor_severe", seed: int = 0, stereo: bool = False, fps: float = 30.0,
+                 imu_rate_hz: float = 200.0, width: int = 640, height: int = 512, distortion: bool = False,
+                 config: SyntheticConfig | None = None, **extra):  # fmt: skip
+        if config is None:
+            config = SyntheticConfig(scene=scene, trajectory=trajectory, frames=int(frames), noise=noise, seed=int(seed),
+                                     stereo=bool(stereo), fps=float(fps), imu_rate_hz=float(imu_rate_hz),
+                                     width=int(width), height=int(height), distortion=bool(distortion), **extra)  # fmt: skip
+        self.config = c = config
+        self.name = f"{c.scene}_{c.trajectory}"
+        self.source = f"synthetic:{c.scene}/{c.trajectory}/seed={c.seed}/noise={c.noise}"
+        self.camera = synthetic_camera(c.width, c.height, c.distortion)
+        self.stereo = (
+            StereoExtrinsics(np.eye(3), np.array([-c.baseline_m, 0.0, 0.0]), right_camera=self.camera) if c.stereo else None
+        )
+        self.T_imu_cam = T_IMU_CAM.copy()
+        self.scene = build_scene(c.scene, c.seed)
+        self.path = make_path(c.trajectory, self.scene.region, speed=c.speed_mps)
+        self.imu_model = ImuModel(self.path, self.T_imu_cam, ImuNoiseConfig() if c.imu_noise else IMU_NOISE_OFF, seed=c.seed)
+        self._renderer: Renderer | None = None
+        ss = np.random.SeedSequence([c.seed, 5150])
+        self._cam_seeds = [int(x) for x in ss.generate_state(2)]
+
+    # -- time -------------------------------------------------------------------------------------
+    def frame_times_ns(self) -> np.ndarray:
+        """Camera timestamps of all frames [N] int64 (frame 0 at 1 s)."""
+        i = np.arange(self.config.frames, dtype=np.float64)
+        return START_TIME_NS + np.round(i * 1e9 / self.config.fps).astype(np.int64)
+
+    def path_time(self, t_ns) -> np.ndarray:
+        """Seconds since the path's start for camera timestamps ``t_ns``."""
+        return (np.asarray(t_ns, dtype=np.int64) - START_TIME_NS).astype(np.float64) * 1e-9
+
+    def imu_times_ns(self, t_from_ns: int, t_to_ns: int) -> np.ndarray:
+        """IMU sample stamps in ``(t_from_ns, t_to_ns]`` on the fixed grid ``START + k / rate``."""
+        r = self.config.imu_rate_hz
+        k0 = int(np.floor((t_from_ns - START_TIME_NS) * 1e-9 * r)) - 1
+        k1 = int(np.ceil((t_to_ns - START_TIME_NS) * 1e-9 * r)) + 1
+        k = np.arange(k0, k1 + 1, dtype=np.float64)
+        t = START_TIME_NS + np.round(k * 1e9 / r).astype(np.int64)
+        return t[(t > t_from_ns) & (t <= t_to_ns)]
+
+    # -- geometry ---------------------------------------------------------------------------------
+    def poses_at(self, t_ns) -> tuple[np.ndarray, np.ndarray]:
+        """``R_world_cam`` [N, 3, 3] and camera position [N, 3] at timestamps ``t_ns``."""
+        s = self.path.state(self.path_time(t_ns))
+        return s.R, s.p
+
+    def ground_truth(self) -> Trajectory:
+        t = self.frame_times_ns()
+        R, p = self.poses_at(t)
+        return Trajectory(t, p, _rot_to_quat_wxyz(R))
+
+    def imu_between(self, t_from_ns: int, t_to_ns: int, rng: np.random.Generator) -> ImuBatch:
+        """IMU samples in ``(t_from_ns, t_to_ns]`` with noise drawn from ``rng``."""
+        t = self.imu_times_ns(t_from_ns, t_to_ns)
+        if len(t) == 0:
+            return ImuBatch.empty()
+        gyro, accel = self.imu_model.sample(self.path_time(t), self.config.imu_rate_hz, rng)
+        return ImuBatch(t, gyro, accel)
+
+    @property
+    def renderer(self) -> Renderer:
+        if self._renderer is None:
+            c = self.config
+            self._renderer = Renderer(self.scene, self.camera.K, c.width, c.height,
+                                      dist=self.camera.dist if c.distortion else None,
+                                      supersample=c.supersample, psf_sigma_px=c.psf_sigma_px)  # fmt: skip
+        return self._renderer
+
+    def render_clean(self, R: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Clean raw uint16 [H, W] and z-depth float32 [H, W] for camera pose ``(R_world_cam, p)``."""
+        from tidy.radiometry import celsius_to_raw
+
+        res = self.renderer.render(R, p)
+        raw = np.clip(np.rint(celsius_to_raw(res.celsius)), 0, 65535).astype(np.uint16)
+        return raw, res.depth
+
+    # -- streaming --------------------------------------------------------------------------------
+    def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
+        from tidy.noise import SimulatedCamera
+
+        c = self.config
+        n = c.frames if max_frames is None else min(c.frames, int(max_frames))
+        cam_l = SimulatedCamera(c.noise, c.height, c.width, seed=self._cam_seeds[0])
+        cam_r = SimulatedCamera(c.noise, c.height, c.width, seed=self._cam_seeds[1]) if c.stereo else None
+        times = self.frame_times_ns()
+        dt_ns = int(round(1e9 / c.fps))
+        baseline = np.array([c.baseline_m, 0.0, 0.0])
+        for i in range(n):
+            t_ns = int(times[i])
+            R, p = (a[0] for a in self.poses_at(np.array([t_ns])))
+            clean, depth = self.render_clean(R, p)
+            t_s = t_ns * 1e-9
+            image = cam_l.apply(clean, t_s)
+            right = clean_right = None
+            if cam_r is not None:
+                clean_right, _ = self.render_clean(R, p + R @ baseline)
+                right = cam_r.apply(clean_right, t_s)
+            t_prev = int(times[i - 1]) if i else t_ns - dt_ns
+            imu = self.imu_between(t_prev, t_ns, np.random.default_rng([c.seed, 31337, i]))
+            pose = Pose(t_ns, p.copy(), _rot_to_quat_wxyz(R))
+            yield Frame(index=i, t_ns=t_ns, image=image, bit_depth=16, right=right, imu=imu, gt_pose=pose,
+                        gt_depth=depth, clean=clean, clean_right=clean_right)  # fmt: skip
+
+    def __len__(self) -> int:
+        return self.config.frames
+
+    def info(self) -> SequenceInfo:
+        """Analytic summary (renders nothing)."""
+        c = self.config
+        gt = self.ground_truth()
+        return SequenceInfo(
+            name=self.name, dataset=self.dataset, frames=c.frames, width=c.width, height=c.height, bit_depth=16,
+            duration_s=float((gt.t_ns[-1] - gt.t_ns[0]) * 1e-9), gt_poses=len(gt), gt_length_m=gt.length_m,
+            imu_rate_hz=c.imu_rate_hz, has_depth=True, has_stereo=c.stereo, source=self.source,
+        )  # fmt: skip
+
+    def config_dict(self) -> dict:
+        """The resolved configuration as plain data (for run folders)."""
+        return {f.name: getattr(self.config, f.name) for f in fields(self.config)}
