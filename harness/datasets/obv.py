@@ -369,6 +369,17 @@ def read_topic_csv(path: Path) -> tuple[list[str], np.ndarray]:
     return names, data
 
 
+def csv_stamps(path: Path) -> np.ndarray:
+    """The ``rosbagTimestamp`` column as exact int64 ns (float64 would lose ~100 ns at 1.6e18)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    j = [h.strip() for h in rows[0]].index("rosbagTimestamp")
+    try:
+        return np.array([int(r[j]) for r in rows[1:]], dtype=np.int64)
+    except ValueError as exc:
+        raise HarnessError(f"{path}: rosbagTimestamp is not an integer ns stamp: {exc}") from None
+
+
 def _cols(names: list[str], data: np.ndarray, wanted: list[str], path: Path) -> np.ndarray:
     missing = [w for w in wanted if w not in names]
     if missing:
@@ -422,14 +433,14 @@ class ObvExtractedSequence(Sequence):
         if not path.is_file():
             return None
         names, data = read_topic_csv(path)
-        t = _cols(names, data, ["rosbagTimestamp"], path)[:, 0].astype(np.int64)
+        t = csv_stamps(path)
         xyz = _cols(names, data, ["x", "y", "z"], path)
         q = _cols(names, data, ["w", "x.1", "y.1", "z.1"], path)
         return _apply_body_cam(Trajectory(t, xyz, q), self.T_body_cam)
 
     def _imu(self):
         names, data = read_topic_csv(self._imu_csv)
-        t = _cols(names, data, ["rosbagTimestamp"], self._imu_csv)[:, 0].astype(np.int64) - self.imu_time_offset_ns
+        t = csv_stamps(self._imu_csv) - self.imu_time_offset_ns
         g = _cols(names, data, ["x.1", "y.1", "z.1"], self._imu_csv)
         a = _cols(names, data, ["x.2", "y.2", "z.2"], self._imu_csv)
         return t, g, a
