@@ -20,6 +20,32 @@ from harness.errors import HarnessError
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".pgm", ".jpg", ".jpeg", ".bmp")
 
 
+def stamp_to_ns(text: str) -> int:
+    """A stamp string -> int ns, exactly: values >= 1e12 are ns, smaller ones decimal seconds.
+
+    Parsed with :class:`decimal.Decimal`: float64 seconds near 1.6e9 only resolve ~240 ns.
+    """
+    from decimal import Decimal, InvalidOperation
+
+    try:
+        v = Decimal(text.strip().replace(",", ""))
+    except InvalidOperation:
+        raise ValueError(f"not a number: {text!r}") from None
+    return int(v) if abs(v) >= Decimal(10) ** 12 else int((v * 1_000_000_000).to_integral_value())
+
+
+def read_timestamps(path: Path, n: int) -> np.ndarray:
+    """``[n]`` int64 ns from a text file with one stamp per line (last column; see :func:`stamp_to_ns`)."""
+    try:
+        lines = [ln.split() for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+        t = np.array([stamp_to_ns(ln[-1]) for ln in lines], dtype=np.int64)
+    except (OSError, ValueError) as exc:
+        raise HarnessError(f"{path}: cannot read timestamps: {exc}") from None
+    if len(t) != n:
+        raise HarnessError(f"{path}: {len(t)} timestamps for {n} images")
+    return t
+
+
 def list_images(folder: Path) -> list[Path]:
     """Image files of ``folder`` sorted by name (numeric names sort numerically)."""
     files = [p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file()]
@@ -53,8 +79,6 @@ class FolderSequence(Sequence):
         self.bit_depth = bit_depth or (8 if first.dtype == np.uint8 else 16)
         self.camera = camera or nominal_camera(first.shape[1], first.shape[0])
         if timestamps is not None:
-            from harness.datasets.ms2 import read_timestamps
-
             self._t = read_timestamps(Path(timestamps), len(self._files))
         elif all(p.stem.isdigit() and int(p.stem) >= 10**12 for p in self._files):
             self._t = np.array([int(p.stem) for p in self._files], np.int64)

@@ -24,6 +24,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from harness.datasets.base import CameraModel, Frame, Pose, Sequence, StereoExtrinsics, Trajectory
+from harness.datasets.folder import read_timestamps
 from harness.datasets.rosbag import check_shape
 from harness.errors import HarnessError
 
@@ -38,21 +39,6 @@ def read_split(root: str | Path, split: str) -> list[str]:
     if not path.is_file():
         raise HarnessError(f"{path}: split list not found")
     return [ln.strip() for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-
-
-def read_timestamps(path: Path, n: int) -> np.ndarray:
-    """``[n]`` int64 ns. Values below 1e12 are seconds, else nanoseconds; the last column is used."""
-    try:
-        lines = [ln.split() for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-        vals = np.array([float(ln[-1].replace(",", "")) for ln in lines], dtype=np.float64)
-        raw_int = [ln[-1] for ln in lines]
-    except (OSError, ValueError) as exc:
-        raise HarnessError(f"{path}: cannot read timestamps: {exc}") from None
-    if len(vals) != n:
-        raise HarnessError(f"{path}: {len(vals)} timestamps for {n} images")
-    if len(vals) and np.nanmax(np.abs(vals)) >= 1e12:
-        return np.array([int(v) for v in raw_int], dtype=np.int64)
-    return np.round(vals * 1e9).astype(np.int64)
 
 
 def load_calib(path: Path) -> dict:
@@ -222,7 +208,7 @@ def write_ms2(seq: Sequence, root: str | Path, seq_name: str, progress: Callable
                 progress(n, max(total, n))
         if n == 0:
             raise HarnessError(f"{root}: sequence {seq.name!r} yielded no frames; nothing written")
-        (tmps["sync"] / "thr" / "img_left_timestamp.txt").write_text("".join(f"{t * 1e-9:.9f}\n" for t in stamps))
+        (tmps["sync"] / "thr" / "img_left_timestamp.txt").write_text("".join(f"{t // 10**9}.{t % 10**9:09d}\n" for t in stamps))
         cal = {"K_thrL": np.asarray(seq.camera.K, np.float64)}
         st = getattr(seq, "stereo", None)
         if st is not None:

@@ -70,11 +70,9 @@ def read_pose_csv(path: str | Path) -> Trajectory:
     jt = col("t", "time", "timestamp", "stamp", "time_s", "time_ns", "timestamp_ns")
     jp = [col("x", "px", "tx", "pos_x"), col("y", "py", "ty", "pos_y"), col("z", "pz", "tz", "pos_z")]
     jq = [col("qw", "ow", "rw", "w"), col("qx", "ox", "rx"), col("qy", "oy", "ry"), col("qz", "oz", "rz")]
-    t = data[:, jt]
-    if np.nanmax(np.abs(t)) >= 1e12:
-        t_ns = np.array([int(float(r[jt])) if "." not in r[jt] else int(round(float(r[jt]))) for r in raw_t], np.int64)
-    else:
-        t_ns = np.round(t * 1e9).astype(np.int64)
+    from harness.datasets.folder import stamp_to_ns
+
+    t_ns = np.array([stamp_to_ns(r[jt]) for r in raw_t], dtype=np.int64)
     return Trajectory(t_ns, data[:, jp], data[:, jq])
 
 
