@@ -1,0 +1,738 @@
+"""Training TIDY: typed config, the loop, validation, checkpoints, resume and DDP.
+
+The recipe follows the paper (Sec. IV-A "Implementation Detail": AdamW, lr 1e-3, cosine annealing
+over the first half of the iterations, batch 8, 80k iterations; loss Eq. L_net =
+L_PSNR + lambda_WE * WE + lambda_WDSI * WDSI, Sec. III-B) and NAFNet's SIDD recipe where the paper
+is silent (betas (0.9, 0.9), weight decay 0, cosine down to 1e-7, gradient-norm clipping at 0.01).
+
+Schedule. ``lr(p) = eta_min + (lr - eta_min) * (1 + cos(pi * min(p, 1))) / 2`` where the progress
+``p`` is ``step / cosine_steps`` (``schedule_clock: steps``; ``cosine_steps`` defaults to
+``max_steps``; after it the rate stays at ``eta_min``: our reading of "applied over the first 40k
+iterations") or ``elapsed / (60 * max_minutes)`` (``schedule_clock: time``: a CPU run with a wall
+clock budget anneals fully by the end of its budget whatever the machine's speed).
+
+Gradient clipping. NAFNet clips the global gradient norm at 0.01. With Adam that mostly rescales
+each step's gradient (Adam is nearly invariant to a constant scale), which tames the rare batches
+whose PSNR-loss gradient (proportional to 1/MSE) explodes on almost clean crops. ``grad_clip: null``
+disables it.
+
+Determinism and resume. The model is initialised from ``torch.manual_seed(seed)``; training sample
+``(step, rank, b)`` has index ``(step * world_size + rank) * batch_size + b`` in the
+index-addressed :class:`tidy.data.TrainingPairs` stream, so a run resumed from a checkpoint (model,
+optimizer, step, elapsed time, RNG states) follows the same loss trajectory as an uninterrupted
+one (a test checks equal weights after N+M steps).
+
+Distributed. Under ``torchrun`` (``WORLD_SIZE`` > 1) the model is wrapped in
+DistributedDataParallel (NCCL on CUDA, gloo on CPU); each rank draws its own sample indices; rank 0
+alone validates, logs and saves; stop decisions (time budget) are broadcast from rank 0.
+
+Files written to ``out_dir`` (rank 0): ``config.yaml`` (the resolved config), ``log.jsonl`` (one
+JSON object per log/validation event), ``last.pt`` (full checkpoint, atomic write, refreshed every
+``ckpt_every`` steps / ``ckpt_every_minutes`` and at the end), ``weights.pt`` (weights-only export
+for shipping) and ``val.json`` (the last validation).
+
+Checkpoint format ``tidy-checkpoint-v1`` (a dict saved with ``torch.save``): ``format``,
+``preset``, ``model_kwargs``, ``model`` (state_dict), ``optimizer``, ``step``, ``elapsed_s``,
+``config`` (plain dict), ``git``, ``data`` (description: folders, counts, split rule), ``val``
+(latest metrics), ``val_history``, ``rng`` (torch CPU RNG state), ``world_size``, ``created``.
+Weights format ``tidy-weights-v1``: ``format``, ``preset``, ``model_kwargs``, ``state_dict`` (fp16
+or fp32), ``metadata`` (step, config name, git, data description, validation metrics, recipe).
+:func:`load_model` reads either.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+
+from tidy.errors import TidyError
+
+CHECKPOINT_FORMAT = "tidy-checkpoint-v1"
+WEIGHTS_FORMAT = "tidy-weights-v1"
+_REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+# --------------------------------------------------------------------------------------------
+# Config
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class ModelConfig:
+    preset: str = "lite"
+    """Name in :data:`tidy.model.PRESETS` (paper, base, lite, tiny)."""
+    overrides: dict[str, Any] = field(default_factory=dict)
+    """Keyword overrides of the preset, e.g. ``{dwt_levels: 0}`` or ``{film: false}`` (ablations)."""
+
+
+@dataclass
+class DataConfig:
+    clean_dirs: list[str] = field(
+        default_factory=lambda: ["../shared/data/thermal/clean/roadscene", "../shared/data/thermal/clean/infrared100"]
+    )
+    """Folders of clean 8-bit or 16-bit images (relative: to the working directory, else the repo root)."""
+    paired_dirs: list[str] = field(default_factory=list)
+    """Real pair folders in the SCaN-TIR layout (left_clean/, right_noisy/); need noise_mix.paired > 0."""
+    synthetic_frames: int = 0
+    """Clean raw frames rendered from harness.datasets.synthetic and added to the clean images."""
+    crop: int = 128
+    """Side of the square training crops (pixels)."""
+    batch_size: int = 8
+    """Crops per step and per process (the global batch is batch_size * world_size)."""
+    noise_mix: dict[str, float] = field(
+        default_factory=lambda: {"raw16": 0.5, "stripe8": 0.3, "gaussian": 0.15, "clean": 0.05}
+    )
+    """Relative weights of the noise kinds (raw16, stripe8, gaussian, clean, paired); see tidy/data.py."""
+    flips: bool = True
+    """Random horizontal and vertical flips (no rotations: stripes stay column-oriented)."""
+    tone_source: str = "noisy"
+    """Which raw image sets the shared linear tone mapping of a raw16 pair: noisy or clean."""
+    holdout_modulo: int = 10
+    """Held-out rule: sha1(file name) % holdout_modulo == 0."""
+    num_workers: int = 0
+    """DataLoader worker processes (0: generate in the training process)."""
+    val_presets: list[str] = field(default_factory=lambda: ["gaussian15", "stripes", "indoor_severe"])
+    """Benchmark noise presets for validation (tidy.data.BENCHMARK_PRESETS)."""
+    val_crop: int | None = 256
+    """Centre crop of the held-out images for periodic validation (null: full images)."""
+    val_max_files: int | None = 12
+    """Evenly spaced subset of held-out files for periodic validation (null: all)."""
+    final_val_full: bool = True
+    """At the end, validate on all held-out files at full size (the numbers for the model card)."""
+
+
+@dataclass
+class OptimConfig:
+    lr: float = 1e-3
+    """AdamW initial learning rate (paper)."""
+    betas: list[float] = field(default_factory=lambda: [0.9, 0.9])
+    """AdamW betas (NAFNet)."""
+    weight_decay: float = 0.0
+    """AdamW weight decay (NAFNet: 0)."""
+    eta_min: float = 1e-7
+    """Final learning rate of the cosine schedule (NAFNet)."""
+    schedule: str = "cosine"
+    """cosine or constant."""
+    cosine_steps: int | None = None
+    """Steps over which the cosine anneals (paper: half the iterations); null: max_steps."""
+    schedule_clock: str = "steps"
+    """steps (progress = step / cosine_steps) or time (progress = elapsed / max_minutes)."""
+    warmup_steps: int = 0
+    """Linear warm-up steps from 0 (0: none, as the paper)."""
+    grad_clip: float | None = 0.01
+    """Global gradient-norm clip (NAFNet: 0.01); null disables it."""
+
+
+@dataclass
+class LossConfig:
+    lambda_we: float = 0.2
+    """Weight of the Wavelet Entropy term (paper: 0.2)."""
+    lambda_wdsi: float = 0.4
+    """Weight of the WDSI term (paper: 0.4)."""
+    levels: int = 3
+    """Haar levels J of WE/WDSI (paper: 3)."""
+    gamma: float = 1.0
+    """WE power transform (not given in the paper)."""
+    mode: str = "prediction"
+    """prediction (paper's literal form) or target_distance (see tidy.losses.TidyLoss)."""
+
+
+@dataclass
+class TrainConfig:
+    name: str = "tidy"
+    """Run name (goes into checkpoints and the weights' metadata)."""
+    seed: int = 0
+    """Seeds the model initialisation and the sample stream."""
+    max_steps: int = 1000
+    """Optimizer steps to run (the stop condition together with max_minutes)."""
+    max_minutes: float | None = None
+    """Wall-clock budget of the training loop (null: none); the run then validates and saves."""
+    threads: int | None = 2
+    """torch.set_num_threads (null: leave torch's default)."""
+    device: str = "auto"
+    """auto (CUDA when available), cpu, cuda or cuda:N."""
+    amp: bool = False
+    """bfloat16 autocast on CUDA."""
+    log_every: int = 50
+    """Steps between log.jsonl records."""
+    val_every: int = 1000
+    """Steps between validations (0: only at the end)."""
+    ckpt_every: int = 0
+    """Steps between checkpoints (0: only by time and at the end)."""
+    ckpt_every_minutes: float | None = 10.0
+    """Minutes between checkpoints (null: only by steps and at the end)."""
+    export_dtype: str = "float16"
+    """dtype of weights.pt: float16 or float32."""
+    model: ModelConfig = field(default_factory=ModelConfig)
+    data: DataConfig = field(default_factory=DataConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    loss: LossConfig = field(default_factory=LossConfig)
+
+    def validate(self) -> "TrainConfig":
+        """Check values once (raises TidyError naming the key)."""
+        from tidy.data import BENCHMARK_PRESETS, NOISE_KINDS
+        from tidy.losses import MODES
+        from tidy.model import PRESETS
+
+        def need(ok: bool, msg: str) -> None:
+            if not ok:
+                raise TidyError(f"train config: {msg}")
+
+        need(self.model.preset in PRESETS, f"model.preset {self.model.preset!r}; choose one of {sorted(PRESETS)}")
+        need(self.max_steps >= 1, f"max_steps must be >= 1, got {self.max_steps}")
+        need(self.max_minutes is None or self.max_minutes > 0, "max_minutes must be > 0 or null")
+        need(self.threads is None or self.threads >= 1, "threads must be >= 1 or null")
+        need(self.log_every >= 1, "log_every must be >= 1")
+        need(self.val_every >= 0 and self.ckpt_every >= 0, "val_every and ckpt_every must be >= 0")
+        need(self.export_dtype in ("float16", "float32"), f"export_dtype {self.export_dtype!r}; choose float16 or float32")
+        d = self.data
+        need(d.crop >= 16 and d.batch_size >= 1, "data.crop must be >= 16 and data.batch_size >= 1")
+        need(d.num_workers >= 0, "data.num_workers must be >= 0")
+        bad = sorted(set(d.noise_mix) - set(NOISE_KINDS))
+        need(not bad, f"data.noise_mix has unknown kind(s) {bad}; valid: {list(NOISE_KINDS)}")
+        bad = sorted(set(d.val_presets) - set(BENCHMARK_PRESETS))
+        need(not bad, f"data.val_presets has unknown preset(s) {bad}; valid: {list(BENCHMARK_PRESETS)}")
+        need(d.tone_source in ("noisy", "clean"), f"data.tone_source {d.tone_source!r}; choose noisy or clean")
+        o = self.optim
+        need(o.lr > 0 and 0 <= o.eta_min <= o.lr, "optim.lr must be > 0 and 0 <= eta_min <= lr")
+        need(len(o.betas) == 2 and all(0 <= b < 1 for b in o.betas), "optim.betas must be two numbers in [0, 1)")
+        need(o.schedule in ("cosine", "constant"), f"optim.schedule {o.schedule!r}; choose cosine or constant")
+        need(o.schedule_clock in ("steps", "time"), f"optim.schedule_clock {o.schedule_clock!r}; choose steps or time")
+        need(o.schedule_clock != "time" or self.max_minutes is not None, "optim.schedule_clock time needs max_minutes")
+        need(o.cosine_steps is None or o.cosine_steps >= 1, "optim.cosine_steps must be >= 1 or null")
+        need(o.grad_clip is None or o.grad_clip > 0, "optim.grad_clip must be > 0 or null")
+        need(self.loss.mode in MODES, f"loss.mode {self.loss.mode!r}; choose one of {list(MODES)}")
+        return self
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _type_ok(value: Any, tp: Any) -> bool:
+    origin = typing.get_origin(tp)
+    if tp is Any:
+        return True
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        return any(_type_ok(value, a) for a in typing.get_args(tp))
+    if tp is type(None):
+        return value is None
+    if tp is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if tp is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if origin is list:
+        (arg,) = typing.get_args(tp) or (Any,)
+        return isinstance(value, (list, tuple)) and all(_type_ok(v, arg) for v in value)
+    if origin is dict:
+        k, v = typing.get_args(tp) or (Any, Any)
+        return isinstance(value, dict) and all(_type_ok(a, k) and _type_ok(b, v) for a, b in value.items())
+    if isinstance(tp, type):
+        return isinstance(value, tp)
+    return True
+
+
+def _coerce(value: Any, tp: Any) -> Any:
+    """ints where floats are declared become floats; tuples become lists."""
+    args = typing.get_args(tp)
+    wants_float = tp is float or float in args
+    if wants_float and isinstance(value, str):  # PyYAML reads 1e-3 (no dot) as a string
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    if isinstance(value, int) and not isinstance(value, bool) and (tp is float or (float in args and int not in args)):
+        return float(value)
+    if isinstance(value, (list, tuple)):
+        inner = args[0] if typing.get_origin(tp) is list and args else Any
+        return [_coerce(v, inner) for v in value]
+    return value
+
+
+def _from_dict(cls: type, data: Any, where: str) -> Any:
+    if not isinstance(data, dict):
+        raise TidyError(f"{where}: expected a mapping, got {type(data).__name__}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        raise TidyError(f"{where}: unknown key(s) {unknown}; valid keys: {names}")
+    kwargs = {}
+    for name in names:
+        if name not in data:
+            continue
+        tp, value = hints[name], data[name]
+        key = f"{where}.{name}" if where else name
+        if dataclasses.is_dataclass(tp):
+            kwargs[name] = _from_dict(tp, value, key)
+            continue
+        value = _coerce(value, tp)
+        if not _type_ok(value, tp):
+            raise TidyError(f"{key}: expected {getattr(tp, '__name__', str(tp))}, got {value!r}")
+        kwargs[name] = value
+    return cls(**kwargs)
+
+
+def config_from_dict(data: dict, where: str = "train config") -> TrainConfig:
+    """A validated :class:`TrainConfig` from a plain dict (unknown keys fail, listing valid ones)."""
+    return _from_dict(TrainConfig, data or {}, where).validate()
+
+
+def load_config(path: str | Path) -> TrainConfig:
+    """Read a training YAML file into a validated :class:`TrainConfig`."""
+    p = Path(path)
+    if not p.is_file():
+        raise TidyError(f"{p}: training config not found")
+    try:
+        data = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise TidyError(f"{p}: invalid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise TidyError(f"{p}: a training config must be a mapping at top level")
+    return _from_dict(TrainConfig, data, str(p)).validate()
+
+
+def resolve_path(p: str | Path) -> Path:
+    """Expand ``~`` and ``$VARS``; a relative path that does not exist from the working directory
+    is tried relative to the repository root (so configs work from any directory)."""
+    q = Path(os.path.expandvars(os.path.expanduser(str(p))))
+    if q.is_absolute() or q.exists():
+        return q
+    alt = _REPO_ROOT / q
+    return alt if alt.exists() else q
+
+
+# --------------------------------------------------------------------------------------------
+# Small helpers
+# --------------------------------------------------------------------------------------------
+
+
+def git_revision() -> str:
+    """``git describe``-like revision of the package checkout (``<sha>[-dirty]``), or ``unknown``."""
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=_REPO_ROOT, capture_output=True, text=True,
+                             timeout=10).stdout.strip()
+        if not sha:
+            return "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=_REPO_ROOT,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return sha + ("-dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def learning_rate(cfg: TrainConfig, step: int, elapsed_s: float) -> float:
+    """Learning rate for the step about to run (see module doc for the schedule)."""
+    o = cfg.optim
+    if o.warmup_steps and step < o.warmup_steps:
+        warm = (step + 1) / o.warmup_steps
+    else:
+        warm = 1.0
+    if o.schedule == "constant":
+        return o.lr * warm
+    if o.schedule_clock == "time":
+        p = elapsed_s / (60.0 * float(cfg.max_minutes))
+    else:
+        p = step / float(o.cosine_steps or cfg.max_steps)
+    p = min(max(p, 0.0), 1.0)
+    return (o.eta_min + (o.lr - o.eta_min) * 0.5 * (1.0 + math.cos(math.pi * p))) * warm
+
+
+def atomic_save(obj: Any, path: str | Path) -> None:
+    """``torch.save`` to a temporary file in the same folder, then rename over ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _atomic_write_text(text: str, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _device(name: str, local_rank: int) -> torch.device:
+    if name == "auto":
+        return torch.device(f"cuda:{local_rank}" if torch.cuda.is_available() else "cpu")
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise TidyError(f"train config: device {name!r} requested but CUDA is not available")
+    if name == "cuda":
+        return torch.device(f"cuda:{local_rank}")
+    return torch.device(name)
+
+
+# --------------------------------------------------------------------------------------------
+# Validation
+# --------------------------------------------------------------------------------------------
+
+
+@torch.no_grad()
+def evaluate(model: torch.nn.Module, valset, device: torch.device | str = "cpu", levels: int = 3) -> dict:
+    """PSNR, SSIM, WE, WDSI of the model's uint8 output per preset (and of the noisy input).
+
+    Returns ``{preset: {psnr, ssim, we, wdsi, noisy_psnr, noisy_ssim, noisy_we, noisy_wdsi,
+    clean_we, clean_wdsi, n}}`` plus ``"mean"`` over presets of the model's psnr/ssim.
+    """
+    from tidy.metrics import psnr, ssim, wavelet_entropy, wdsi
+
+    was_training = model.training
+    model.eval()
+    acc: dict[str, dict[str, list[float]]] = {}
+    for item in valset.items:
+        x = torch.from_numpy(item.noisy.astype(np.float32) / 255.0)[None, None].to(device)
+        y = model(x).clamp(0.0, 1.0)[0, 0].float().cpu().numpy()
+        out = np.clip(np.round(y * 255.0), 0, 255).astype(np.uint8)
+        a = acc.setdefault(item.preset, {})
+        vals = {
+            "psnr": psnr(out, item.clean), "ssim": ssim(out, item.clean),
+            "we": wavelet_entropy(out, levels), "wdsi": wdsi(out, levels),
+            "noisy_psnr": psnr(item.noisy, item.clean), "noisy_ssim": ssim(item.noisy, item.clean),
+            "noisy_we": wavelet_entropy(item.noisy, levels), "noisy_wdsi": wdsi(item.noisy, levels),
+            "clean_we": wavelet_entropy(item.clean, levels), "clean_wdsi": wdsi(item.clean, levels),
+        }  # fmt: skip
+        for k, v in vals.items():
+            a.setdefault(k, []).append(float(v))
+    model.train(was_training)
+    res: dict[str, Any] = {}
+    for preset, a in acc.items():
+        res[preset] = {k: float(np.mean([min(v, 100.0) for v in vs])) for k, vs in a.items()}
+        res[preset]["n"] = len(a["psnr"])
+    if acc:
+        res["mean"] = {k: float(np.mean([res[p][k] for p in acc])) for k in ("psnr", "ssim", "noisy_psnr", "noisy_ssim")}
+    return res
+
+
+def _fmt_val(val: dict) -> str:
+    parts = []
+    for preset, m in val.items():
+        if not isinstance(m, dict) or preset == "mean":
+            continue
+        parts.append(f"{preset}: {m['psnr']:.2f} dB/{m['ssim']:.3f} (noisy {m['noisy_psnr']:.2f}/{m['noisy_ssim']:.3f})")
+    return "; ".join(parts)
+
+
+# --------------------------------------------------------------------------------------------
+# Checkpoints and weights
+# --------------------------------------------------------------------------------------------
+
+
+def load_checkpoint(path: str | Path) -> dict:
+    """A full training checkpoint (``tidy-checkpoint-v1``) as a dict; TidyError when it is not one."""
+    p = Path(path)
+    if not p.is_file():
+        raise TidyError(f"{p}: checkpoint not found")
+    try:
+        ck = torch.load(p, map_location="cpu", weights_only=False)
+    except Exception as exc:  # noqa: BLE001 - any unpickling failure is a bad file
+        raise TidyError(f"{p}: cannot read checkpoint ({type(exc).__name__}: {exc})") from None
+    if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
+        raise TidyError(f"{p}: not a {CHECKPOINT_FORMAT} training checkpoint")
+    return ck
+
+
+def export_weights(ckpt: dict | str | Path, path: str | Path, dtype: str = "float16") -> Path:
+    """Write the weights-only file (``tidy-weights-v1``) for shipping from a checkpoint."""
+    if not isinstance(ckpt, dict):
+        ckpt = load_checkpoint(ckpt)
+    dt = {"float16": torch.float16, "float32": torch.float32}[dtype]
+    sd = {k: (v.to(dt) if v.is_floating_point() else v) for k, v in ckpt["model"].items()}
+    cfg = ckpt.get("config", {})
+    meta = {
+        "name": cfg.get("name"), "step": ckpt["step"], "git": ckpt.get("git"), "created": ckpt.get("created"),
+        "elapsed_s": ckpt.get("elapsed_s"), "world_size": ckpt.get("world_size"), "data": ckpt.get("data"),
+        "val": ckpt.get("val"), "loss": cfg.get("loss"), "optim": cfg.get("optim"),
+        "batch_size": cfg.get("data", {}).get("batch_size"), "crop": cfg.get("data", {}).get("crop"),
+        "dtype": dtype,
+    }  # fmt: skip
+    out = {"format": WEIGHTS_FORMAT, "preset": ckpt["preset"], "model_kwargs": ckpt["model_kwargs"],
+           "state_dict": sd, "metadata": meta}
+    atomic_save(out, path)
+    return Path(path)
+
+
+def load_model(path: str | Path, device: str | torch.device = "cpu") -> tuple[torch.nn.Module, dict]:
+    """``(model in eval mode, metadata)`` from a weights file or a full checkpoint."""
+    from tidy.model import TIDY
+
+    p = Path(path)
+    if not p.is_file():
+        raise TidyError(f"{p}: weights file not found")
+    try:
+        obj = torch.load(p, map_location="cpu", weights_only=False)
+    except Exception as exc:  # noqa: BLE001
+        raise TidyError(f"{p}: cannot read weights ({type(exc).__name__}: {exc})") from None
+    fmt = obj.get("format") if isinstance(obj, dict) else None
+    if fmt == WEIGHTS_FORMAT:
+        sd, meta = obj["state_dict"], dict(obj.get("metadata", {}))
+    elif fmt == CHECKPOINT_FORMAT:
+        sd = obj["model"]
+        meta = {"step": obj["step"], "git": obj.get("git"), "val": obj.get("val"), "data": obj.get("data"),
+                "name": obj.get("config", {}).get("name")}
+    else:
+        raise TidyError(f"{p}: not a TIDY weights file or checkpoint (format {fmt!r})")
+    model = TIDY(**obj["model_kwargs"])
+    try:
+        model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in sd.items()})
+    except RuntimeError as exc:
+        raise TidyError(f"{p}: weights do not fit the model ({str(exc).splitlines()[0]})") from None
+    meta.update(preset=obj["preset"], model_kwargs=obj["model_kwargs"], format=fmt)
+    return model.to(device).eval(), meta
+
+
+# --------------------------------------------------------------------------------------------
+# The loop
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class TrainResult:
+    """What :func:`train` returns (rank 0 has the validation metrics and paths)."""
+
+    step: int
+    elapsed_s: float
+    losses: list[tuple[int, float]]
+    """(step, total loss) of every step this call ran (step counted from 1)."""
+    val: dict | None
+    checkpoint: Path | None
+    weights: Path | None
+    stopped_by: str
+    """max_steps or max_minutes."""
+    steps_per_s: float
+    model: torch.nn.Module | None = None
+    """The trained model (unwrapped from DDP), on its device."""
+
+
+class _StepBatches:
+    """Batch sampler: the sample indices of each step from ``start`` (this rank's share)."""
+
+    def __init__(self, start: int, stop: int, batch: int, rank: int, world: int) -> None:
+        self.start, self.stop, self.batch, self.rank, self.world = start, stop, batch, rank, world
+
+    def __iter__(self):
+        for s in range(self.start, self.stop):
+            base = (s * self.world + self.rank) * self.batch
+            yield list(range(base, base + self.batch))
+
+    def __len__(self) -> int:
+        return self.stop - self.start
+
+
+def _worker_init(_: int) -> None:
+    torch.set_num_threads(1)
+
+
+def _dist_env() -> tuple[int, int, int]:
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    rank = int(os.environ.get("RANK", "0"))
+    local = int(os.environ.get("LOCAL_RANK", str(rank)))
+    return rank, world, local
+
+
+def train(cfg: TrainConfig, out_dir: str | Path, resume: str | Path | None = None,
+          progress: bool = True) -> TrainResult:
+    """Run (or resume) a training run; see the module docstring for what it writes.
+
+    Distributed when ``WORLD_SIZE`` > 1 in the environment (torchrun); the process group is
+    created here (and destroyed at the end) unless one already exists.
+    """
+    import torch.distributed as dist
+    from torch.utils.data import DataLoader
+    from tqdm import tqdm
+
+    from tidy.data import ValidationSet, build_training_pairs, split_files, list_images
+    from tidy.losses import TidyLoss
+    from tidy.model import build_model
+
+    cfg.validate()
+    rank, world, local_rank = _dist_env()
+    own_group = False
+    if world > 1 and not dist.is_initialized():
+        backend = "nccl" if (torch.cuda.is_available() and cfg.device != "cpu") else "gloo"
+        dist.init_process_group(backend=backend)
+        own_group = True
+    is_main = rank == 0
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    device = _device(cfg.device, local_rank)
+    if device.type == "cuda":
+        torch.cuda.set_device(device)
+    out = Path(out_dir)
+
+    # Data (the held-out split is by file; build_training_pairs never loads a held-out image).
+    clean_dirs = [resolve_path(d) for d in cfg.data.clean_dirs]
+    paired_dirs = [resolve_path(d) for d in cfg.data.paired_dirs]
+    ds, data_desc = build_training_pairs(
+        clean_dirs, paired_dirs, crop=cfg.data.crop, noise_mix=cfg.data.noise_mix, flips=cfg.data.flips,
+        seed=cfg.seed, tone_source=cfg.data.tone_source, synthetic_frames=cfg.data.synthetic_frames,
+        holdout_modulo=cfg.data.holdout_modulo,
+    )
+    held = split_files(list_images(clean_dirs), cfg.data.holdout_modulo)[1] if clean_dirs else []
+    valset = None
+    if is_main and held and cfg.data.val_presets:
+        valset = ValidationSet(held, cfg.data.val_presets, crop=cfg.data.val_crop, max_files=cfg.data.val_max_files)
+        data_desc["validation"] = valset.describe()
+
+    # Model, optimizer, loss.
+    torch.manual_seed(cfg.seed)
+    model = build_model(cfg.model.preset, **cfg.model.overrides).to(device)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.optim.lr, betas=tuple(cfg.optim.betas),
+                            weight_decay=cfg.optim.weight_decay)
+    criterion = TidyLoss(cfg.loss.lambda_we, cfg.loss.lambda_wdsi, cfg.loss.levels, cfg.loss.gamma, cfg.loss.mode)
+    step, elapsed0, val, val_history = 0, 0.0, None, []
+    if resume is not None:
+        ck = load_checkpoint(resume)
+        if ck["preset"] != cfg.model.preset or ck["model_kwargs"] != model.config:
+            raise TidyError(f"{resume}: checkpoint model ({ck['preset']}, {ck['model_kwargs']}) does not match the config")
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["optimizer"])
+        step, elapsed0 = int(ck["step"]), float(ck["elapsed_s"])
+        val, val_history = ck.get("val"), list(ck.get("val_history", []))
+        torch.set_rng_state(ck["rng"])
+    net: torch.nn.Module = model
+    if world > 1:
+        net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[device.index] if device.type == "cuda" else None)
+
+    if is_main:
+        out.mkdir(parents=True, exist_ok=True)
+        _atomic_write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False), out / "config.yaml")
+    git = git_revision() if is_main else "unknown"
+    log_f = open(out / "log.jsonl", "a") if is_main else None
+
+    def log(rec: dict) -> None:
+        if log_f is not None:
+            log_f.write(json.dumps(rec) + "\n")
+            log_f.flush()
+
+    def checkpoint(elapsed: float) -> Path:
+        ck = {
+            "format": CHECKPOINT_FORMAT, "preset": cfg.model.preset, "model_kwargs": model.config,
+            "model": model.state_dict(), "optimizer": opt.state_dict(), "step": step, "elapsed_s": elapsed,
+            "config": cfg.to_dict(), "git": git, "data": data_desc, "val": val, "val_history": val_history,
+            "rng": torch.get_rng_state(), "world_size": world,
+            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "torch": torch.__version__,
+        }  # fmt: skip
+        atomic_save(ck, out / "last.pt")
+        return ck
+
+    def validate_now(full: bool = False) -> dict:
+        vs = valset
+        if full:
+            vs = ValidationSet(held, cfg.data.val_presets, crop=None, max_files=None)
+        t = time.perf_counter()
+        res = evaluate(model, vs, device, cfg.loss.levels)
+        res["step"], res["full"], res["seconds"] = step, full, round(time.perf_counter() - t, 1)
+        return res
+
+    loader = DataLoader(
+        ds, batch_sampler=_StepBatches(step, cfg.max_steps, cfg.data.batch_size, rank, world),
+        num_workers=cfg.data.num_workers, worker_init_fn=_worker_init if cfg.data.num_workers else None,
+        persistent_workers=False,
+    )
+    tty = sys.stderr.isatty()
+    bar = tqdm(total=cfg.max_steps, initial=step, disable=not (progress and is_main), dynamic_ncols=True,
+               mininterval=1.0 if tty else 30.0, unit="it", desc=cfg.name, file=sys.stderr)
+    losses: list[tuple[int, float]] = []
+    start_step, t0 = step, time.perf_counter()
+    last_ckpt_t = t0
+    stopped_by = "max_steps"
+    flag = torch.zeros(2, dtype=torch.float64,
+                       device=device if (world > 1 and dist.get_backend() == "nccl") else "cpu")
+    autocast = torch.autocast("cuda", dtype=torch.bfloat16) if (cfg.amp and device.type == "cuda") else None
+    net.train()
+    run_avg = None
+    for noisy, clean in loader:
+        elapsed = elapsed0 + (time.perf_counter() - t0)
+        # Stop decision and the schedule's clock come from rank 0 so that ranks agree.
+        over = cfg.max_minutes is not None and elapsed >= 60.0 * cfg.max_minutes
+        if world > 1:
+            flag[0], flag[1] = float(over), elapsed
+            dist.broadcast(flag, 0)
+            over, elapsed = bool(flag[0] > 0), float(flag[1])
+        if over:
+            stopped_by = "max_minutes"
+            break
+        lr = learning_rate(cfg, step, elapsed)
+        for g in opt.param_groups:
+            g["lr"] = lr
+        noisy, clean = noisy.to(device, non_blocking=True), clean.to(device, non_blocking=True)
+        if autocast is not None:
+            with autocast:
+                pred = net(noisy)
+            pred = pred.float()
+        else:
+            pred = net(noisy)
+        loss, parts = criterion(pred, clean)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        gnorm = None
+        if cfg.optim.grad_clip is not None:
+            gnorm = float(torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.optim.grad_clip))
+        opt.step()
+        step += 1
+        total = parts["total"]
+        if not math.isfinite(total):
+            raise TidyError(f"training diverged at step {step}: loss {total} (lower optim.lr or check the data)")
+        losses.append((step, total))
+        run_avg = total if run_avg is None else 0.98 * run_avg + 0.02 * total
+        bar.update(1)
+        if is_main:
+            bar.set_postfix(loss=f"{run_avg:.3f}", lr=f"{lr:.2e}", refresh=False)
+            if step % cfg.log_every == 0 or step == 1:
+                rate = (step - start_step) / max(time.perf_counter() - t0, 1e-9)
+                log({"event": "train", "step": step, "lr": lr, "loss_avg": run_avg, **parts, "grad_norm": gnorm,
+                     "elapsed_s": round(elapsed, 1), "it_s": round(rate, 3)})
+            if valset is not None and cfg.val_every and step % cfg.val_every == 0 and step < cfg.max_steps:
+                val = validate_now()
+                val_history.append(val)
+                log({"event": "val", **val})
+                bar.write(f"[{cfg.name}] step {step} val: {_fmt_val(val)}")
+            now = time.perf_counter()
+            due_t = cfg.ckpt_every_minutes is not None and now - last_ckpt_t >= 60.0 * cfg.ckpt_every_minutes
+            due_s = cfg.ckpt_every and step % cfg.ckpt_every == 0
+            if (due_t or due_s) and step < cfg.max_steps:
+                checkpoint(elapsed0 + (now - t0))
+                last_ckpt_t = now
+                log({"event": "checkpoint", "step": step, "path": str(out / "last.pt")})
+    bar.close()
+    elapsed = elapsed0 + (time.perf_counter() - t0)
+    rate = (step - start_step) / max(time.perf_counter() - t0, 1e-9)
+    ck_path = w_path = None
+    if is_main:
+        if valset is not None:
+            val = validate_now(full=cfg.data.final_val_full)
+            val_history.append(val)
+            log({"event": "val", **val})
+            print(f"[{cfg.name}] final (step {step}) val: {_fmt_val(val)}", file=sys.stderr)
+            _atomic_write_text(json.dumps(val, indent=1) + "\n", out / "val.json")
+        ck_path = out / "last.pt"
+        w_path = export_weights(checkpoint(elapsed), out / "weights.pt", cfg.export_dtype)
+        log({"event": "end", "step": step, "elapsed_s": round(elapsed, 1), "it_s": round(rate, 3),
+             "stopped_by": stopped_by})
+        print(f"[{cfg.name}] stopped by {stopped_by} at step {step} after {elapsed / 60:.1f} min "
+              f"({rate:.2f} it/s); checkpoint {ck_path}, weights {w_path}", file=sys.stderr)
+        log_f.close()
+    if world > 1:
+        dist.barrier()
+        if own_group:
+            dist.destroy_process_group()
+    return TrainResult(step, elapsed, losses, val, ck_path, w_path, stopped_by, rate, model)
