@@ -18,13 +18,15 @@ Back to 16 bit (``keep_16bit=True``): for a global linear tone map (``minmax``, 
 output, ``raw' = lo + y * (hi - lo)``; pixels that the map clipped (raw outside ``[lo, hi]``) keep
 their input value, since their tone value says nothing about them. Fieldscale is local and
 non-linear (per-pixel fields, gamma, CLAHE), so it has no closed-form inverse; it is inverted
-approximately with a local linear model fitted to the image itself (the guided-filter form):
-in every ``(2r+1)^2`` window (``r = 8``) regress the input raw counts on the input tone values,
-``raw ~ a * t + b``, average ``a`` and ``b`` over the windows covering each pixel, and apply them
-to the denoised tone value, ``raw' = a * y + b``. Because the input's own noise spans the tone
-curve locally, the slope is recovered even in flat regions; where the tone curve clipped or is
-strongly curved within a window the result is an approximation (round trip on a clean raw frame
-with an identity network: see ``tests/test_denoiser.py``).
+approximately, to first order around each input pixel: ``raw' = raw + a * (y - t)``, where ``t``
+is the tone-mapped input, ``y`` the network's output and ``a`` the local slope d(raw)/d(tone),
+fitted to the image itself as the regression slope of raw counts on tone values in every
+``(2r+1)^2`` window (``r = 8``; the guided-filter form), averaged over the windows covering each
+pixel. An unchanged pixel comes back exactly, and so does one the tone map clipped (tone 0 or
+255: it says nothing about the raw value). Because the input's own noise spans the tone curve
+locally, the slope is found even in flat regions; where the curve bends strongly inside a window
+the change is scaled somewhat wrongly (compared with the exact inverse of a global map in
+``tests/test_denoiser.py``).
 
 Backends: ``"torch"`` (CPU or CUDA; on CUDA fp16 autocast by default) and ``"onnx"``
 (onnxruntime; the model is exported on first use to
@@ -64,10 +66,11 @@ NAN_POLICIES = ("raise", "propagate")
 FLOAT_RANGE = (-0.5, 1.5)
 """Float input outside this range is refused (likely 0..255 data passed as float)."""
 GLOBAL_TONEMAPS = ("minmax", "percentile", "fixed")
-ONNX_EXPORT_TAG = "tidy-onnx-v1-opset18-nhwc"
-"""Part of the ONNX cache key: change it when the export changes so stale files are not reused."""
+ONNX_EXPORT_TAG = "tidy-onnx-v1-opset18"
+"""Part of the ONNX cache key, with the weights' SHA-256, the bytes of ``tidy/export.py`` and the
+torch version: a changed exporter never reuses a stale cached file."""
 INVERSE_RADIUS = 8
-INVERSE_EPS = (1.0 / 255.0) ** 2
+INVERSE_EPS = (0.5 / 255.0) ** 2
 
 
 def onnx_cache_dir() -> Path:
@@ -85,30 +88,32 @@ def _box(x: np.ndarray, r: int) -> np.ndarray:
 
 def invert_tonemap_local(raw: np.ndarray, t_in: np.ndarray, t_out: np.ndarray, radius: int = INVERSE_RADIUS,
                          eps: float = INVERSE_EPS) -> np.ndarray:
-    """Approximate inverse of a local tone map by a local linear (guided-filter) fit.
+    """Approximate inverse of a local tone map: ``raw + a * (t_out - t_in)`` with a local slope ``a``.
+
+    ``a`` is the local linear (guided-filter) regression slope of the raw counts on the tone values,
+    ``a = cov(t, raw) / (var(t) + eps)`` in every ``(2r+1)^2`` window, averaged over the windows
+    covering each pixel: a first-order inverse of the tone curve around the observed pixel. An
+    unchanged tone value gives back the input raw value exactly.
 
     Args:
         raw: input raw counts ``[H, W]`` (any numeric dtype).
         t_in: the tone-mapped input in [0, 1], float ``[H, W]`` (``tonemap(raw) / 255``).
         t_out: the denoised tone values in [0, 1], float ``[H, W]``.
-        radius: window radius r (windows of ``(2r+1)^2`` pixels).
+        radius: window radius r.
         eps: ridge term added to the window variance of ``t_in`` (tone units squared).
 
     Returns:
-        float64 ``[H, W]`` raw counts ``a * t_out + b`` with ``a = cov(t, raw) / (var(t) + eps)``
-        and ``b = mean(raw) - a * mean(t)`` per window, both averaged over the covering windows.
+        float64 ``[H, W]`` raw counts.
     """
     p = raw.astype(np.float64)
     t = t_in.astype(np.float64)
-    # Centre raw counts so the float products keep their precision.
-    p0 = float(np.median(p))
-    p = p - p0
-    mt, mp = _box(t, radius), _box(p, radius)
-    cov = _box(t * p, radius) - mt * mp
+    p0 = float(np.median(p))  # centred so the float products keep their precision
+    pc = p - p0
+    mt, mp = _box(t, radius), _box(pc, radius)
+    cov = _box(t * pc, radius) - mt * mp
     var = _box(t * t, radius) - mt * mt
-    a = cov / (np.maximum(var, 0.0) + eps)
-    b = mp - a * mt
-    return _box(a, radius) * t_out.astype(np.float64) + _box(b, radius) + p0
+    a = _box(cov / (np.maximum(var, 0.0) + eps), radius)
+    return p + a * (t_out.astype(np.float64) - t)
 
 
 class Denoiser:
@@ -243,7 +248,15 @@ class Denoiser:
                 h.update(k.encode())
                 h.update(v.detach().cpu().contiguous().numpy().tobytes())
             self._sha = h.hexdigest()
-        return hashlib.sha256(f"{self._sha}:{ONNX_EXPORT_TAG}".encode()).hexdigest()[:32]
+        import torch
+
+        import tidy.export
+        import tidy.model
+
+        h = hashlib.sha256(f"{self._sha}:{ONNX_EXPORT_TAG}:{torch.__version__}:".encode())
+        for mod in (tidy.export, tidy.model):  # the exported graph depends on both files
+            h.update(Path(mod.__file__).read_bytes())
+        return h.hexdigest()[:32]
 
     def _onnx_session(self):
         import onnxruntime as ort
@@ -429,6 +442,8 @@ class Denoiser:
             out = np.where(clipped, raw.astype(np.float64), out)
         else:
             out = invert_tonemap_local(raw, tm_u8.astype(np.float64) / 255.0, y)
+            # Tone values at 0 or 255 were clipped by the curve: they say nothing about the raw value.
+            out = np.where((tm_u8 == 0) | (tm_u8 == 255), raw.astype(np.float64), out)
         return np.clip(np.rint(out), 0, 65535).astype(np.uint16)
 
     def __repr__(self) -> str:

@@ -11,17 +11,21 @@ unpickled, so a truncated or altered download gives a one-line :class:`~tidy.err
 naming the file and both digests instead of a torch traceback.
 
 Weights format ``tidy-weights-v1`` (a ``torch.save`` dict holding only tensors and plain data, so
-``torch.load(..., weights_only=True)`` reads it)::
+``torch.load(..., weights_only=True)`` reads it; the same format :func:`tidy.train.export_weights`
+writes)::
 
     {"format": "tidy-weights-v1",
      "preset": "lite",                       # a key of tidy.model.PRESETS
      "model_kwargs": {...},                  # the full TIDY(**kwargs), i.e. model.config
-     "state_dict": {name: tensor},
-     "meta": {...}}                          # plain data: step, git revision, data, metrics, ...
+     "state_dict": {name: tensor},           # float16 or float32 (loaded as float32)
+     "metadata": {...}}                      # plain data: step, git revision, data, metrics, ...
 
-:func:`load_weights` also reads training checkpoints (``tidy/train.py``): any dict with the
-weights under ``"model"``, ``"state_dict"``, ``"model_state"`` or ``"ema"`` and the preset under
-``"preset"`` or the config's ``model.preset``. ``module.`` (DDP) and ``_orig_mod.``
+:func:`load_weights` also reads training checkpoints (``tidy-checkpoint-v1`` of ``tidy/train.py``:
+weights under ``"model"``) and, more loosely, any dict with the weights under ``"state_dict"``,
+``"model"``, ``"model_state"`` or ``"ema"`` and the preset under ``"preset"`` or the config's
+``model.preset``. Files are read with ``weights_only=True`` first; a file that only a full unpickle
+can read (a checkpoint holding other Python objects) is read with ``weights_only=False``, so pass
+only files you trust (your own checkpoints). ``module.`` (DDP) and ``_orig_mod.``
 (``torch.compile``) prefixes are stripped.
 """
 
@@ -29,6 +33,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import pickle
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -171,7 +176,12 @@ def load_weights(path: str | os.PathLike, *, _digest: str | None = None) -> Weig
         raise TidyError(f"{path}: weights file not found")
     digest = _digest or sha256_file(path)
     try:
-        obj = torch.load(path, map_location="cpu", weights_only=True)
+        try:
+            obj = torch.load(path, map_location="cpu", weights_only=True)
+        except pickle.UnpicklingError as exc:
+            if "weights_only" not in str(exc) and "Weights only" not in str(exc):
+                raise
+            obj = torch.load(path, map_location="cpu", weights_only=False)  # a trusted checkpoint with extra objects
     except Exception as exc:  # corrupt zip, truncated pickle, foreign objects in the pickle
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise TidyError(
@@ -192,11 +202,13 @@ def load_weights(path: str | os.PathLike, *, _digest: str | None = None) -> Weig
     preset = _find_preset(obj)
     if preset is None:
         raise TidyError(f"{path}: the file does not say which model preset it holds (no 'preset' key)")
-    meta = obj.get("meta") if isinstance(obj.get("meta"), dict) else {
-        k: obj[k] for k in ("step", "git_rev", "git_revision", "val_metrics", "metrics", "data") if k in obj
-    }
-    return Weights(preset=preset, model_kwargs=_find_kwargs(obj), state_dict=_strip_prefixes(sd),
-                   meta=dict(meta), sha256=digest, path=path)
+    meta = next((obj[k] for k in ("metadata", "meta") if isinstance(obj.get(k), dict)), None)
+    if meta is None:  # a training checkpoint: keep its plain descriptive fields
+        meta = {k: obj[k] for k in ("step", "git", "val", "data", "created", "elapsed_s") if k in obj}
+    meta = dict(meta, format=obj.get("format"))
+    sd = {k: (v.float() if v.is_floating_point() else v) for k, v in _strip_prefixes(sd).items()}
+    return Weights(preset=preset, model_kwargs=_find_kwargs(obj), state_dict=sd,
+                   meta=meta, sha256=digest, path=path)
 
 
 def build_from_weights(w: Weights):
@@ -226,7 +238,7 @@ def save_weights(model, path: str | os.PathLike, preset: str, meta: dict[str, An
     path.parent.mkdir(parents=True, exist_ok=True)
     sd = {k: v.detach().cpu().clone() for k, v in _strip_prefixes(model.state_dict()).items()}
     doc = {"format": FORMAT, "preset": preset, "model_kwargs": dict(getattr(model, "config", {})),
-           "state_dict": sd, "meta": dict(meta or {})}
+           "state_dict": sd, "metadata": dict(meta or {})}
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
