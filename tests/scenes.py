@@ -7,6 +7,8 @@ down, z forward), poses are ``T_world_cam``. Small and deterministic: 320x256 re
 
 from __future__ import annotations
 
+import functools
+
 import cv2
 import numpy as np
 from scipy.ndimage import gaussian_filter
@@ -39,32 +41,48 @@ def textures(seed: int = 0, size: int = 512) -> list[np.ndarray]:
     return out
 
 
-def render(T_world_cam: np.ndarray, cam: CameraModel, tex: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Image ``[H, W]`` float32 (0-255) and z-depth ``[H, W]`` float32 metres of the box interior."""
-    h, w = cam.height, cam.width
+@functools.lru_cache(maxsize=4)
+def _rays(w: int, h: int, K: tuple, dist: tuple) -> np.ndarray:
+    """Camera-frame rays ``[H, W, 3]`` with z = 1; each (distorted) pixel looks along its undistorted ray."""
+    K, dist = np.array(K).reshape(3, 3), np.array(dist)
     v, u = np.mgrid[0:h, 0:w].astype(np.float64)
-    d_cam = np.stack([(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, np.ones_like(u)], -1)
+    if np.any(dist != 0):
+        n = cv2.undistortPoints(np.stack([u, v], -1).reshape(-1, 1, 2), K, dist).reshape(h, w, 2)
+        return np.concatenate([n, np.ones((h, w, 1))], -1)
+    return np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], -1)
+
+
+def render(T_world_cam: np.ndarray, cam: CameraModel, tex: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Image ``[H, W]`` float32 (0-255) and z-depth ``[H, W]`` float32 metres of the box interior.
+
+    With a distorted camera the image is distorted as that camera would record it.
+    """
+    h, w = cam.height, cam.width
+    d_cam = _rays(w, h, tuple(cam.K.ravel()), tuple(cam.dist))
     R, o = T_world_cam[:3, :3], T_world_cam[:3, 3]
-    d = d_cam @ R.T
+    dc = d_cam.reshape(-1, 3).astype(np.float32)
+    Rf = R.astype(np.float32)
+    # three axpys rather than a [N,3]x[3,3] matmul: BLAS threading makes that slow on busy machines
+    d = dc[:, :1] * Rf[:, 0] + dc[:, 1:2] * Rf[:, 1] + dc[:, 2:3] * Rf[:, 2]
     with np.errstate(divide="ignore", invalid="ignore"):
-        tb = np.where(d > 0, (BOX_HI - o) / d, (BOX_LO - o) / d)
-    tb = np.where(np.isfinite(tb) & (tb > 0), tb, np.inf)
-    axis = np.argmin(tb, axis=-1)
-    t = np.take_along_axis(tb, axis[..., None], -1)[..., 0]
-    p = o + t[..., None] * d
-    sign = np.take_along_axis(d, axis[..., None], -1)[..., 0] > 0
-    img = np.zeros((h, w), np.float32)
+        tb = np.where(d > 0, (BOX_HI - o).astype(np.float32) / d, (BOX_LO - o).astype(np.float32) / d)
+    tb[~(np.isfinite(tb) & (tb > 0))] = np.inf
+    axis = np.argmin(tb, axis=1)
+    rows = np.arange(len(axis))
+    t = tb[rows, axis]
+    p = o.astype(np.float32) + t[:, None] * d
+    face = 2 * axis + (d[rows, axis] > 0)
+    img = np.zeros(h * w, np.float32)
     uv_axes = {0: (2, 1), 1: (0, 2), 2: (0, 1)}
-    for a in range(3):
-        ia, ib = uv_axes[a]
-        mu = (p[..., ia] * PX_PER_M).astype(np.float32)
-        mv = (p[..., ib] * PX_PER_M).astype(np.float32)
-        for s in (0, 1):
-            face = (axis == a) & (sign == bool(s))
-            if not face.any():
-                continue
-            sampled = cv2.remap(tex[2 * a + s], mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
-            img[face] = sampled[face]
+    for f in np.unique(face):
+        sel = np.flatnonzero(face == f)
+        ia, ib = uv_axes[int(f) // 2]
+        pad = -len(sel) % 256  # remap wants maps under 32767 rows: sample as [n / 256, 256]
+        mu = np.pad(p[sel, ia] * PX_PER_M, (0, pad)).reshape(-1, 256)
+        mv = np.pad(p[sel, ib] * PX_PER_M, (0, pad)).reshape(-1, 256)
+        out = cv2.remap(tex[int(f)], mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+        img[sel] = out.reshape(-1)[: len(sel)]
+    img, t = img.reshape(h, w), t.reshape(h, w)
     return img, t.astype(np.float32)  # d_cam has z = 1, so the ray parameter is the z-depth
 
 

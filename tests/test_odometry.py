@@ -1,0 +1,131 @@
+"""MonoOdometry on rendered corridor sequences (tests/scenes.py) with known trajectories.
+
+Bound: on clean frames the ATE after Sim(3) is under 2 % of the path length (measured: about
+0.2-0.3 %), with every frame located.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import scenes
+from harness.eval.trajectory import evaluate_trajectory
+from harness.stages.klt import KLTConfig, KLTTracker
+from harness.stages.odometry import MonoOdometry, OdometryConfig
+
+N = 90
+ODO = OdometryConfig(init_parallax_px=15.0)  # 320x256 images: half the 640-px default parallax
+
+
+_IMAGES: dict = {}
+
+
+def _images(cam, Ts) -> list[np.ndarray]:
+    """Rendered uint8 frames, cached per camera and trajectory (rendering dominates the test time)."""
+    key = (cam.width, cam.height, tuple(cam.dist), Ts.tobytes())
+    if key not in _IMAGES:
+        tex = scenes.textures(seed=0)
+        _IMAGES[key] = [scenes.to_u8(scenes.render(T, cam, tex)[0]) for T in Ts]
+    return _IMAGES[key]
+
+
+def _track(cam, Ts, gyro=False, undistort=True, blank=()):
+    ts = scenes.stamps(len(Ts))
+    tr = KLTTracker(KLTConfig(min_distance=20, undistort=undistort))
+    images = _images(cam, Ts)
+    out = []
+    for k, T in enumerate(Ts):
+        img = np.full((cam.height, cam.width), 128, np.uint8) if k in blank else images[k]
+        imu = scenes.gyro_between(Ts[k - 1], T, ts[k - 1], ts[k]) if (k and gyro) else None
+        out.append((tr.track(img, cam, int(ts[k]), imu), imu))
+    return out
+
+
+def _odometry(frames, cam, config=ODO):
+    odo = MonoOdometry(config, cam)
+    for tf, imu in frames:
+        odo.step(tf, imu)
+    return odo.result()
+
+
+@pytest.fixture(scope="module")
+def orbit():
+    return scenes.orbit(N)
+
+
+@pytest.fixture(scope="module")
+def clean_frames(orbit):
+    return _track(scenes.camera(), orbit)
+
+
+def test_clean_orbit_recovered(orbit, clean_frames):
+    r = _odometry(clean_frames, scenes.camera())
+    gt = scenes.trajectory(orbit)
+    m = evaluate_trajectory(gt, r.trajectory)
+    assert r.init_frame is not None and r.init_frame <= 10
+    assert r.reinitialisations == 0 and r.lost_frames == [] and r.status == "tracking"
+    assert len(r.trajectory) == N and r.keyframes >= 5 and r.segments == [0]
+    assert not m.failed and m.coverage == 1.0
+    assert gt.length_m > 3.5
+    assert m.ate_percent < 2.0, m
+    assert m.rpe_rot_deg < 1.0
+
+
+def test_same_seed_same_result_and_other_seed_close(clean_frames):
+    a = _odometry(clean_frames, scenes.camera(), OdometryConfig(init_parallax_px=15.0, seed=3))
+    b = _odometry(clean_frames, scenes.camera(), OdometryConfig(init_parallax_px=15.0, seed=3))
+    np.testing.assert_array_equal(a.trajectory.positions, b.trajectory.positions)
+    c = _odometry(clean_frames, scenes.camera(), OdometryConfig(init_parallax_px=15.0, seed=4))
+    gt = scenes.trajectory(scenes.orbit(N))
+    assert evaluate_trajectory(gt, c.trajectory).ate_percent < 2.0
+
+
+def test_gyro_prior(orbit):
+    frames = _track(scenes.camera(), orbit, gyro=True)
+    r = _odometry(frames, scenes.camera())
+    m = evaluate_trajectory(scenes.trajectory(orbit), r.trajectory)
+    assert r.reinitialisations == 0 and m.coverage == 1.0
+    assert m.ate_percent < 2.0
+
+
+def test_distorted_camera_needs_undistortion(orbit):
+    cam = scenes.camera(dist=[-0.25, 0.06, 0.0, 0.0, 0.0])  # barrel, as on the real OBV frames
+    orbit = orbit[:60]  # two thirds of the lap keeps the test fast
+    gt = scenes.trajectory(orbit)
+    good = evaluate_trajectory(gt, _odometry(_track(cam, orbit), cam).trajectory)
+    raw = evaluate_trajectory(gt, _odometry(_track(cam, orbit, undistort=False), cam).trajectory)
+    assert good.ate_percent < 2.0
+    assert raw.failed or raw.ate_percent > 3 * good.ate_percent
+
+
+def test_static_camera_never_initialises():
+    Ts = np.array([scenes.pose([0, 0, 0])] * 12)
+    r = _odometry(_track(scenes.camera(), Ts), scenes.camera())
+    assert r.init_frame is None and len(r.trajectory) == 0 and r.status == "initialising"
+    assert r.lost_frames == [] and r.frames == 12
+    m = evaluate_trajectory(scenes.trajectory(scenes.orbit(12)), r.trajectory)
+    assert m.failed and m.label() == "Fail" and math.isnan(m.ate_rmse)
+
+
+def test_lost_then_reinitialised(orbit):
+    blank = set(range(40, 48))  # the sensor shows nothing for 8 frames: every track is lost
+    cfg = OdometryConfig(init_parallax_px=15.0, max_lost_frames=3)
+    r = _odometry(_track(scenes.camera(), orbit, blank=blank), scenes.camera(), cfg)
+    assert r.reinitialisations == 1 and len(r.segments) == 2 and r.segments[1] >= 48
+    assert set(range(40, 48)) <= set(r.lost_frames)
+    assert r.status == "tracking"
+    located = set(int(t) for t in r.trajectory.t_ns)
+    ts = scenes.stamps(N)
+    assert all(int(ts[k]) in located for k in range(60, N))  # tracking again after the gap
+    # the new segment's scale is a guess: whole-trajectory Sim(3) is honest about it, but each
+    # segment alone is accurate
+    gt = scenes.trajectory(orbit)
+    seg2 = r.trajectory.t_ns >= ts[r.segments[1]]
+    from harness.datasets.base import Trajectory
+
+    part = Trajectory(r.trajectory.t_ns[seg2], r.trajectory.positions[seg2], r.trajectory.quats_wxyz[seg2])
+    m2 = evaluate_trajectory(gt, part)
+    assert not m2.failed and m2.ate_percent < 3.0
