@@ -476,7 +476,7 @@ class ObvExtractedSequence(Sequence):
 # ---------------------------------------------------------------------------------------------
 
 def write_obv_bag(seq: Sequence, path: str | Path, progress: Progress = None, topics: ObvTopics | None = None,
-                  max_frames: int | None = None) -> Path:
+                  max_frames: int | None = None, compression: str = "none") -> Path:
     """Write ``seq`` as an OdomBeyondVision-style ROS1 bag plus calibration text beside it.
 
     Topics: thermal mono16/mono8 ``topics.image``; ``/imu/data`` (IMU stamps ``t_cam + offset``, the
@@ -484,7 +484,8 @@ def write_obv_bag(seq: Sequence, path: str | Path, progress: Progress = None, to
     (``nav_msgs/Odometry`` holding the frames' ``gt_pose``: the camera pose); clean frames, right
     frames and depth (32FC1 metres) on the extra topics when the frames carry them. Beside the bag:
     ``<stem>_thermal.txt`` (K, distortion, stereo) and, with ``seq.T_imu_cam``, ``<stem>_imu_cam.txt``
-    (Kalibr style). The bag is written under a temporary name and renamed at the end.
+    (Kalibr style). ``compression``: ``"none"`` or ``"lz4"`` (ROS1 chunk compression; rosbags and
+    rosbag both read it). The bag is written under a temporary name and renamed at the end.
     """
     from rosbags.rosbag1 import Writer
 
@@ -507,8 +508,13 @@ def write_obv_bag(seq: Sequence, path: str | Path, progress: Progress = None, to
     types = {"image": "sensor_msgs/msg/Image", "clean": "sensor_msgs/msg/Image", "right": "sensor_msgs/msg/Image",
              "clean_right": "sensor_msgs/msg/Image", "depth": "sensor_msgs/msg/Image",
              "imu": "sensor_msgs/msg/Imu", "gt": "nav_msgs/msg/Odometry"}
+    if compression not in ("none", "lz4"):
+        raise HarnessError(f"write_obv_bag: unknown compression {compression!r}; valid: none, lz4")
+    writer = Writer(tmp)
+    if compression == "lz4":
+        writer.set_compression(Writer.CompressionFormat.LZ4)
     try:
-        with Writer(tmp) as w:
+        with writer as w:
             def put(kind: str, t_ns: int, msg) -> None:
                 topic = getattr(topics, kind)
                 if topic is None:

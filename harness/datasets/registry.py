@@ -505,7 +505,7 @@ def ensure_synthetic(ds: DatasetConfig, seq: SequenceConfig, root=None,
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
     try:
-        write_obv_bag(src, tmp / bag.name, progress=progress)
+        write_obv_bag(src, tmp / bag.name, progress=progress, compression="lz4")
         (tmp / "params.json").write_text(json.dumps(seq.params, sort_keys=True, indent=1) + "\n")
         try:
             tmp.rename(final)
