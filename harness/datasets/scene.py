@@ -34,6 +34,10 @@ SCENES: tuple[str, ...] = ("corridor", "atrium", "room")
 
 TEXEL_M = 0.01  # texture resolution at mip level 0
 MIP_LEVELS = 5  # 1, 2, 4, 8, 16 cm
+# Contrast of wall decals (doors, posters, boards, seams) relative to the values written below:
+# chosen so a clean 640x512 frame, percentile tone-mapped, gives Shi-Tomasi >100 corners despite
+# the lamps and people (which set the strongest corner, hence the relative quality threshold).
+DECAL_GAIN = 2.0
 
 
 # ------------------------------------------------------------------------------------------------
@@ -134,28 +138,33 @@ def _paint_wall(u, v, rng, opts) -> np.ndarray:
     """Painted plaster wall: panels, skirting, doors, posters, sockets; ``v`` is height (m)."""
     nv, nu = len(v), len(u)
     base = opts.get("base", 21.0)
-    tex = np.full((nv, nu), base, np.float32) + _octaves(nv, nu, rng)
-    tex += np.float32(0.35) * (v[:, None] / max(v[-1], 1.0)).astype(np.float32)  # warmer near the ceiling
+    smooth = np.full((nv, nu), base, np.float32) + _octaves(nv, nu, rng, amps=(0.08, 0.1, 0.12, 0.15))
+    smooth += np.float32(0.35) * (v[:, None] / max(v[-1], 1.0)).astype(np.float32)  # warmer near the ceiling
+    tex = np.zeros((nv, nu), np.float32)  # the decals, scaled by ``decal_gain`` at the end
     seam = _lines(u, opts.get("panel", 1.2), 0.012, rng.uniform(0, 1.2))
-    tex -= np.float32(0.25) * seam[None, :]
+    tex -= np.float32(0.4) * seam[None, :]
     tex -= np.float32(0.12) * _lines(v, 1.0, 0.01, 0.45)[:, None]
     _rect(tex, u, v, u[0] - 1, u[-1] + 1, -1.0, 0.10, -0.5)  # skirting board
     _rect(tex, u, v, u[0] - 1, u[-1] + 1, 0.095, 0.11, 0.3)  # its top edge
     length = u[-1] - u[0]
     pos = u[0] + rng.uniform(0.3, 1.5)
     while pos < u[-1] - 1.0:
-        kind = rng.choice(["door", "poster", "poster", "window", "sign"], p=opts.get("p", [0.3, 0.3, 0.15, 0.1, 0.15]))
+        kind = rng.choice(["door", "poster", "board", "window", "sign"], p=opts.get("p", [0.3, 0.25, 0.2, 0.1, 0.15]))
         if kind == "door" and opts.get("doors", True) and pos + 1.1 < u[-1]:
             w = 0.9
-            _rect(tex, u, v, pos - 0.06, pos + w + 0.06, 0.0, 2.11, 0.45)  # frame
-            leaf = rng.uniform(-0.7, -0.3) + _octaves(nv, nu, rng, amps=(0.03, 0.05, 0.05, 0.0))
-            _rect(tex, u, v, pos, pos + w, 0.0, 2.05, leaf - 0.45)
-            _rect(tex, u, v, pos + 0.08, pos + w - 0.08, 0.0, 0.25, -0.3)  # kick plate
+            _rect(tex, u, v, pos - 0.06, pos + w + 0.06, 0.0, 2.11, 0.9)  # frame (metal: low emissivity)
+            leaf = rng.uniform(-1.2, -0.6) + _octaves(nv, nu, rng, amps=(0.05, 0.08, 0.08, 0.0))
+            _rect(tex, u, v, pos, pos + w, 0.0, 2.05, leaf - 0.9)
+            for pv in (0.35, 1.2):  # door panels
+                _rect(tex, u, v, pos + 0.12, pos + w - 0.12, pv, pv + 0.7, 0.5)
+                _rect(tex, u, v, pos + 0.15, pos + w - 0.15, pv + 0.03, pv + 0.67, -0.5)
+            _rect(tex, u, v, pos + 0.08, pos + w - 0.08, 0.0, 0.25, -0.6)  # kick plate
             hu = pos + w - 0.12
             _rect(tex, u, v, hu - 0.08, hu + 0.02, 0.98, 1.02, 3.0)  # handle (touched: warm)
             _rect(tex, u, v, hu - 0.01, hu + 0.02, 0.9, 1.1, 1.0)
-            _rect(tex, u, v, pos + w + 0.15, pos + w + 0.23, 1.05, 1.15, 0.6)  # light switch
-            _rect(tex, u, v, pos + 0.25, pos + w - 0.25, 1.6, 1.75, -0.4)  # name plate
+            _rect(tex, u, v, pos + w + 0.15, pos + w + 0.23, 1.05, 1.15, 1.0)  # light switch
+            _rect(tex, u, v, pos + 0.25, pos + w - 0.25, 1.6, 1.75, -0.9)  # name plate
+            _text_blocks(tex, u, v, pos + 0.25, pos + w - 0.25, 1.6, 1.75, 0.7, rng)
             pos += w + rng.uniform(0.8, 2.5)
         elif kind == "window" and opts.get("windows", False) and pos + 1.6 < u[-1]:
             w = rng.uniform(1.0, 1.5)
@@ -168,23 +177,34 @@ def _paint_wall(u, v, rng, opts) -> np.ndarray:
         elif kind == "sign":
             w, h = rng.uniform(0.2, 0.4), rng.uniform(0.1, 0.25)
             vc = rng.uniform(1.6, 2.1)
-            _rect(tex, u, v, pos, pos + w, vc, vc + h, rng.choice([-1, 1]) * rng.uniform(0.3, 0.6))
-            _text_blocks(tex, u, v, pos, pos + w, vc, vc + h, rng.choice([-1, 1]) * 0.3, rng)
+            _rect(tex, u, v, pos, pos + w, vc, vc + h, rng.choice([-1, 1]) * rng.uniform(0.6, 1.2))
+            _text_blocks(tex, u, v, pos, pos + w, vc, vc + h, rng.choice([-1, 1]) * 0.8, rng)
             pos += w + rng.uniform(0.5, 1.5)
+        elif kind == "board" and pos + 1.4 < u[-1]:  # notice board with sheets of paper pinned on it
+            w, h = rng.uniform(0.9, 1.3), rng.uniform(0.6, 0.9)
+            vb = rng.uniform(0.95, 1.2)
+            _rect(tex, u, v, pos - 0.02, pos + w + 0.02, vb - 0.02, vb + h + 0.02, 0.8)  # frame
+            _rect(tex, u, v, pos, pos + w, vb, vb + h, -0.9)  # cork
+            for _ in range(rng.integers(5, 11)):
+                sw, sh = (0.21, 0.297) if rng.random() < 0.7 else (0.297, 0.21)
+                su, sv = rng.uniform(pos, pos + w - sw), rng.uniform(vb, vb + h - sh)
+                _rect(tex, u, v, su, su + sw, sv, sv + sh, rng.uniform(0.7, 1.5))
+                _text_blocks(tex, u, v, su, su + sw, sv, sv + sh, -rng.uniform(0.4, 0.8), rng)
+            pos += w + rng.uniform(0.3, 1.0)
         else:  # poster
             w, h = rng.uniform(0.4, 0.9), rng.uniform(0.5, 1.0)
             vc = rng.uniform(1.1, 1.4)
             if vc + h < v[-1] - 0.1:
-                amp = rng.choice([-1, 1]) * rng.uniform(0.3, 0.8)
+                amp = rng.choice([-1, 1]) * rng.uniform(0.7, 1.4)
                 _rect(tex, u, v, pos, pos + w, vc, vc + h, amp)
-                _text_blocks(tex, u, v, pos, pos + w, vc, vc + h, -np.sign(amp) * rng.uniform(0.3, 0.6), rng)
-            pos += w + rng.uniform(0.4, 1.5)
+                _text_blocks(tex, u, v, pos, pos + w, vc, vc + h, -np.sign(amp) * rng.uniform(0.6, 1.0), rng)
+            pos += w + rng.uniform(0.3, 1.0)
         if rng.random() < 0.4:  # a socket near the floor
             su = pos - rng.uniform(0.2, 0.4)
-            _rect(tex, u, v, su, su + 0.08, 0.28, 0.36, 0.5)
-            _rect(tex, u, v, su + 0.02, su + 0.06, 0.31, 0.33, 1.0)
+            _rect(tex, u, v, su, su + 0.08, 0.28, 0.36, 0.8)
+            _rect(tex, u, v, su + 0.02, su + 0.06, 0.31, 0.33, 1.2)
     del length
-    return tex
+    return smooth + np.float32(opts.get("decal_gain", DECAL_GAIN)) * tex
 
 
 def _paint_floor(u, v, rng, opts) -> np.ndarray:
@@ -194,13 +214,13 @@ def _paint_floor(u, v, rng, opts) -> np.ndarray:
     iu = np.floor(u / tile).astype(int)
     iv = np.floor(v / tile).astype(int)
     tid = rng.standard_normal((iv.max() - iv.min() + 1, iu.max() - iu.min() + 1)).astype(np.float32)
-    tex += np.float32(0.12) * tid[(iv - iv.min())[:, None], (iu - iu.min())[None, :]]
-    grout = np.maximum(_lines(u, tile, 0.012)[None, :], _lines(v, tile, 0.012)[:, None])
-    tex += np.float32(0.25) * grout
+    tex += np.float32(0.4) * tid[(iv - iv.min())[:, None], (iu - iu.min())[None, :]]
+    grout = np.maximum(_lines(u, tile, 0.015)[None, :], _lines(v, tile, 0.015)[:, None])
+    tex += np.float32(0.8) * grout
     for _ in range(int(0.05 * nu * nv * TEXEL_M**2) + 2):  # scuffs / stains
         cu, cv_ = rng.uniform(u[0], u[-1]), rng.uniform(v[0], v[-1])
         s = rng.uniform(0.05, 0.2)
-        _rect(tex, u, v, cu, cu + s, cv_, cv_ + s * rng.uniform(0.3, 1.0), rng.uniform(-0.3, 0.3))
+        _rect(tex, u, v, cu, cu + s, cv_, cv_ + s * rng.uniform(0.3, 1.0), rng.uniform(-0.6, 0.6))
     return tex
 
 
@@ -211,9 +231,9 @@ def _paint_ceiling(u, v, rng, opts) -> np.ndarray:
     iu = np.floor(u / p).astype(int)
     iv = np.floor(v / p).astype(int)
     pid = rng.standard_normal((iv.max() - iv.min() + 1, iu.max() - iu.min() + 1)).astype(np.float32)
-    tex += np.float32(0.1) * pid[(iv - iv.min())[:, None], (iu - iu.min())[None, :]]
+    tex += np.float32(0.35) * pid[(iv - iv.min())[:, None], (iu - iu.min())[None, :]]
     tbar = np.maximum(_lines(u, p, 0.025)[None, :], _lines(v, p, 0.025)[:, None])
-    tex -= np.float32(0.4) * tbar
+    tex -= np.float32(1.0) * tbar
     return tex
 
 
@@ -222,21 +242,21 @@ def _paint_solid(material: str, axis: int, side: int, u, v, rng, opts) -> np.nda
     nv, nu = len(v), len(u)
     top = axis == 2 and side == 1
     if material == "lamp":
-        tex = np.full((nv, nu), 30.0, np.float32)
+        tex = np.full((nv, nu), 25.0, np.float32)
         # Three fluorescent tubes along the lamp's long axis, under a diffuser.
         long_u = (u[-1] - u[0]) >= (v[-1] - v[0])
         x = v if long_u else u
         x0, x1 = x[0], x[-1]
         for k in range(3):
             c = x0 + (k + 1) * (x1 - x0) / 4
-            m = _step(x, c - 0.02, c + 0.02, 0.015) * np.float32(12.0)
+            m = _step(x, c - 0.02, c + 0.02, 0.015) * np.float32(3.0)
             tex += m[:, None] if long_u else m[None, :]
         return tex + _octaves(nv, nu, rng, amps=(0.1, 0.2, 0.0, 0.0))
     if material == "radiator":
-        tex = np.full((nv, nu), opts.get("base", 44.0), np.float32)
+        tex = np.full((nv, nu), opts.get("base", 36.0), np.float32)
         if axis != 2:
             fins = np.cos(2 * np.pi * u / 0.045).astype(np.float32)
-            tex += np.float32(2.5) * fins[None, :]
+            tex += np.float32(1.5) * fins[None, :]
             tex -= np.float32(3.0) * (1.0 - (v - v[0]) / max(v[-1] - v[0], 0.1))[:, None].astype(np.float32)
         return tex + _octaves(nv, nu, rng, amps=(0.1, 0.1, 0.2, 0.0))
     if material == "person":
@@ -279,15 +299,21 @@ def _paint_solid(material: str, axis: int, side: int, u, v, rng, opts) -> np.nda
             _rect(tex, u, v, cu, cu + 0.08, cv_, cv_ + 0.08, 25.0)
         return tex
     if material == "monitor":
-        tex = np.full((nv, nu), 27.0, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.1, 0.1, 0.0))
+        tex = np.full((nv, nu), 25.5, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.1, 0.1, 0.0))
         if axis != 2:
             w, h = u[-1] - u[0], v[-1] - v[0]
-            _rect(tex, u, v, u[0] + 0.02, u[0] + w - 0.02, v[0] + 0.02, v[0] + h - 0.03, 4.0)
+            _rect(tex, u, v, u[0] + 0.02, u[0] + w - 0.02, v[0] + 0.02, v[0] + h - 0.03, 2.5)
         return tex
     if material == "bench":
         tex = np.full((nv, nu), 20.4, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.08, 0.1, 0.0))
         if top:
             tex -= np.float32(0.4) * _lines(v if (v[-1] - v[0]) < (u[-1] - u[0]) else u, 0.12, 0.01)[:, None] if (v[-1] - v[0]) < (u[-1] - u[0]) else np.float32(0.4) * _lines(u, 0.12, 0.01)[None, :]
+        return tex
+    if material == "exit_sign":  # illuminated sign hanging from the ceiling: warm, with lettering
+        tex = np.full((nv, nu), 24.5, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.05, 0.0, 0.0))
+        if axis != 2 and (u[-1] - u[0]) > 0.1:
+            _rect(tex, u, v, u[0] + 0.02, u[-1] - 0.02, v[0] + 0.02, v[-1] - 0.02, 1.5)
+            _text_blocks(tex, u, v, u[0] + 0.02, u[-1] - 0.02, v[0] + 0.02, v[-1] - 0.02, -1.5, rng)
         return tex
     if material == "extinguisher":
         tex = np.full((nv, nu), 19.5, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.05, 0.0, 0.0))
@@ -417,7 +443,7 @@ def _corridor():
     L, W, H = 26.0, 2.6, 2.8
     y0, y1 = -W / 2, W / 2
     shell = Box((-2.0, y0, 0.0), (L - 2.0, y1, H), "shell", inside=True,
-                options={"wall": {"panel": 1.2}, "wall01": {"doors": True, "p": [0.35, 0.35, 0.0, 0.05, 0.25]},
+                options={"wall": {"panel": 1.2}, "wall01": {"doors": True, "p": [0.3, 0.25, 0.25, 0.0, 0.2]},
                          "wall00": {"doors": True}})  # fmt: skip
     solids, spots = [], []
     for k, x in enumerate(np.arange(-0.5, L - 2.5, 2.6)):  # ceiling lamps
@@ -427,6 +453,11 @@ def _corridor():
         ys = (y1 - 0.1, y1) if side > 0 else (y0, y0 + 0.1)
         solids.append(Box((x, ys[0], 0.15), (x + 1.0, ys[1], 0.75), "radiator"))
         spots.append(Spot((x + 0.5, side * W / 2, 1.0), 0.45, 1.6))
+    for x in (5.0, 12.5, 18.0):  # exit signs across the corridor, hanging from the ceiling
+        solids.append(Box((x, -0.2, H - 0.45), (x + 0.04, 0.2, H - 0.25), "exit_sign"))
+        solids.append(Box((x + 0.01, -0.01, H - 0.25), (x + 0.03, 0.01, H), "cabinet"))
+    for x, y in ((4.1, y1 - 0.05), (7.6, y0), (9.4, y1 - 0.05), (13.3, y0), (15.2, y1 - 0.05)):  # wall boxes
+        solids.append(Box((x, y, 1.45), (x + 0.12, y + 0.05, 1.6), "exit_sign"))
     solids.append(Box((6.0, y0, 0.0), (6.6, y0 + 0.45, 1.9), "cabinet"))
     solids.append(Box((11.5, y1 - 0.4, 0.0), (13.0, y1, 0.45), "bench"))
     solids.append(Box((10.2, y0, 0.55), (10.4, y0 + 0.15, 1.0), "extinguisher"))
@@ -443,7 +474,7 @@ def _atrium():
 
     S, H = 7.0, 9.0
     shell = Box((-S, -S, 0.0), (S, S, H), "shell", inside=True,
-                options={"wall": {"panel": 2.0, "windows": True, "p": [0.25, 0.3, 0.25, 0.05, 0.15]},
+                options={"wall": {"panel": 2.0, "windows": True, "p": [0.25, 0.2, 0.2, 0.2, 0.15]},
                          "floor": {"tile": 0.8}, "ceiling": {"panel": 1.2, "base": 23.5}})  # fmt: skip
     solids, spots = [], []
     for px in (-4.5, 4.5):
@@ -551,11 +582,14 @@ class Renderer:
 
     def _rays(self, ss: int):
         """Normalised camera-frame directions ``(xn, yn)`` for every (sub)pixel, [h, w] float32 each."""
-        h, w = self.height * ss, self.width * ss
         off = (np.arange(ss) + 0.5) / ss - 0.5
         us = (np.arange(self.width)[:, None] + off[None, :]).reshape(-1)
         vs = (np.arange(self.height)[:, None] + off[None, :]).reshape(-1)
         uu, vv = np.meshgrid(us, vs)
+        return self._rays_at(uu, vv)
+
+    def _rays_at(self, uu: np.ndarray, vv: np.ndarray) -> dict:
+        h, w = uu.shape
         if self.dist is None:
             xn = (uu - self.K[0, 2]) / self.K[0, 0]
             yn = (vv - self.K[1, 2]) / self.K[1, 1]
@@ -564,7 +598,7 @@ class Renderer:
 
             pts = np.stack([uu, vv], axis=-1).reshape(-1, 1, 2).astype(np.float64)
             crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-10)
-            und = cv2.undistortPointsIter(pts, self.K, self.dist, None, None, crit).reshape(h, w, 2)
+            und = cv2.undistortPoints(pts, self.K, self.dist, R=None, P=None, criteria=crit).reshape(h, w, 2)
             xn, yn = und[..., 0], und[..., 1]
         xn, yn = xn.astype(np.float32), yn.astype(np.float32)
         return {
@@ -692,6 +726,13 @@ class Renderer:
         a10 = np.take(A, idx)
         bot = a10 + au * (np.take(A, idx + 1) - a10)
         return top + av * (bot - top)
+
+    def depth_at(self, R_world_cam: np.ndarray, p_world_cam: np.ndarray, uv: np.ndarray) -> np.ndarray:
+        """z-depth (metres) [N] of the rays through arbitrary sub-pixel points ``uv`` [N, 2]."""
+        uv = np.asarray(uv, np.float64).reshape(-1, 2)
+        rays = self._rays_at(uv[None, :, 0], uv[None, :, 1])
+        t, _, _ = self.cast(np.asarray(R_world_cam, np.float64), np.asarray(p_world_cam, np.float64), rays)
+        return t[0]
 
     def render(self, R_world_cam: np.ndarray, p_world_cam: np.ndarray) -> RenderResult:
         """Temperature image (Celsius) and z-depth (metres) for camera pose ``(R, p)``."""
