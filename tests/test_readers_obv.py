@@ -289,3 +289,13 @@ def test_long_bag_streams_in_flat_memory(tmp_path, calib):
     frame_bytes = W * H * 2
     # holding the frames would cost 1800 * 6 KB = 11 MB more; allow the bag index (~100 B a message)
     assert p_long - p_short < 300 * frame_bytes, (p_short, p_long)
+
+
+def test_kalibr_camchain_yaml(tmp_path):
+    T_ci = np.eye(4)
+    T_ci[:3, 3] = [0.1, 0.2, 0.3]
+    rows = "\n".join(f"  - [{', '.join(map(str, r))}]" for r in T_ci)
+    (tmp_path / "camchain-imucam.yaml").write_text(f"cam0:\n  T_cam_imu:\n{rows}\n  timeshift_cam_imu: -0.0288\n")
+    T, shift = parse_kalibr_report(tmp_path / "camchain-imucam.yaml")
+    np.testing.assert_allclose(T[:3, 3], [-0.1, -0.2, -0.3])  # T_cam_imu inverted to T_imu_cam
+    assert shift == -0.0288

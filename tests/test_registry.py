@@ -241,3 +241,17 @@ def test_list_and_info_commands(tmp_path, monkeypatch, capsys):
     assert "2020-02-07-16-09-47.bag anywhere under" in capsys.readouterr().err
     assert main(["info", "--seq", "H_hallway", "--root", str(tmp_path / "nowhere")]) == 1
     assert "root not found (looked at" in capsys.readouterr().err
+
+
+def test_obv_extracted_folder_named_after_bag(tmp_path):
+    import cv2
+
+    reg = load_registry(write_yaml(tmp_path / "r.yaml", BASE))
+    d = tmp_path / "data" / "OBV" / "2020-02-07-17-11-56" / "thermal"
+    d.mkdir(parents=True)
+    for i in range(2):
+        cv2.imwrite(str(d / f"{T0 + i * DT}.png"), pattern(i))
+    seq = open_sequence("H_a_circle_1", registry=reg)
+    assert type(seq).__name__ == "ObvExtractedSequence" and seq.gt_frame == "lidar_odometry_body"
+    assert seq.tonemap.name == "fieldscale_video"
+    assert [f.t_ns - T0 for f in seq.frames()] == [0, DT]

@@ -25,6 +25,7 @@ def run(args: argparse.Namespace) -> int:
     info = seq.info()
     d = info.as_dict()
     cam = seq.camera
+    d["gt_frame"] = getattr(seq, "gt_frame", "camera" if info.gt_poses else None)
     d["intrinsics"] = {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "dist": cam.dist.tolist()}
     if args.json:
         print(json.dumps(d, indent=1))
@@ -38,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"  resolution  {info.width}x{info.height}, {info.bit_depth}-bit")
     print(f"  duration    {f(info.duration_s)} s")
     print(f"  intrinsics  fx {cam.fx:.2f} fy {cam.fy:.2f} cx {cam.cx:.2f} cy {cam.cy:.2f} dist {list(map(float, cam.dist))}")
-    print(f"  GT          {info.gt_poses} poses, {f(info.gt_length_m)} m")
+    print(f"  GT          {info.gt_poses} poses, {f(info.gt_length_m)} m" + (f" (poses of: {d['gt_frame']})" if info.gt_poses else ""))
     print(f"  IMU         {f(info.imu_rate_hz, '{:.1f}')} Hz")
     print(f"  depth GT    {'yes' if info.has_depth else 'no'}; stereo {'yes' if info.has_stereo else 'no'}")
     return 0

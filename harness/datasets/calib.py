@@ -117,6 +117,9 @@ def parse_kalibr_report(path: str | Path) -> tuple[np.ndarray, float]:
         text = path.read_text()
     except OSError as exc:
         raise HarnessError(f"{path}: cannot read Kalibr report: {exc.strerror}") from None
+    chain = _camchain(text)
+    if chain is not None:
+        return chain
     T = T_inv = None
     for label, arr in array_blocks(text):
         last = label.splitlines()[-1] if label else ""
@@ -139,6 +142,27 @@ def parse_kalibr_report(path: str | Path) -> tuple[np.ndarray, float]:
         if m:
             shift = float(m.group(1))
     return T, shift
+
+
+def _camchain(text: str) -> tuple[np.ndarray, float] | None:
+    """A Kalibr ``camchain-imucam.yaml``: ``cam0.T_cam_imu`` (imu -> cam, inverted) and ``timeshift_cam_imu``."""
+    if "T_cam_imu" not in text:
+        return None
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return None
+    if not isinstance(data, dict):
+        return None
+    cam = data.get("cam0") or next((v for v in data.values() if isinstance(v, dict) and "T_cam_imu" in v), None)
+    if not isinstance(cam, dict) or "T_cam_imu" not in cam:
+        return None
+    T_cam_imu = np.asarray(cam["T_cam_imu"], dtype=np.float64)
+    if T_cam_imu.shape != (4, 4):
+        return None
+    return np.linalg.inv(T_cam_imu), float(cam.get("timeshift_cam_imu", 0.0))
 
 
 def format_thermal_txt(K: np.ndarray, dist: np.ndarray, stereo_R: np.ndarray | None = None,

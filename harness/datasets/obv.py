@@ -141,8 +141,11 @@ class ObvBagSequence(Sequence):
 
     def __init__(self, path: str | Path, calibration: ThermalCalibration, topics: ObvTopics | None = None,
                  name: str | None = None, dataset: str = "obv", T_body_cam: np.ndarray | None = None,
-                 use_header_stamps: bool = True, bit_depth: int | None = None, aux_lag_s: float = 0.5):
+                 use_header_stamps: bool = True, bit_depth: int | None = None, aux_lag_s: float = 0.5,
+                 gt_frame: str | None = None):
         self.path = Path(path)
+        #: what the GT poses are poses of: "camera", or the LiDAR-odometry body when T_body_cam is unknown
+        self.gt_frame = gt_frame or ("camera" if T_body_cam is not None else "lidar_odometry_body")
         self.source = str(self.path)
         self.name = name or self.path.stem
         self.dataset = dataset
@@ -396,6 +399,7 @@ class ObvExtractedSequence(Sequence):
         import cv2
 
         self.folder = Path(folder)
+        self.gt_frame = "camera" if T_body_cam is not None else "lidar_odometry_body"
         self.source = str(self.folder)
         self.name = name or self.folder.name
         self.dataset = dataset

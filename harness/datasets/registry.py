@@ -288,17 +288,17 @@ class Registry:
                     if hits:
                         return hits[0]
                 looked.append(f"{' or '.join(seq.file)} anywhere under {r}")
-            sub = {
-                "ms2": r / "sync_data" / seq.name,
-                "vivid_folder": r / (seq.folder or seq.name),
-                "scantir_raw": r / (seq.folder or seq.name),
-                "obv": r / (seq.folder or seq.name),
-            }.get(ds.reader, r / (seq.folder or seq.name))
-            if ds.reader in ("ms2", "vivid_folder", "scantir_raw") or (ds.reader == "obv" and (sub / "thermal").is_dir()):
-                if sub.is_dir():
-                    return r if ds.reader == "ms2" else sub
-                if ds.reader != "obv":
-                    looked.append(str(sub))
+            if ds.reader == "obv":  # the toolkit's extracted folder, named after the sequence or the bag
+                for name in [seq.folder, seq.name, *(Path(f).stem for f in seq.file)]:
+                    if name and (r / name / "thermal").is_dir():
+                        return r / name
+                continue
+            if ds.reader not in ("ms2", "vivid_folder", "scantir_raw"):
+                continue
+            sub = r / "sync_data" / seq.name if ds.reader == "ms2" else r / (seq.folder or seq.name)
+            if sub.is_dir():
+                return r if ds.reader == "ms2" else sub
+            looked.append(str(sub))
         raise HarnessError(f"{ds.name}/{seq.name}: not found (looked for {'; '.join(looked)}); {how}")
 
     def present(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None) -> bool:
@@ -523,7 +523,7 @@ def _open_synthetic(reg: Registry, ds: DatasetConfig, seq: SequenceConfig, root,
     bag = ensure_synthetic(ds, seq, root, progress=opts.get("progress"))
     cal = load_calibration(bag, None, None, None)  # the calibration text written beside the bag
     # The synthetic bag's GT topic holds the camera pose itself: no body-to-camera transform.
-    return ObvBagSequence(bag, cal, ObvTopics(), name=seq.name, dataset=ds.name, T_body_cam=None)
+    return ObvBagSequence(bag, cal, ObvTopics(), name=seq.name, dataset=ds.name, T_body_cam=None, gt_frame="camera")
 
 
 def _open_path(path: Path, opts: dict) -> Sequence:
@@ -571,4 +571,6 @@ def open_sequence(name: str, dataset: str | None = None, root: str | Path | None
         return _open_path(p, opts)
     reg = reg or load_registry()
     ds, seq = reg.resolve(name, dataset)
-    return READERS[ds.reader](reg, ds, seq, root, opts)
+    out = READERS[ds.reader](reg, ds, seq, root, opts)
+    out.tonemap = ds.tonemap  # the dataset's tone-mapping choice (TonemapConfig), for the runner
+    return out
