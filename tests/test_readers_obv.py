@@ -8,7 +8,7 @@ import tracemalloc
 import numpy as np
 import pytest
 from fixtures_formats import (
-    DT, H, KALIBR_TXT, T0, THERMAL_TXT, W, TinySequence, header, image_msg, obv_messages, pattern, ros1_store,
+    DT, H, KALIBR_TXT, T0, THERMAL_TXT, W, TinySequence, image_msg, obv_messages, pattern, ros1_store,
     write_ros1,
 )
 

@@ -16,7 +16,6 @@ Shared by the OdomBeyondVision and ViViD++ readers and by the bag writers:
 from __future__ import annotations
 
 from contextlib import contextmanager
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -230,15 +229,6 @@ def scan_image_topic(path: Path, topic: str) -> tuple[int, int, int, np.dtype]:
             img = decode_image(msg, f"{path}:{topic}")
             return count, img.shape[1], img.shape[0], img.dtype
     raise HarnessError(f"{path}: topic {topic!r} holds no messages")
-
-
-@dataclass
-class BagSequenceConfig:
-    """A named image topic of any bag."""
-
-    image_topic: str
-    use_header_stamps: bool = True  #: header stamps (non-zero) rather than bag record times
-    bit_depth: int | None = None  #: bits of signal; default 8 for uint8 and 16 for uint16
 
 
 class BagSequence(Sequence):
