@@ -299,3 +299,26 @@ def test_kalibr_camchain_yaml(tmp_path):
     T, shift = parse_kalibr_report(tmp_path / "camchain-imucam.yaml")
     np.testing.assert_allclose(T[:3, 3], [-0.1, -0.2, -0.3])  # T_cam_imu inverted to T_imu_cam
     assert shift == -0.0288
+
+
+def test_imu_recorded_after_its_frame_is_waited_for(tmp_path, calib):
+    """IMU clock 50 ms ahead: samples for frame i are recorded after frame i's image."""
+    from harness.datasets.calib import ThermalCalibration
+
+    cal = ThermalCalibration(calib.K, calib.dist, calib.T_imu_cam, 0.05)
+    bag = write_ros1(tmp_path / "a.bag", obv_messages(4, imu_per_frame=3, imu_offset_ns=50_000_000))
+    fr = list(ObvBagSequence(bag, cal).frames())
+    assert [len(f.imu) for f in fr] == [3, 3, 3, 3]
+    assert all(f.imu.t_ns[-1] == f.t_ns for f in fr)
+
+
+def test_aux_topics_matched_by_stamp_in_any_order(tmp_path, calib):
+    ts = ros1_store()
+    msgs = obv_messages(4, with_gt=False, imu_per_frame=0)
+    for i in (0, 2, 3):  # no clean image for frame 1; clean recorded 1 ms *before* its frame
+        t = T0 + i * DT
+        msgs.append(("/flir_boson/image_clean", "sensor_msgs/msg/Image", t - 1_000_000, image_msg(ts, pattern(i) + 7, t)))
+    fr = list(ObvBagSequence(write_ros1(tmp_path / "a.bag", msgs), calib).frames())
+    assert [f.clean is None for f in fr] == [False, True, False, False]
+    np.testing.assert_array_equal(fr[3].clean, pattern(3) + 7)
+    assert fr[0].imu is None  # no IMU topic in this bag
