@@ -41,6 +41,9 @@ datasets:
     # GT (/aft_mapped_to_init) is the A-LOAM body pose, not the camera: leave T_body_cam unset
     # (trajectory in the LiDAR-odometry body frame) until the LiDAR-camera extrinsic is known.
     tonemap: fieldscale_video
+    # UGV (G_*) and UAV sequences use other GT topics and calibration; add them like
+    #   G_some_sequence: {file: <start time>.bag, topics: {gt: /odom}, calibration: {file: calibration/UGV_thermal.txt}}
+    #   U_some_sequence: {file: <start time>.bag, topics: {gt: /vrpn_client_node/X500_pglite/pose}, calibration: {...}}
     sequences:
       H_atrium_circle_bright_2: {file: 2020-02-07-17-11-56.bag}
       H_hallway_circle_bright_2: {file: 2020-02-07-16-09-47.bag}
