@@ -391,7 +391,8 @@ def _open_obv(reg: Registry, ds: DatasetConfig, seq: SequenceConfig, root, opts:
     T_bc = seq.T_body_cam if seq.T_body_cam is not None else ds.T_body_cam
     T_bc = None if T_bc is None else np.asarray(T_bc, dtype=np.float64)
     if loc.is_dir():
-        cal = load_calibration(loc / "thermal.bag", f, g, inline)
+        # calibration text beside the folder: <folder>_thermal.txt / <folder>_imu_cam.txt
+        cal = load_calibration(loc.parent / f"{loc.name}.bag", f, g, inline)
         return ObvExtractedSequence(loc, cal, topics, name=seq.name, dataset=ds.name, T_body_cam=T_bc)
     cal = load_calibration(loc, f, g, inline)
     return ObvBagSequence(loc, cal, topics, name=seq.name, dataset=ds.name, T_body_cam=T_bc)
