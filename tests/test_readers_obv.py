@@ -322,3 +322,16 @@ def test_aux_topics_matched_by_stamp_in_any_order(tmp_path, calib):
     assert [f.clean is None for f in fr] == [False, True, False, False]
     np.testing.assert_array_equal(fr[3].clean, pattern(3) + 7)
     assert fr[0].imu is None  # no IMU topic in this bag
+
+
+def test_synthetic_stereo_round_trip(tmp_path):
+    synthetic = pytest.importorskip("harness.datasets.synthetic")
+    src = synthetic.SyntheticSequence(frames=2, stereo=True, width=64, height=48, seed=5)
+    bag = write_obv_bag(src, tmp_path / "s.bag")
+    rd = ObvBagSequence(bag, load_calibration(bag, None, None, None))
+    assert rd.stereo is not None and rd.stereo.baseline == pytest.approx(src.stereo.baseline)
+    for a, b in zip(rd.frames(), src.frames()):
+        np.testing.assert_array_equal(a.right, b.right)
+        np.testing.assert_array_equal(a.clean_right, b.clean_right)
+        np.testing.assert_array_equal(a.clean, b.clean)
+        np.testing.assert_allclose(a.gt_pose.quat_wxyz, b.gt_pose.quat_wxyz, atol=1e-12)
