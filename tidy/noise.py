@@ -155,10 +155,13 @@ NOISE_PRESETS: dict[str, NoiseConfig] = {
         drift_rate=0.01, drift_rate_col=0.002, initial_time_since_nuc_s=120.0, nuc_period_s=300.0,
     ),  # fmt: skip
     # Hours with the NUC off indoors: strong column FPN and drift over a low-contrast scene.
+    # Calibrated with bench/calibrate_noise.py: after Fieldscale or percentile tone mapping, WE and
+    # WDSI of simulated frames (8-bit clean frames as 20..28 C scenes, MS2 raw16) fall in the
+    # range of the real NUC-less DLS-NUC images for 41 of 44 inputs, medians within 0.02.
     "indoor_severe": NoiseConfig(
         netd_mk=60.0, row_temporal_sigma=1.0, gain_sigma=0.01, col_gain_sigma=0.004, offset_sigma=4.0,
-        col_offset_sigma=12.0, row_offset_sigma=2.5, vignette_counts=-40.0, dead_fraction=1e-4,
-        hot_fraction=1e-4, drift_tau_s=3600.0, drift_global=80.0, drift_column=6.0, drift_lowfreq=25.0,
+        col_offset_sigma=14.0, row_offset_sigma=2.5, vignette_counts=-40.0, dead_fraction=1e-4,
+        hot_fraction=3e-5, drift_tau_s=3600.0, drift_global=80.0, drift_column=6.0, drift_lowfreq=25.0,
         drift_rate=0.02, drift_rate_col=0.0015, initial_time_since_nuc_s=7200.0, nuc_period_s=None,
     ),  # fmt: skip
 }
