@@ -276,8 +276,11 @@ PRESETS: dict[str, dict[str, Any]] = {
     # The authors' NAFNet-SIDD-width64 backbone, single channel (about 116M parameters).
     "paper": dict(width=64, enc_blocks=[2, 2, 4, 8], middle_blocks=12, dec_blocks=[2, 2, 2, 2]),
     "base": dict(width=32, enc_blocks=[2, 2, 4, 8], middle_blocks=12, dec_blocks=[2, 2, 2, 2]),
-    # Real-time CPU design (see bench/README.md "Model speed" for the candidates measured).
-    "lite": dict(width=16, enc_blocks=[1, 1, 2], middle_blocks=2, dec_blocks=[1, 1, 1]),
+    # Real-time CPU design (bench/README.md "Model speed" has the candidates measured): width 16
+    # (widths that are not a multiple of 8 run slower in onnxruntime's blocked layout), one block
+    # per level, two middle blocks, and LayerNorm only in the middle blocks (plain_levels=3): in
+    # onnxruntime the norms cost about a third of the frame, the convolutions less.
+    "lite": dict(width=16, enc_blocks=[1, 1, 1], middle_blocks=2, dec_blocks=[1, 1, 1], plain_levels=3),
     # For tests: fast on the CPU at any size.
     "tiny": dict(width=8, enc_blocks=[1, 1], middle_blocks=1, dec_blocks=[1, 1]),
 }
