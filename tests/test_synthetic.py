@@ -290,3 +290,17 @@ def test_angular_velocity_matches_finite_differences():
     np.testing.assert_allclose(s.Rdd, (sp.Rd - sm.Rd) / (2 * h), atol=1e-5)
     w_fd = np.array([Rotation.from_matrix(a.T @ b).as_rotvec() / (2 * h) for a, b in zip(sm.R, sp.R)])
     np.testing.assert_allclose(s.omega_cam, w_fd, atol=1e-6)
+
+
+def test_synth_command_writes_a_sequence(tmp_path):
+    pytest.importorskip("harness.datasets.vivid")
+    from harness.cli import main
+
+    rc = main(["synth", "--scene", "room", "--trajectory", "linear", "--frames", "4", "--width", "64", "--height", "48",
+               "--format", "vivid", "--out", str(tmp_path), "--seed", "2", "--no-progress"])  # fmt: skip
+    assert rc == 0
+    out = tmp_path / "room_linear"
+    assert len(sorted((out / "Thermal").glob("*.png"))) == 4
+    poses = np.loadtxt(out / "poses_T.txt").reshape(-1, 12)
+    assert poses.shape == (4, 12)
+    assert main(["synth", "--format", "vivid", "--out", str(tmp_path), "--noise", "awful", "--no-progress"]) == 1

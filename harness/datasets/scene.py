@@ -635,7 +635,7 @@ class Renderer:
         a2 = ts[2] < t01
         axis = (a1 & ~a2).astype(np.int32) + 2 * a2
         side = np.where(a2, poss[2], np.where(a1, poss[1], poss[0]))
-        face = 2 * axis + side
+        face = (2 * axis + side).astype(np.int32)
         # Solids: slab test inside each box's projected rectangle.
         h, w = xn.shape
         Rt = R.T
@@ -699,9 +699,10 @@ class Renderer:
         lvl = np.clip(np.log2(np.maximum(foot, np.float32(1.0))), np.float32(0.0), np.float32(MIP_LEVELS - 1))
         if not self.trilinear:
             return self._lookup((lvl + np.float32(0.5)).astype(np.int32), face, u, v)
-        l0 = lvl.astype(np.int32)
+        lf = np.floor(lvl)
+        fr = lvl - lf
+        l0 = lf.astype(np.int32)
         l1 = np.minimum(l0 + 1, MIP_LEVELS - 1)
-        fr = lvl - l0
         a = self._lookup(l0, face, u, v)
         b = self._lookup(l1, face, u, v)
         return a + fr * (b - a)
@@ -714,10 +715,12 @@ class Renderer:
         nu = np.take(F["nu"], k)
         fu = np.clip(u * np.take(F["inv_tu"], k) - np.float32(0.5), np.float32(0.0), np.take(F["nu1"], k))
         fv = np.clip(v * np.take(F["inv_tv"], k) - np.float32(0.5), np.float32(0.0), np.take(F["nv1"], k))
-        iu = fu.astype(np.int32)
-        iv = fv.astype(np.int32)
-        au = fu - iu
-        av = fv - iv
+        fu0 = np.floor(fu)
+        fv0 = np.floor(fv)
+        au = fu - fu0  # float32 - float32: an int array here would promote everything to float64
+        av = fv - fv0
+        iu = fu0.astype(np.int32)
+        iv = fv0.astype(np.int32)
         idx = np.take(F["offset"], k) + iv * nu + iu
         A = sc.atlas
         a00 = np.take(A, idx)
