@@ -1,0 +1,221 @@
+"""The run folder's report files: resolved config, ``metrics.json``, TUM trajectories, plots, table.
+
+Layout of ``runs/<pipeline>/<dataset>/<seq>/<time>/``::
+
+    config.yaml          resolved pipeline, sequence, variants, trials, version, git revision
+    metrics.json         per variant: ATE, RPE, init frame, lost frames, track statistics, ms/frame
+    gt.tum               ground truth (T_world_cam, TUM: t x y z qx qy qz qw)
+    <variant>.tum        each variant's estimate (trial 0), in its own arbitrary monocular frame
+    trajectories.png     top view: ground truth and each variant's Sim(3)-aligned estimate
+    features.png         features per frame and static-feature ratio per variant
+
+All files are written to a temporary name and renamed, so a crash never leaves half a file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harness.datasets.base import Trajectory
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, Path):
+        return str(x)
+    return x
+
+
+def write_config(out_dir: Path, resolved: dict[str, Any]) -> None:
+    import yaml
+
+    _atomic_write_text(out_dir / "config.yaml", yaml.safe_dump(_jsonable(resolved), sort_keys=False))
+
+
+def write_metrics(out_dir: Path, metrics: dict[str, Any]) -> Path:
+    path = out_dir / "metrics.json"
+    _atomic_write_text(path, json.dumps(_jsonable(metrics), indent=2) + "\n")
+    return path
+
+
+def aligned(gt: Trajectory, est: Trajectory, max_diff_s: float = 0.01) -> np.ndarray | None:
+    """``est`` positions after Sim(3) Umeyama alignment to ``gt`` (matched poses only), or None."""
+    import copy
+
+    from evo.core import sync
+
+    try:
+        ref_m, est_m = sync.associate_trajectories(gt.to_evo(), est.to_evo(), max_diff=max_diff_s)
+        est_a = copy.deepcopy(est_m)
+        est_a.align(ref_m, correct_scale=True)
+    except Exception:  # noqa: BLE001 - evo raises plain exceptions on degenerate input
+        return None
+    return est_a.positions_xyz
+
+
+def _top_axes(gt: Trajectory | None) -> tuple[int, int]:
+    """The two world axes with the largest spread (the 'top view' of the motion)."""
+    if gt is None or len(gt) < 2:
+        return 0, 1
+    spread = gt.positions.max(axis=0) - gt.positions.min(axis=0)
+    a, b = sorted(np.argsort(spread)[-2:])
+    return int(a), int(b)
+
+
+def plot_trajectories(result, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    gt = result.ground_truth
+    a, b = _top_axes(gt)
+    fig, ax = plt.subplots(figsize=(6.4, 5.6), dpi=110)
+    if gt is not None and len(gt):
+        ax.plot(gt.positions[:, a], gt.positions[:, b], "k-", lw=2, label="ground truth")
+    for name, v in result.variants.items():
+        est = v.artifacts.get("trajectory")
+        label = f"{name}: {_ate_label(v.metrics)}"
+        if est is None or len(est) < 3 or gt is None:
+            ax.plot([], [], label=label)
+            continue
+        p = aligned(gt, est)
+        if p is None:
+            ax.plot([], [], label=label)
+            continue
+        ax.plot(p[:, a], p[:, b], lw=1.2, label=label)
+    ax.set_xlabel("xyz"[a] + " [m]")
+    ax.set_ylabel("xyz"[b] + " [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{result.sequence}: Sim(3)-aligned estimates (top view)")
+    fig.tight_layout()
+    tmp = path.with_name(path.stem + ".part.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def plot_features(result, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(7.5, 5.0), dpi=110, sharex=True)
+    for name, v in result.variants.items():
+        series = v.artifacts.get("features_per_frame")
+        if series is not None:
+            axes[0].plot(np.arange(len(series)), series, lw=1, label=name)
+        static = v.artifacts.get("static_ratio_per_frame")
+        if static is not None:
+            axes[1].plot(np.arange(len(static)), static, lw=1, label=name)
+    axes[0].set_ylabel("features / frame")
+    axes[1].set_ylabel("static-feature ratio")
+    axes[1].set_xlabel("frame")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{result.sequence}: tracking per variant")
+    fig.tight_layout()
+    tmp = path.with_name(path.stem + ".part.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def write_run_folder(result) -> None:
+    out = result.out_dir
+    if out is None:
+        return
+    write_metrics(out, result.metrics())
+    if result.ground_truth is not None and len(result.ground_truth):
+        result.ground_truth.write_tum(out / "gt.tum")
+    for name, v in result.variants.items():
+        est = v.artifacts.get("trajectory")
+        if est is not None and len(est):
+            est.write_tum(out / f"{name}.tum")
+    if any(v.artifacts.get("trajectory") is not None for v in result.variants.values()):
+        plot_trajectories(result, out / "trajectories.png")
+    if any(v.artifacts.get("features_per_frame") is not None for v in result.variants.values()):
+        plot_features(result, out / "features.png")
+
+
+def _ate_label(m: dict[str, Any]) -> str:
+    if "ate_rmse" not in m:
+        return "-"
+    if m.get("failed"):
+        return "Fail"
+    return f"{m['ate_rmse']:.3f} m"
+
+
+def _fmt(v: Any, digits: int = 3) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return "-" if not math.isfinite(v) else f"{v:.{digits}f}"
+    return str(v)
+
+
+# (metrics key, column title, digits) for the Table II-like summary of a tio run.
+TIO_COLUMNS = [
+    ("ate_rmse", "ATE [m]", 3),
+    ("ate_percent", "ATE [%]", 2),
+    ("rpe_trans_rmse", "RPE [m/s]", 3),
+    ("init_frame", "init", 0),
+    ("n_lost", "lost", 0),
+    ("features_per_frame", "feat/frame", 1),
+    ("mean_track_length", "track len", 1),
+    ("inlier_ratio", "inliers", 3),
+    ("static_ratio", "static", 3),
+    ("denoise_ms_mean", "denoise ms", 1),
+]
+
+
+def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> str:
+    """A plain-text table with one row per variant (the paper's Table II, with more columns)."""
+    if columns is None:
+        columns = getattr(result, "table_columns", None) or TIO_COLUMNS
+    present = [c for c in columns if any(c[0] in v.metrics for v in result.variants.values())]
+    header = ["variant"] + [t for _, t, _ in present]
+    rows = []
+    for name, v in result.variants.items():
+        m = v.metrics
+        row = [name]
+        for key, _, digits in present:
+            if key in ("ate_rmse", "ate_percent", "rpe_trans_rmse") and m.get("failed"):
+                row.append("Fail")
+            else:
+                row.append(_fmt(m.get(key), digits))
+        rows.append(row)
+    widths = [max(len(r[i]) for r in [header] + rows) for i in range(len(header))]
+    line = lambda r: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))  # noqa: E731
+    gt_len = result.ground_truth.length_m if result.ground_truth is not None else None
+    title = f"{result.pipeline} on {result.dataset}/{result.sequence}: {result.n_frames} frames"
+    if gt_len is not None:
+        title += f", ground-truth path {gt_len:.2f} m"
+    out = [title, line(header), line(["-" * w for w in widths])] + [line(r) for r in rows]
+    return "\n".join(out)

@@ -1,0 +1,50 @@
+"""The stage registry: a plain dict of built-in stages plus the ``harness.stages`` entry points.
+
+A third party adds a stage by declaring, in its own package::
+
+    [project.entry-points."harness.stages"]
+    my_stage = "my_pkg.stages:MyStage"
+
+where ``MyStage`` subclasses :class:`harness.stages.base.Stage` (or ``Sink``) and has a
+``Config`` dataclass. Built-ins are listed by import path so nothing heavy loads at start-up.
+"""
+
+from __future__ import annotations
+
+import importlib
+from importlib.metadata import entry_points
+
+from harness.errors import HarnessError
+
+BUILTIN_STAGES: dict[str, str] = {
+    "klt": "harness.stages.tracking:KLTStage",
+    "odometry": "harness.stages.tracking:OdometryStage",
+    "depth": "harness.stages.depth_stage:DepthStage",
+    "rerun": "harness.sinks.rerun_sink:RerunSink",
+    "mcap": "harness.sinks.mcap_sink:McapSink",
+}
+
+ENTRY_POINT_GROUP = "harness.stages"
+
+
+def available_stages() -> dict[str, str]:
+    """Name -> ``module:attr`` for built-ins and installed plug-ins (plug-ins cannot shadow built-ins)."""
+    stages = dict(BUILTIN_STAGES)
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        stages.setdefault(ep.name, ep.value)
+    return stages
+
+
+def get_stage_class(name: str, where: str = "pipeline"):
+    stages = available_stages()
+    if name not in stages:
+        raise HarnessError(f"{where}: unknown stage {name!r}; valid stages: {', '.join(sorted(stages))}")
+    modname, _, attr = stages[name].partition(":")
+    try:
+        module = importlib.import_module(modname)
+    except ModuleNotFoundError as exc:
+        raise HarnessError(f"{where}: stage {name!r} cannot be loaded ({exc})") from None
+    try:
+        return getattr(module, attr)
+    except AttributeError:
+        raise HarnessError(f"{where}: stage {name!r} points at missing {stages[name]}") from None

@@ -1,0 +1,151 @@
+"""Pipeline stages around the KLT tracker and the monocular odometry (the ``tio`` pipeline).
+
+* ``klt`` (:class:`KLTStage`): tracks each frame of its variant, writes the
+  :class:`~harness.stages.klt.TrackFrame` into ``fd.outputs["klt"]`` and accumulates the track
+  statistics (features per frame, track length, inlier ratio, static-feature ratio).
+* ``odometry`` (:class:`OdometryStage`): feeds the track frames to
+  :class:`~harness.stages.odometry.MonoOdometry` (never ground truth), and at the end evaluates the
+  estimate against the sequence's ground truth with :func:`harness.eval.trajectory.evaluate_trajectory`;
+  trials combine with :func:`~harness.eval.trajectory.median_of_trials` (a variant that fails in most
+  trials is ``Fail``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from harness.eval.track_stats import TrackStatsAccumulator, TrackStatsConfig
+from harness.eval.trajectory import TrajectoryMetrics, evaluate_trajectory, median_of_trials
+from harness.stages.base import FrameData, Stage, StageContext
+from harness.stages.klt import KLTConfig, KLTTracker, OUTLIER
+from harness.stages.odometry import MonoOdometry, OdometryConfig
+
+
+@dataclass
+class KLTStageConfig(KLTConfig):
+    """:class:`KLTConfig` plus the static-feature statistics' thresholds."""
+
+    static_px: float = 0.5
+    """A track is static when it stays within this radius (px) of its first position."""
+    static_min_track_len: int = 5
+    """Tracks shorter than this are not judged static or moving."""
+
+
+class KLTStage(Stage):
+    name = "klt"
+    Config = KLTStageConfig
+
+    def __init__(self, config: KLTStageConfig, ctx: StageContext) -> None:
+        super().__init__(config, ctx)
+        klt_fields = {f.name for f in dataclasses.fields(KLTConfig)}
+        kcfg = KLTConfig(**{k: v for k, v in dataclasses.asdict(config).items() if k in klt_fields})
+        kcfg.seed = int(config.seed) + ctx.seed
+        self.tracker = KLTTracker(kcfg, T_imu_cam=ctx.sequence.T_imu_cam)
+        self.stats = TrackStatsAccumulator(
+            TrackStatsConfig(static_px=config.static_px, min_track_len=config.static_min_track_len)
+        )
+        self._first: dict[int, np.ndarray] = {}
+        self.features_per_frame: list[int] = []
+        self.static_per_frame: list[float] = []
+
+    def process(self, fd: FrameData) -> None:
+        seq = self.ctx.sequence
+        tf = self.tracker.track(fd.image8, seq.camera, fd.frame.t_ns, fd.frame.imu)
+        fd.outputs["klt"] = tf
+        self.stats.update(tf, gt_pose=fd.frame.gt_pose, imu=fd.frame.imu, T_imu_cam=seq.T_imu_cam)
+        live = tf.status != OUTLIER
+        self.features_per_frame.append(int(np.count_nonzero(live)))
+        # Per-frame view of the static symptom: live tracks >= min length still within static_px of
+        # where they started (the run-level static_ratio also requires that the camera moved).
+        first = {}
+        n_old = n_static = 0
+        for fid, p, ln, ok in zip(tf.ids, tf.pts, tf.track_len, live):
+            if not ok:
+                continue
+            p0 = self._first.get(int(fid), p)
+            first[int(fid)] = p0
+            if ln >= self.config.static_min_track_len:
+                n_old += 1
+                n_static += bool(np.hypot(*(p - p0)) <= self.config.static_px)
+        self._first = first
+        self.static_per_frame.append(n_static / n_old if n_old else math.nan)
+
+    def summary(self) -> dict[str, Any]:
+        return self.stats.result().as_dict()
+
+    def artifacts(self) -> dict[str, Any]:
+        return {
+            "features_per_frame": np.asarray(self.features_per_frame),
+            "static_ratio_per_frame": np.asarray(self.static_per_frame),
+        }
+
+
+@dataclass
+class OdometryStageConfig(OdometryConfig):
+    """:class:`OdometryConfig` plus how the estimate is evaluated."""
+
+    max_diff_s: float = 0.01
+    """Largest time difference when associating estimate and ground-truth poses (s)."""
+    align: str = "sim3"
+    """Alignment before ATE: sim3 (monocular scale), se3 or none."""
+
+
+_TM_FIELDS = {f.name for f in dataclasses.fields(TrajectoryMetrics)}
+
+
+class OdometryStage(Stage):
+    name = "odometry"
+    Config = OdometryStageConfig
+
+    def __init__(self, config: OdometryStageConfig, ctx: StageContext) -> None:
+        super().__init__(config, ctx)
+        ocfg_fields = {f.name for f in dataclasses.fields(OdometryConfig)}
+        ocfg = OdometryConfig(**{k: v for k, v in dataclasses.asdict(config).items() if k in ocfg_fields})
+        ocfg.seed = int(config.seed) + ctx.seed
+        self.odo = MonoOdometry(ocfg, ctx.sequence.camera, T_imu_cam=ctx.sequence.T_imu_cam)
+        self._result = None
+
+    def process(self, fd: FrameData) -> None:
+        tf = fd.outputs.get("klt")
+        if tf is None:
+            from harness.errors import HarnessError
+
+            raise HarnessError("stage 'odometry' needs the 'klt' stage before it in the pipeline")
+        fd.outputs["odometry"] = self.odo.step(tf, fd.frame.imu)
+
+    def _final(self):
+        if self._result is None:
+            self._result = self.odo.result()
+        return self._result
+
+    def summary(self) -> dict[str, Any]:
+        res = self._final()
+        out = res.summary()
+        gt = self.ctx.ground_truth
+        if gt is None or len(gt) < 2:
+            tm = TrajectoryMetrics(failed=False, reason="no ground truth")
+            out.update(tm.as_dict())
+            out["evaluated"] = False
+            return out
+        tm = evaluate_trajectory(gt, res.trajectory, max_diff_s=self.config.max_diff_s, align=self.config.align)
+        out.update(tm.as_dict())
+        out["evaluated"] = True
+        return out
+
+    def artifacts(self) -> dict[str, Any]:
+        return {"trajectory": self._final().trajectory}
+
+    @staticmethod
+    def combine(summaries: list[dict[str, Any]]) -> dict[str, Any]:
+        """ATE/RPE: median over non-failed trials, ``Fail`` when most trials failed."""
+        if not summaries or not summaries[0].get("evaluated", False):
+            return {}
+        trials = [TrajectoryMetrics(**{k: v for k, v in s.items() if k in _TM_FIELDS}) for s in summaries]
+        combined = median_of_trials(trials).as_dict()
+        combined["evaluated"] = True
+        return combined

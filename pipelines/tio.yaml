@@ -1,0 +1,33 @@
+# Thermal(-inertial) odometry front-end: denoise -> KLT tracking -> monocular odometry -> ATE (evo).
+# `harness run tio --seq H_atrium --variants none,tidy,median`
+name: tio
+description: >
+  KLT feature tracking (VINS-Mono style) and a monocular PnP odometry front-end on each variant's
+  denoised frames; ATE/RPE after Sim(3) alignment, median over RANSAC-seed trials.
+tonemap:
+  # One 8-bit range for the whole sequence (from the first frame), so brightness constancy holds.
+  method: fixed_sequence
+  lo_percentile: 0.5
+  hi_percentile: 99.5
+  calib_frames: 1
+  margin: 0.05
+stages:
+  - name: klt
+    params:
+      max_features: 150
+  - name: odometry
+    params: {}
+sinks: []
+variants:
+  none: {denoiser: none, description: "noisy input, tone-mapped only"}
+  tidy: {denoiser: tidy, params: {model: lite, backend: onnx}, description: "TIDY-lite (shipped weights)"}
+  median: {denoiser: median, params: {ksize: 5}}
+  bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
+  gaussian: {denoiser: gaussian, params: {sigma: 1.5}}
+  nlm: {denoiser: nlm, params: {h: 10.0}}
+  destripe: {denoiser: destripe, description: "moment-matching column/row destriper"}
+  clean: {denoiser: oracle_clean, description: "noise-free frames of the same instant (synthetic only)"}
+  worse: {denoiser: add_noise, params: {sigma: 6.0, stripe_sigma: 6.0}, description: "deliberately worse input (regression check)"}
+default_variants: [none, tidy]
+trials: 3
+seed: 0

@@ -1,0 +1,151 @@
+"""Pipeline YAML -> typed config, validation messages, the stage registry and the runner's plumbing."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterator
+
+import numpy as np
+import pytest
+import yaml
+
+from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
+from harness.errors import HarnessError
+from harness.pipeline import available_pipelines, load_pipeline
+from harness.runner import combine_trials, run
+from harness.stages import registry
+from harness.stages.base import FrameData, Stage
+
+
+def _write(tmp_path, data) -> str:
+    p = tmp_path / "p.yaml"
+    p.write_text(yaml.safe_dump(data))
+    return str(p)
+
+
+def test_presets_load():
+    assert "tio" in available_pipelines()
+    p = load_pipeline("tio")
+    assert [s.name for s in p.stages] == ["klt", "odometry"]
+    assert p.default_variants == ["none", "tidy"]
+    assert p.variants["median"].params == {"ksize": 5}
+
+
+def test_unknown_stage_lists_valid_stages(tmp_path):
+    path = _write(tmp_path, {"name": "x", "stages": [{"name": "kltt"}], "variants": {"none": {"denoiser": "none"}},
+                             "default_variants": ["none"]})
+    with pytest.raises(HarnessError) as exc:
+        load_pipeline(path)
+    msg = str(exc.value)
+    assert "unknown stage 'kltt'" in msg and "klt" in msg and "odometry" in msg
+
+
+def test_unknown_key_lists_valid_keys(tmp_path):
+    path = _write(tmp_path, {"name": "x", "stagez": []})
+    with pytest.raises(HarnessError, match=r"unknown key 'stagez'; valid keys: .*stages"):
+        load_pipeline(path)
+
+
+def test_unknown_stage_param_and_denoiser(tmp_path):
+    path = _write(tmp_path, {"name": "x", "stages": [{"name": "klt", "params": {"max_feature": 3}}],
+                             "variants": {"none": {"denoiser": "none"}}, "default_variants": ["none"]})
+    with pytest.raises(HarnessError, match=r"max_feature.*valid keys: .*max_features"):
+        load_pipeline(path)
+    path = _write(tmp_path, {"name": "x", "variants": {"a": {"denoiser": "nope"}}, "default_variants": ["a"]})
+    with pytest.raises(HarnessError, match=r"unknown denoiser 'nope'; valid: .*median"):
+        load_pipeline(path)
+
+
+def test_unknown_pipeline_name():
+    with pytest.raises(HarnessError, match=r"unknown pipeline 'tioo'; presets: .*tio"):
+        load_pipeline("tioo")
+
+
+def test_combine_trials_medians_and_majority():
+    c = combine_trials([{"a": 1.0, "f": True, "n": 3}, {"a": 3.0, "f": False, "n": 5}, {"a": float("nan"), "f": True, "n": 4}])
+    assert c["a"] == 2.0 and c["f"] is True and c["n"] == 4
+
+
+# --- runner plumbing with a toy sequence and a toy stage registered through the entry-point path ---
+
+class ToySequence(Sequence):
+    def __init__(self, n=6, h=24, w=32):
+        self.name, self.dataset, self.source = "toy", "test", "<memory>"
+        self.camera = CameraModel(w, h, np.array([[30.0, 0, w / 2], [0, 30.0, h / 2], [0, 0, 1]]))
+        self.n, self.h, self.w = n, h, w
+        self.bit_depth = 16
+
+    def __len__(self):
+        return self.n
+
+    def frames(self, max_frames=None) -> Iterator[Frame]:
+        for i in range(self.n if max_frames is None else min(self.n, max_frames)):
+            img = (1000 + 10 * i + np.arange(self.h * self.w).reshape(self.h, self.w)).astype(np.uint16)
+            yield Frame(index=i, t_ns=i * 33_000_000, image=img, bit_depth=16, clean=img)
+
+    def ground_truth(self):
+        t = np.arange(self.n) * 33_000_000
+        return Trajectory(t, np.c_[np.arange(self.n), np.zeros(self.n), np.zeros(self.n)], np.tile([1.0, 0, 0, 0], (self.n, 1)))
+
+
+@dataclass
+class MeanConfig:
+    scale: float = 1.0
+
+
+class MeanStage(Stage):
+    name = "mean"
+    Config = MeanConfig
+
+    def __init__(self, config, ctx):
+        super().__init__(config, ctx)
+        self.vals = []
+
+    def process(self, fd: FrameData) -> None:
+        self.vals.append(float(fd.image8.mean()) * self.config.scale)
+        fd.outputs["mean"] = self.vals[-1]
+
+    def summary(self):
+        return {"mean_intensity": float(np.mean(self.vals)), "frames_seen": len(self.vals)}
+
+
+def test_runner_streams_once_and_feeds_every_variant(tmp_path, monkeypatch):
+    monkeypatch.setitem(registry.BUILTIN_STAGES, "mean", f"{__name__}:MeanStage")
+    path = _write(tmp_path, {
+        "name": "toy", "stages": [{"name": "mean", "params": {"scale": 2.0}}],
+        "variants": {"none": {"denoiser": "none"}, "median": {"denoiser": "median", "params": {"ksize": 3}},
+                     "clean": {"denoiser": "oracle_clean"}},
+        "default_variants": ["none", "median"], "trials": 2,
+    })
+    seq = ToySequence()
+    reads = []
+    orig = seq.frames
+    seq.frames = lambda max_frames=None: (reads.append(1), orig(max_frames))[1]
+    res = run(path, seq, variants=["none", "median", "clean"], out=tmp_path / "runs", max_frames=5)
+    assert len(reads) == 1  # the sequence is read once for all variants and trials
+    assert res.n_frames == 5
+    assert set(res.variants) == {"none", "median", "clean"}
+    for v in res.variants.values():
+        assert v.metrics["frames_seen"] == 5 and len(v.trials) == 2
+        assert 0 < v.metrics["mean_intensity"] <= 2 * 255
+    # clean frames equal the noisy ones here, and share the tone-mapping range: same result
+    assert res.variants["clean"].metrics["mean_intensity"] == pytest.approx(res.variants["none"].metrics["mean_intensity"])
+    out = res.out_dir
+    assert (out / "metrics.json").exists() and (out / "config.yaml").exists() and (out / "gt.tum").exists()
+    table = res.table()
+    assert "none" in table and "median" in table
+
+
+def test_runner_rejects_bad_arguments(tmp_path):
+    with pytest.raises(HarnessError, match="unknown variant 'nosuch'"):
+        run("tio", ToySequence(), variants=["nosuch"])
+    with pytest.raises(HarnessError, match="max-frames"):
+        run("tio", ToySequence(), variants=["none"], max_frames=0)
+
+
+def test_entry_point_stage_is_found(monkeypatch):
+    class EP:
+        name, value = "plugin_stage", f"{__name__}:MeanStage"
+
+    monkeypatch.setattr(registry, "entry_points", lambda group: [EP()] if group == registry.ENTRY_POINT_GROUP else [])
+    assert registry.get_stage_class("plugin_stage") is MeanStage
