@@ -68,6 +68,7 @@ def test_clean_orbit_recovered(orbit, clean_frames):
     assert r.init_frame is not None and r.init_frame <= 10
     assert r.reinitialisations == 0 and r.lost_frames == [] and r.status == "tracking"
     assert len(r.trajectory) == N and r.keyframes >= 5 and r.segments == [0]
+    assert r.summary()["posed_frames"] == N and r.summary()["n_lost"] == 0
     assert not m.failed and m.coverage == 1.0
     assert gt.length_m > 3.5
     assert m.ate_percent < 2.0, m

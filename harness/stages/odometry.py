@@ -99,6 +99,21 @@ class OdometryResult:
     map_points: int = 0
     segments: list[int] = field(default_factory=list)  # frame index where each segment starts
 
+    def summary(self) -> dict:
+        """Plain data for ``metrics.json`` (everything but the trajectory)."""
+        return {
+            "init_frame": self.init_frame,
+            "lost_frames": list(self.lost_frames),
+            "n_lost": len(self.lost_frames),
+            "reinitialisations": self.reinitialisations,
+            "status": self.status,
+            "frames": self.frames,
+            "posed_frames": len(self.trajectory),
+            "keyframes": self.keyframes,
+            "map_points": self.map_points,
+            "segments": list(self.segments),
+        }
+
 
 def _rodrigues(R: np.ndarray) -> np.ndarray:
     import cv2
@@ -147,7 +162,7 @@ class MonoOdometry:
     def _reset_map(self) -> None:
         self._map: dict[int, np.ndarray] = {}
         self._first_obs: dict[int, _Obs] = {}
-        self._kf: tuple[dict[int, np.ndarray], np.ndarray] | None = None  # (id -> uv, T_cw) of the last keyframe
+        self._kf: tuple[np.ndarray, np.ndarray] | None = None  # (ids, undistorted uv) of the last keyframe
         self._last_T_cw: np.ndarray | None = None
         self._prev_T_cw: np.ndarray | None = None
         self._lost_run = 0
@@ -244,7 +259,12 @@ class MonoOdometry:
                 self._window.clear()
                 self._window.append((self._frame, t_ns, ids, uv, np.eye(3)))
             else:
-                self._window.popleft()
+                self._window.popleft()  # waited too long on this reference: move it forward
+                R0 = self._window[0][4]
+                self._window = deque(
+                    (f, ft, fi, fu, None if (R0 is None or R is None) else R0.T @ R)  # re-base R_ref_k
+                    for f, ft, fi, fu, R in self._window
+                )
             return None
         p0, p1 = ref_uv[ia], uv[ib]
         if np.median(np.linalg.norm(p1 - p0, axis=1)) < cfg.init_parallax_px:
@@ -277,7 +297,7 @@ class MonoOdometry:
             self._init_frame = self._frame
         self._segments.append(ref_frame)
         self._state = "tracking"
-        self._kf = ({int(i): u for i, u in zip(ids, uv)}, T_c1_w)
+        self._kf = (ids.copy(), uv.copy())
         self._keyframes += 2
         self._prev_T_cw, self._last_T_cw = T_c0_w, T_c1_w
         self._anchor_T_wc = None
@@ -308,25 +328,38 @@ class MonoOdometry:
 
     # ---------------------------------------------------------------- geometry
     def _triangulate(self, uv0: np.ndarray, uv1: np.ndarray, T0_cw: np.ndarray, T1_cw: np.ndarray):
-        """Points ``[N, 3]`` in the world (frame of ``T*_cw``) and a mask passing all checks."""
-        import cv2
+        """Linear (DLT) triangulation of ``N`` points and the mask of those passing all checks.
 
+        ``uv0``/``uv1``: undistorted pixels ``[N, 2]``; ``T0_cw``: ``[4, 4]`` or one per point
+        ``[N, 4, 4]``; ``T1_cw``: ``[4, 4]``. Returns world points ``[N, 3]`` and ``good [N]``:
+        in front of both cameras, reprojecting within ``tri_max_reproj_px`` in both and seen under
+        a ray angle of at least ``tri_min_angle_deg``.
+        """
         cfg = self.config
-        P0, P1 = self.K @ T0_cw[:3], self.K @ T1_cw[:3]
-        Xh = cv2.triangulatePoints(P0, P1, uv0.T.astype(np.float64), uv1.T.astype(np.float64))
-        w = Xh[3]
+        n = len(uv0)
+        T0 = np.broadcast_to(np.asarray(T0_cw, np.float64), (n, 4, 4))
+        T1 = np.broadcast_to(np.asarray(T1_cw, np.float64), (n, 4, 4))
+        Kinv = np.linalg.inv(self.K)
+        x0 = uv0 @ Kinv[:2, :2].T + Kinv[:2, 2]  # normalised coordinates (K has no skew here)
+        x1 = uv1 @ Kinv[:2, :2].T + Kinv[:2, 2]
+        P0, P1 = T0[:, :3], T1[:, :3]
+        A = np.stack([
+            x0[:, :1] * P0[:, 2] - P0[:, 0], x0[:, 1:] * P0[:, 2] - P0[:, 1],
+            x1[:, :1] * P1[:, 2] - P1[:, 0], x1[:, 1:] * P1[:, 2] - P1[:, 1],
+        ], axis=1)  # [N, 4, 4]
+        Xh = np.linalg.svd(A)[2][:, -1]  # [N, 4]
+        w = Xh[:, 3]
         ok = np.abs(w) > 1e-12
-        X = (Xh[:3] / np.where(ok, w, 1.0)).T
+        X = Xh[:, :3] / np.where(ok, w, 1.0)[:, None]
         good = ok & np.all(np.isfinite(X), axis=1)
-        for T, uv in ((T0_cw, uv0), (T1_cw, uv1)):
-            Xc = X @ T[:3, :3].T + T[:3, 3]
+        for T, uv in ((T0, uv0), (T1, uv1)):
+            Xc = np.einsum("nij,nj->ni", T[:, :3, :3], X) + T[:, :3, 3]
             z = Xc[:, 2]
             good &= z > 1e-6
-            proj = Xc @ self.K.T
-            proj = proj[:, :2] / np.where(np.abs(proj[:, 2:3]) > 1e-12, proj[:, 2:3], 1e-12)
+            proj = Xc[:, :2] / np.where(z > 1e-12, z, 1e-12)[:, None] @ self.K[:2, :2].T + self.K[:2, 2]
             good &= np.linalg.norm(proj - uv, axis=1) < cfg.tri_max_reproj_px
-        c0 = -T0_cw[:3, :3].T @ T0_cw[:3, 3]
-        c1 = -T1_cw[:3, :3].T @ T1_cw[:3, 3]
+        c0 = -np.einsum("nji,nj->ni", T0[:, :3, :3], T0[:, :3, 3])  # camera centres -R^T t
+        c1 = -np.einsum("nji,nj->ni", T1[:, :3, :3], T1[:, :3, 3])
         r0, r1 = X - c0, X - c1
         cos = np.sum(r0 * r1, 1) / np.maximum(np.linalg.norm(r0, axis=1) * np.linalg.norm(r1, axis=1), 1e-12)
         good &= cos < math.cos(math.radians(cfg.tri_min_angle_deg))
@@ -400,26 +433,23 @@ class MonoOdometry:
         for i, u in zip(ids, uv):
             if int(i) not in self._first_obs:
                 self._first_obs[int(i)] = _Obs(u.copy(), T_cw)
-        kf_uv, _kf_T = self._kf
-        common = [k for k, i in enumerate(ids) if int(i) in kf_uv]
-        flow = np.median([np.linalg.norm(uv[k] - kf_uv[int(ids[k])]) for k in common]) if common else np.inf
-        tracked = sum(1 for i in ids if int(i) in self._map)
-        if flow < cfg.kf_parallax_px and tracked >= cfg.kf_min_tracked:
+        kf_ids, kf_uv = self._kf
+        _, ia, ib = np.intersect1d(ids, kf_ids, return_indices=True)
+        flow = float(np.median(np.linalg.norm(uv[ia] - kf_uv[ib], axis=1))) if len(ia) else np.inf
+        in_map = np.fromiter((int(i) in self._map for i in ids), bool, len(ids))
+        if flow < cfg.kf_parallax_px and int(in_map.sum()) >= cfg.kf_min_tracked:
             return
         # keyframe: triangulate features without a map point from their first posed observation
         self._keyframes += 1
-        self._kf = ({int(i): u for i, u in zip(ids, uv)}, T_cw)
-        cand = [k for k, i in enumerate(ids) if int(i) not in self._map and self._first_obs[int(i)].T_cw is not T_cw]
-        groups: dict[int, list[int]] = {}
-        for k in cand:
-            groups.setdefault(id(self._first_obs[int(ids[k])].T_cw), []).append(k)
-        for ks in groups.values():
-            T0 = self._first_obs[int(ids[ks[0]])].T_cw
-            uv0 = np.array([self._first_obs[int(ids[k])].uv for k in ks])
-            X, good = self._triangulate(uv0, uv[ks], T0, T_cw)
-            for k, x, g in zip(ks, X, good):
-                if g:
-                    self._map[int(ids[k])] = x
+        self._kf = (ids.copy(), uv.copy())
+        cand = [k for k in np.flatnonzero(~in_map) if self._first_obs[int(ids[k])].T_cw is not T_cw]
+        if not cand:
+            return
+        obs = [self._first_obs[int(ids[k])] for k in cand]
+        X, good = self._triangulate(np.array([o.uv for o in obs]), uv[cand], np.array([o.T_cw for o in obs]), T_cw)
+        for k, x, g in zip(cand, X, good):
+            if g:
+                self._map[int(ids[k])] = x
 
 
 def _rt(R: np.ndarray, t: np.ndarray) -> np.ndarray:
