@@ -13,6 +13,11 @@
 * :class:`FieldscaleVideo`: the same with the fields smoothed over time
   (``0.1 * new + 0.9 * previous``) and CLAHE off, as upstream's video mode.
 
+Monotonicity: the global maps are non-decreasing in the input. Fieldscale is locally adaptive:
+it is increasing in the input wherever its two fields are constant, but across patch borders a
+brighter pixel can come out up to a couple of levels darker than a dimmer one elsewhere (a ramp
+shows steps back of at most 2 levels before CLAHE), by design.
+
 Flat inputs: where the range is zero (a flat image, or a flat neighbourhood for Fieldscale) the
 denominator is floored at ``1e-6`` counts, so every pixel equal to the lower bound maps to 0 -
 a flat image becomes all zeros, never NaN, and no warning is raised.
