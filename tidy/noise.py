@@ -156,8 +156,10 @@ NOISE_PRESETS: dict[str, NoiseConfig] = {
     ),  # fmt: skip
     # Hours with the NUC off indoors: strong column FPN and drift over a low-contrast scene.
     # Calibrated with bench/calibrate_noise.py: after Fieldscale or percentile tone mapping, WE and
-    # WDSI of simulated frames (8-bit clean frames as 20..28 C scenes, MS2 raw16) fall in the
-    # range of the real NUC-less DLS-NUC images for 41 of 44 inputs, medians within 0.02.
+    # WDSI of simulated frames (8-bit clean frames with their 1..99 % range mapped to 20..28 C,
+    # plus MS2 raw16) fall in the range of the real NUC-less DLS-NUC images for 41 of 44 inputs
+    # (both tone maps), medians within 0.025 of the real medians; 36/44 and 33/44 when 8-bit
+    # 0..255 is mapped to 20..28 C instead (low-contrast scenes then over-stripe).
     "indoor_severe": NoiseConfig(
         netd_mk=60.0, row_temporal_sigma=1.0, gain_sigma=0.01, col_gain_sigma=0.004, offset_sigma=4.0,
         col_offset_sigma=14.0, row_offset_sigma=2.5, vignette_counts=-40.0, dead_fraction=1e-4,
