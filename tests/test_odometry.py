@@ -130,3 +130,21 @@ def test_lost_then_reinitialised(orbit):
     part = Trajectory(r.trajectory.t_ns[seg2], r.trajectory.positions[seg2], r.trajectory.quats_wxyz[seg2])
     m2 = evaluate_trajectory(gt, part)
     assert not m2.failed and m2.ate_percent < 3.0
+
+
+def test_reference_moves_on_while_camera_waits(orbit):
+    # 12 frames standing still before the lap: with init_max_frames=5 the reference frame moves on
+    # (its gyro window re-based), and initialisation happens once the camera moves
+    cam = scenes.camera()
+    images = [_images(cam, orbit)[0]] * 12 + _images(cam, orbit)[:40]
+    Ts = np.concatenate([orbit[:1].repeat(12, axis=0), orbit[:40]])
+    ts = scenes.stamps(len(Ts))
+    tr = KLTTracker(KLTConfig(min_distance=20))
+    odo = MonoOdometry(OdometryConfig(init_parallax_px=15.0, init_max_frames=5), cam)
+    for k, img in enumerate(images):
+        imu = scenes.gyro_between(Ts[k - 1], Ts[k], ts[k - 1], ts[k]) if k else None
+        odo.step(tr.track(img, cam, int(ts[k]), imu), imu)
+    r = odo.result()
+    assert r.init_frame is not None and r.init_frame >= 12 and r.segments[0] >= 6
+    m = evaluate_trajectory(scenes.trajectory(Ts), r.trajectory)
+    assert not m.failed and m.ate_percent < 2.0

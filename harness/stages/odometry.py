@@ -253,24 +253,23 @@ class MonoOdometry:
         R_acc_store = prev_R @ R_gyro if (prev_R is not None and R_gyro is not None) else None  # R_ref_cur
         self._window.append((self._frame, t_ns, ids, uv, R_acc_store))
         common, ia, ib = np.intersect1d(ref_ids, ids, return_indices=True)
-        if len(common) < cfg.init_min_tracks or self._frame - ref_frame > cfg.init_max_frames:
-            if len(common) < cfg.init_min_tracks:
-                # the reference has lost too many tracks: restart from this frame
-                self._window.clear()
-                self._window.append((self._frame, t_ns, ids, uv, np.eye(3)))
-            else:
+        if len(common) < cfg.init_min_tracks:
+            # the reference has lost too many tracks: restart from this frame
+            self._window.clear()
+            self._window.append((self._frame, t_ns, ids, uv, np.eye(3)))
+            return None
+        p0, p1 = ref_uv[ia], uv[ib]
+        got = None
+        if np.median(np.linalg.norm(p1 - p0, axis=1)) >= cfg.init_parallax_px:
+            got = self._two_view(p0, p1, R_acc_store)
+        if got is None:
+            if self._frame - ref_frame >= cfg.init_max_frames:
                 self._window.popleft()  # waited too long on this reference: move it forward
                 R0 = self._window[0][4]
                 self._window = deque(
                     (f, ft, fi, fu, None if (R0 is None or R is None) else R0.T @ R)  # re-base R_ref_k
                     for f, ft, fi, fu, R in self._window
                 )
-            return None
-        p0, p1 = ref_uv[ia], uv[ib]
-        if np.median(np.linalg.norm(p1 - p0, axis=1)) < cfg.init_parallax_px:
-            return None
-        got = self._two_view(p0, p1, R_acc_store)
-        if got is None:
             return None
         R, t, X, good = got
         scale = 1.0
