@@ -95,3 +95,13 @@ def test_plain_export_without_rewrites_matches_too(tiny_net, tmp_path):
 def test_export_to_missing_folder_is_a_tidy_error(tiny_net, tmp_path):
     with pytest.raises(TidyError, match="does not exist"):
         export_onnx(tiny_net, tmp_path / "nope" / "x.onnx")
+
+
+@pytest.mark.parametrize("hw", [(1, 1), (1, 9), (7, 1), (2, 2), (33, 47)])
+def test_closed_form_film_equals_conv_then_pool(tiny_net, hw):
+    fast = export_form(tiny_net)
+    x = torch.rand(2, 1, *hw, generator=torch.Generator().manual_seed(sum(hw)))
+    with torch.no_grad():
+        g0, b0 = tiny_net.film(x)
+        g1, b1 = fast.film(x)
+    assert torch.allclose(g0, g1, atol=1e-6) and torch.allclose(b0, b1, atol=1e-6)

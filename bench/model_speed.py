@@ -1,0 +1,191 @@
+"""Milliseconds per 640x512 frame for each TIDY preset, torch eager and onnxruntime, on this CPU.
+
+Usage:
+    .venv/bin/python bench/model_speed.py                      # all presets, table for bench/README.md
+    .venv/bin/python bench/model_speed.py --presets lite tiny  # a subset
+    .venv/bin/python bench/model_speed.py --lite-candidates    # the lite design study (onnxruntime)
+
+Each timing is the median (and minimum) over ``--runs`` runs after ``--warmup`` runs, single
+image ``[1, 1, H, W]``. ``paper`` and ``base`` take seconds per run on 2 cores, so they get
+``--big-runs`` runs (default 3): say so when quoting them. onnxruntime runs the graph written by
+``tidy.export.export_onnx`` (the rewritten export form) with ``--threads`` intra-op threads and
+all graph optimisations. The load average printed with the machine line tells whether the
+machine was quiet: timings taken while others use the cores are inflated and noisy.
+
+``--lite-candidates`` times the design candidates for the ``lite`` preset round-robin (one run of
+each in turn, so a disturbance hits them all alike); with ``--cpu-time`` it reports process CPU
+time on one thread instead of wall time, a steadier proxy when the machine is busy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+# name -> TIDY kwargs: the candidates measured for the lite preset (bench/README.md).
+_B3 = dict(enc_blocks=[1, 1, 2], middle_blocks=2, dec_blocks=[1, 1, 1])
+LITE_CANDIDATES: dict[str, dict] = {
+    "probe w16 [1,1,2]/2/[1,1,1], LN everywhere": dict(width=16, **_B3),
+    "probe, no LN": dict(width=16, plain_levels=4, **_B3),
+    "probe, LN in middle only": dict(width=16, plain_levels=3, **_B3),
+    "w12 [1,1,2]/2/[1,1,1], LN everywhere": dict(width=12, **_B3),
+    "w12 [1,1,2]/2/[1,1,1], LN in middle only": dict(width=12, plain_levels=3, **_B3),
+    "w14 [1,1,2]/2/[1,1,1], LN in middle only": dict(width=14, plain_levels=3, **_B3),
+    "w16 [1,1,2]/2/[0,1,1], LN in middle only": dict(width=16, enc_blocks=[1, 1, 2], middle_blocks=2,
+                                                      dec_blocks=[0, 1, 1], plain_levels=3),
+    "w12 [1,1,2,2]/2/[1,1,1,1], LN from level 2": dict(width=12, enc_blocks=[1, 1, 2, 2], middle_blocks=2,
+                                                        dec_blocks=[1, 1, 1, 1], plain_levels=2),
+    "lite preset: w16 [1,1,1]/2/[1,1,1], LN in middle only": dict(width=16, enc_blocks=[1, 1, 1], middle_blocks=2,
+                                                                   dec_blocks=[1, 1, 1], plain_levels=3),
+}
+
+
+def machine_info(threads: int) -> str:
+    cpu = platform.processor() or "unknown CPU"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import onnxruntime
+    import torch
+
+    load = "/".join(f"{v:.1f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
+    return (f"{cpu}, {os.cpu_count()} logical CPUs, {threads} threads used, load average {load}; "
+            f"torch {torch.__version__}, onnxruntime {onnxruntime.__version__}, Python {platform.python_version()}")
+
+
+def _time(fn, runs: int, warmup: int, clock=time.perf_counter) -> tuple[float, float]:
+    for _ in range(warmup):
+        fn()
+    ts = []
+    for _ in range(runs):
+        t = clock()
+        fn()
+        ts.append((clock() - t) * 1e3)
+    return statistics.median(ts), min(ts)
+
+
+def ort_session(model, folder: str, threads: int, name: str = "m"):
+    import onnxruntime as ort
+
+    from tidy.export import export_onnx
+
+    path = export_onnx(model, Path(folder) / f"{name}.onnx")
+    so = ort.SessionOptions()
+    so.intra_op_num_threads = threads
+    so.inter_op_num_threads = 1
+    so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    if threads == 1:
+        so.add_session_config_entry("session.intra_op.allow_spinning", "0")
+    return ort.InferenceSession(str(path), so, providers=["CPUExecutionProvider"])
+
+
+def bench_presets(args) -> None:
+    import numpy as np
+    import torch
+
+    from tidy.model import build_model, model_complexity
+
+    torch.set_num_threads(args.threads)
+    x = torch.rand(1, 1, args.height, args.width, generator=torch.Generator().manual_seed(0))
+    xn = x.numpy()
+    print(machine_info(args.threads))
+    print(f"frame {args.width}x{args.height}; median (min) ms over {args.runs} runs after {args.warmup} warm-up "
+          f"({args.big_runs} runs for paper/base)\n")
+    print("| preset | params | GMAC | torch eager ms | onnxruntime ms | runs |")
+    print("|---|---:|---:|---:|---:|---:|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.presets:
+            torch.manual_seed(0)
+            model = build_model(name).eval()
+            cx = model_complexity(model, args.height, args.width)
+            runs = args.big_runs if name in ("paper", "base") else args.runs
+            warm = 1 if name in ("paper", "base") else args.warmup
+            t_torch = t_ort = "-"
+            if not args.no_torch:
+                with torch.inference_mode():
+                    med, mn = _time(lambda: model(x), runs, warm)
+                t_torch = f"{med:.1f} ({mn:.1f})"
+            if not args.no_ort:
+                try:
+                    sess = ort_session(model, tmp, args.threads, name)
+                    med, mn = _time(lambda: sess.run(None, {"image": xn}), runs, warm)
+                    t_ort = f"{med:.1f} ({mn:.1f})"
+                    del sess
+                except Exception as exc:  # report, keep going with the other presets
+                    t_ort = f"failed: {str(exc).splitlines()[0][:60]}"
+            print(f"| {name} | {cx['params']:,} | {cx['macs'] / 1e9:.2f} | {t_torch} | {t_ort} | {runs} |", flush=True)
+            del model
+    _ = np  # numpy is used through torch's .numpy()
+
+
+def bench_candidates(args) -> None:
+    import numpy as np
+
+    from tidy.model import TIDY, model_complexity
+
+    threads = 1 if args.cpu_time else args.threads
+    clock = time.process_time if args.cpu_time else time.perf_counter
+    x = np.random.default_rng(0).random((1, 1, args.height, args.width), dtype=np.float32)
+    print(machine_info(threads))
+    what = "process CPU time, 1 thread" if args.cpu_time else f"wall time, {threads} threads"
+    print(f"lite candidates, onnxruntime, {what}, round-robin over {args.runs} rounds\n")
+    sessions = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, (name, kw) in enumerate(LITE_CANDIDATES.items()):
+            model = TIDY(**kw).eval()
+            sess = ort_session(model, tmp, threads, f"c{i}")
+            for _ in range(args.warmup):
+                sess.run(None, {"image": x})
+            sessions[name] = (sess, model_complexity(model, args.height, args.width))
+        ts: dict[str, list[float]] = {n: [] for n in sessions}
+        for _ in range(args.runs):
+            for n, (sess, _) in sessions.items():
+                t = clock()
+                sess.run(None, {"image": x})
+                ts[n].append((clock() - t) * 1e3)
+    ref = statistics.median(ts[next(iter(ts))])
+    print("| candidate | params | GMAC | ORT median ms | min ms | vs probe |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for n, (_, cx) in sessions.items():
+        med = statistics.median(ts[n])
+        print(f"| {n} | {cx['params']:,} | {cx['macs'] / 1e9:.2f} | {med:.1f} | {min(ts[n]):.1f} | {med / ref:.2f} |")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--presets", nargs="+", default=["tiny", "lite", "base", "paper"])
+    p.add_argument("--runs", type=int, default=20, help="timed runs per preset (default 20)")
+    p.add_argument("--big-runs", type=int, default=3, help="timed runs for paper and base (default 3)")
+    p.add_argument("--warmup", type=int, default=3)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--height", type=int, default=512)
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--no-torch", action="store_true", help="skip torch eager")
+    p.add_argument("--no-ort", action="store_true", help="skip onnxruntime")
+    p.add_argument("--lite-candidates", action="store_true", help="time the lite design candidates instead")
+    p.add_argument("--cpu-time", action="store_true", help="candidates: 1 thread, process CPU time")
+    args = p.parse_args(argv)
+    import warnings
+
+    warnings.filterwarnings("ignore")
+    if args.lite_candidates:
+        bench_candidates(args)
+    else:
+        bench_presets(args)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
