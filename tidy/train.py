@@ -558,7 +558,12 @@ def train(cfg: TrainConfig, out_dir: str | Path, resume: str | Path | None = Non
     from torch.utils.data import DataLoader
     from tqdm import tqdm
 
-    from tidy.data import ValidationSet, build_training_pairs, split_files, list_images
+    # Everything the run will need is imported now, so a long run does not pick up a module
+    # that is being edited in the checkout when it first validates an hour later.
+    import tidy.metrics  # noqa: F401
+    import tidy.noise  # noqa: F401
+    import tidy.tonemap  # noqa: F401
+    from tidy.data import ValidationSet, build_training_pairs, list_images, split_files
     from tidy.losses import TidyLoss
     from tidy.model import build_model
 
