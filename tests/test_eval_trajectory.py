@@ -73,6 +73,10 @@ def test_partial_estimate_coverage_and_time_association():
     assert not m.failed and m.n_matched == 60
     assert m.coverage == pytest.approx(0.5)
     assert evaluate_trajectory(gt, sub, max_diff_s=0.001).failed  # nothing within 1 ms
+    sliver = Trajectory(gt.t_ns[-10:], gt.positions[-10:], gt.quats_wxyz[-10:])
+    m = evaluate_trajectory(gt, sliver)  # e.g. initialised in the last frames: not a success
+    assert m.failed and "coverage 0.08" in m.reason
+    assert not evaluate_trajectory(gt, sliver, min_coverage=0.0).failed
 
 
 def test_degenerate_inputs_fail_cleanly():

@@ -14,8 +14,10 @@ Definitions (what the numbers in ``metrics.json`` and the Table II-like summary 
   degrees. ``rpe_delta_frames`` records the delta used.
 * **Coverage**: matched estimate poses / ground-truth poses over the whole ground-truth time span
   (so an estimate that starts late or is lost for a while is penalised here, not in ATE).
-* **Failure**: no estimate, fewer than ``min_poses`` matched poses, or a degenerate geometry for
-  the alignment (all matched positions identical). A failed result carries ``nan`` numbers and a
+* **Failure**: no estimate, fewer than ``min_poses`` matched poses, coverage below
+  ``min_coverage`` (default 0.3: a front-end that located only a sliver of the sequence, e.g. one
+  that initialised in the last frames, must not score a small ATE over those few poses), or a
+  degenerate geometry for the alignment (all matched positions identical). A failed result carries ``nan`` numbers and a
   one-line ``reason``; reports show it as ``Fail`` (the paper's Table II).
 """
 
@@ -86,6 +88,7 @@ def evaluate_trajectory(
     max_diff_s: float = 0.01,
     align: str = "sim3",
     min_poses: int = 3,
+    min_coverage: float = 0.3,
 ) -> TrajectoryMetrics:
     """ATE/RPE of ``est`` against ``gt`` (both ``T_world_cam``), aligned by ``align``.
 
@@ -113,6 +116,9 @@ def evaluate_trajectory(
     coverage = n / len(gt)
     if n < min_poses:
         return _failed(f"only {n} poses matched in time (< {min_poses})", n_matched=n, coverage=coverage)
+    if coverage < min_coverage:
+        return _failed(f"coverage {coverage:.2f} < {min_coverage:.2f} ({n} of {len(gt)} poses)",
+                       n_matched=n, coverage=coverage)
     if np.allclose(est_m.positions_xyz, est_m.positions_xyz[0], atol=1e-12) or np.allclose(
         ref_m.positions_xyz, ref_m.positions_xyz[0], atol=1e-12
     ):
