@@ -172,3 +172,21 @@ def test_cli_train(clean_dir, tmp_path, capsys):
     assert main(["train", "--config", str(bad)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nesterov" in err[0] and "valid keys" in err[0]
+
+
+def test_ablation_configs_differ_only_in_their_component():
+    base = load_config(CONFIGS / "train_ablation_full.yaml").to_dict()
+    expected = {
+        "nodwt": {("model", "overrides"): {"dwt_levels": 0}},
+        "nofilm": {("model", "overrides"): {"film": False}},
+        "nowe": {("loss", "lambda_we"): 0.0},
+        "nowdsi": {("loss", "lambda_wdsi"): 0.0},
+    }
+    for name, changes in expected.items():
+        d = load_config(CONFIGS / f"train_ablation_{name}.yaml").to_dict()
+        assert d.pop("name") == f"ablation_{name}"
+        ref = {k: (dict(v) if isinstance(v, dict) else v) for k, v in base.items() if k != "name"}
+        for (sec, key), value in changes.items():
+            assert d[sec][key] == value
+            ref[sec][key] = value
+        assert d == ref
