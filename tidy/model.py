@@ -143,6 +143,11 @@ class FiLM(nn.Module):
 
     conv3x3(C, width) -> global average pool -> Linear(width, 2 * width) -> (g, beta);
     ``gamma = 1 + g``. The linear head is zero-initialised, so FiLM starts as the identity.
+
+    Note (kept as the authors built it): with no nonlinearity between the conv and the pool, the
+    pooled feature is linear in the image, ``b + sum_k w_k * mean(image shifted by tap k)``; that
+    is the per-channel image mean up to border terms, so (gamma, beta) are in effect an affine
+    function of the image's mean and border sums. ``tidy.export`` uses this closed form.
     """
 
     def __init__(self, *, in_channels: int, width: int) -> None:
@@ -202,6 +207,8 @@ class TIDY(nn.Module):
             raise TidyError(f"tidy/model.py: dwt_levels must be 0, 1 or 2, got {dwt_levels}")
         if in_channels < 1 or width < 1 or middle_blocks < 0 or min(enc_blocks + dec_blocks, default=0) < 0:
             raise TidyError("tidy/model.py: in_channels and width must be >= 1 and block counts >= 0")
+        if plain_levels < 0:
+            raise TidyError(f"tidy/model.py: plain_levels must be >= 0, got {plain_levels}")
         self.in_channels = in_channels
         self.dwt_levels = dwt_levels
         self.global_residual = global_residual
