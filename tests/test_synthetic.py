@@ -167,14 +167,15 @@ def test_imu_batches_partition_time_and_static_imu_reads_gravity():
 
 
 def test_deterministic_by_seed():
-    a = [f.image for f in SyntheticSequence(frames=3, width=W, height=H, seed=3).frames()]
-    b = [f.image for f in SyntheticSequence(frames=3, width=W, height=H, seed=3).frames()]
-    c = [f.image for f in SyntheticSequence(frames=3, width=W, height=H, seed=4).frames()]
+    # The room paints fastest; every new (scene, seed) pays for painting its textures.
+    a = [f.image for f in SyntheticSequence("room", frames=3, width=W, height=H, seed=3).frames()]
+    b = [f.image for f in SyntheticSequence("room", frames=3, width=W, height=H, seed=3).frames()]
+    c = [f.image for f in SyntheticSequence("room", frames=3, width=W, height=H, seed=4).frames()]
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)
     assert not np.array_equal(a[0], c[0])
     # Re-iterating one sequence streams the same frames again.
-    seq = SyntheticSequence(frames=2, width=W, height=H, seed=3, stereo=True)
+    seq = SyntheticSequence("room", frames=2, width=W, height=H, seed=3, stereo=True)
     f1, f2 = list(seq.frames()), list(seq.frames())
     np.testing.assert_array_equal(f1[1].image, f2[1].image)
     np.testing.assert_array_equal(f1[1].right, f2[1].right)
@@ -196,15 +197,19 @@ def test_clean_and_noisy_differ_only_by_the_noise_model():
 
 
 def test_fixed_pattern_constant_on_a_static_camera():
-    seq = SyntheticSequence("corridor", "static", frames=10, width=W, height=H, noise="indoor_severe")
+    seq = SyntheticSequence("room", "static", frames=10, width=W, height=H, noise="indoor_severe")
     frames = list(seq.frames())
     np.testing.assert_array_equal(frames[0].clean, frames[-1].clean)  # static camera: same scene
-    res = [f.image.astype(np.float64) - f.clean for f in frames]
-    res = [r - r.mean() for r in res]
-    corr_same = np.corrcoef(res[0].ravel(), res[-1].ravel())[0, 1]
-    other = next(SyntheticSequence("corridor", "static", frames=1, width=W, height=H, seed=9).frames())
-    r_other = other.image.astype(np.float64) - other.clean
-    corr_other = np.corrcoef(res[0].ravel(), (r_other - r_other.mean()).ravel())[0, 1]
+    import cv2
+
+    def highpass(fr):  # the pixel/column pattern; vignetting (same shape in every camera) removed
+        r = fr.image.astype(np.float32) - fr.clean
+        return (r - cv2.GaussianBlur(r, (0, 0), 4.0)).ravel()
+
+    res = [highpass(f) for f in frames]
+    corr_same = np.corrcoef(res[0], res[-1])[0, 1]
+    other = next(SyntheticSequence("room", "static", frames=1, width=W, height=H, seed=4).frames())
+    corr_other = np.corrcoef(res[0], highpass(other))[0, 1]
     assert corr_same > 0.9, corr_same
     assert abs(corr_other) < 0.2, corr_other
 

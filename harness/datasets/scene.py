@@ -358,10 +358,8 @@ class Scene:
         L = MIP_LEVELS
         self.n_faces = nf
         self.offset = np.zeros((L, nf), np.int64)
-        self.nu = np.zeros((L, nf), np.int32)
-        self.nv = np.zeros((L, nf), np.int32)
-        self.inv_tu = np.zeros((L, nf), np.float32)
-        self.inv_tv = np.zeros((L, nf), np.float32)
+        self.nu0 = np.zeros(nf, np.int32)  # padded level-0 texture size; level l is >> l
+        self.nv0 = np.zeros(nf, np.int32)
         self.u0 = np.zeros(nf, np.float32)
         self.v0 = np.zeros(nf, np.float32)
         self.normal_axis = np.zeros(nf, np.int8)
@@ -377,37 +375,32 @@ class Scene:
                     rng = np.random.default_rng(face_rngs[f])
                     u0, u1 = box.lo[ua], box.hi[ua]
                     v0, v1 = box.lo[va], box.hi[va]
-                    nu = max(2, int(np.ceil((u1 - u0) / TEXEL_M)))
-                    nv = max(2, int(np.ceil((v1 - v0) / TEXEL_M)))
-                    u = (u0 + (np.arange(nu) + 0.5) * (u1 - u0) / nu).astype(np.float64)
-                    v = (v0 + (np.arange(nv) + 0.5) * (v1 - v0) / nv).astype(np.float64)
+                    # Texels are exactly TEXEL_M; the texture is edge-padded to a multiple of
+                    # 2**(L-1) so every mip level halves exactly and shares the level-0 mapping.
+                    nu = max(2, int(np.ceil((u1 - u0) / TEXEL_M - 1e-6)))
+                    nv = max(2, int(np.ceil((v1 - v0) / TEXEL_M - 1e-6)))
+                    u = u0 + (np.arange(nu) + 0.5) * TEXEL_M
+                    v = v0 + (np.arange(nv) + 0.5) * TEXEL_M
                     tex = self._paint(box, axis, side, u, v, rng)
                     tex = self._apply_spots(tex, axis, box.hi[axis] if side else box.lo[axis], u, v, spec.spots)
+                    q = 2 ** (L - 1)
+                    pu, pv = max(2 * q, -(-nu // q) * q), max(2 * q, -(-nv // q) * q)
+                    level = np.pad(tex.astype(np.float32), ((0, pv - nv), (0, pu - nu)), mode="edge")
                     self.u0[f], self.v0[f] = u0, v0
                     self.normal_axis[f] = axis
-                    level = tex.astype(np.float32)
+                    self.nu0[f], self.nv0[f] = pu, pv
                     for lv in range(L):
                         if lv:
                             h, w = level.shape
-                            level = cv2.resize(level, (max(2, (w + 1) // 2), max(2, (h + 1) // 2)), interpolation=cv2.INTER_AREA)
-                        h, w = level.shape
+                            level = cv2.resize(level, (w // 2, h // 2), interpolation=cv2.INTER_AREA)
                         self.offset[lv, f] = total
-                        self.nu[lv, f] = w
-                        self.nv[lv, f] = h
-                        self.inv_tu[lv, f] = w / (u1 - u0)
-                        self.inv_tv[lv, f] = h / (v1 - v0)
                         chunks.append(level.reshape(-1))
                         total += level.size
         self.atlas = np.concatenate(chunks).astype(np.float32)
         if self.atlas.size >= 2**31:
             raise HarnessError(f"synthetic: scene {spec.name!r} texture atlas too large ({self.atlas.size} texels)")
-        # Flat [level * n_faces + face] views for per-pixel gathers.
-        self.flat = {
-            "offset": self.offset.reshape(-1).astype(np.int32), "nu": self.nu.reshape(-1),
-            "nu1": (self.nu - np.float32(1.001)).astype(np.float32).reshape(-1),
-            "nv1": (self.nv - np.float32(1.001)).astype(np.float32).reshape(-1),
-            "inv_tu": self.inv_tu.reshape(-1), "inv_tv": self.inv_tv.reshape(-1),
-        }  # fmt: skip
+        self.offset_flat = self.offset.reshape(-1).astype(np.int32)  # [level * n_faces + face]
+        self.level_scale = (1.0 / (TEXEL_M * 2.0 ** np.arange(L))).astype(np.float32)  # texels per metre
         self.temp_range = (float(self.atlas.min()), float(self.atlas.max()))
 
     def _paint(self, box: Box, axis: int, side: int, u, v, rng) -> np.ndarray:
@@ -532,7 +525,7 @@ def _room():
 _BUILDERS = {"corridor": _corridor, "atrium": _atrium, "room": _room}
 
 
-@lru_cache(maxsize=4)
+@lru_cache(maxsize=6)
 def build_scene(name: str, seed: int = 0) -> Scene:
     """The named scene painted with ``seed`` (cached: painting takes a second or so)."""
     if name not in _BUILDERS:
@@ -697,31 +690,32 @@ class Renderer:
         ss = 2 if rays is self.rays_ss else 1
         foot = (t * norm) * np.sqrt(norm / np.maximum(dn, np.float32(1e-3))) * np.float32(1.0 / (self.fx * ss * TEXEL_M))
         lvl = np.clip(np.log2(np.maximum(foot, np.float32(1.0))), np.float32(0.0), np.float32(MIP_LEVELS - 1))
+        nu0 = np.take(sc.nu0, face)
+        nv0 = np.take(sc.nv0, face)
         if not self.trilinear:
-            return self._lookup((lvl + np.float32(0.5)).astype(np.int32), face, u, v)
+            return self._lookup((lvl + np.float32(0.5)).astype(np.int32), face, u, v, nu0, nv0)
         lf = np.floor(lvl)
         fr = lvl - lf
         l0 = lf.astype(np.int32)
         l1 = np.minimum(l0 + 1, MIP_LEVELS - 1)
-        a = self._lookup(l0, face, u, v)
-        b = self._lookup(l1, face, u, v)
+        a = self._lookup(l0, face, u, v, nu0, nv0)
+        b = self._lookup(l1, face, u, v, nu0, nv0)
         return a + fr * (b - a)
 
-    def _lookup(self, lvl, face, u, v) -> np.ndarray:
+    def _lookup(self, lvl, face, u, v, nu0, nv0) -> np.ndarray:
         """Bilinear sample of mip level ``lvl`` [h, w] of face ``face`` at face coords ``(u, v)`` m."""
         sc = self.scene
-        F = sc.flat
-        k = lvl * sc.n_faces + face
-        nu = np.take(F["nu"], k)
-        fu = np.clip(u * np.take(F["inv_tu"], k) - np.float32(0.5), np.float32(0.0), np.take(F["nu1"], k))
-        fv = np.clip(v * np.take(F["inv_tv"], k) - np.float32(0.5), np.float32(0.0), np.take(F["nv1"], k))
+        scale = np.take(sc.level_scale, lvl)
+        nu = nu0 >> lvl
+        nv = nv0 >> lvl
+        # (int32 - float32 would promote to float64: convert first.)
+        fu = np.minimum(np.maximum(u * scale - np.float32(0.5), np.float32(0.0)), (nu - 1).astype(np.float32) - np.float32(1e-3))
+        fv = np.minimum(np.maximum(v * scale - np.float32(0.5), np.float32(0.0)), (nv - 1).astype(np.float32) - np.float32(1e-3))
         fu0 = np.floor(fu)
         fv0 = np.floor(fv)
         au = fu - fu0  # float32 - float32: an int array here would promote everything to float64
         av = fv - fv0
-        iu = fu0.astype(np.int32)
-        iv = fv0.astype(np.int32)
-        idx = np.take(F["offset"], k) + iv * nu + iu
+        idx = np.take(sc.offset_flat, lvl * sc.n_faces + face) + fv0.astype(np.int32) * nu + fu0.astype(np.int32)
         A = sc.atlas
         a00 = np.take(A, idx)
         top = a00 + au * (np.take(A, idx + 1) - a00)
