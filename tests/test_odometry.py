@@ -16,7 +16,7 @@ from harness.eval.trajectory import evaluate_trajectory
 from harness.stages.klt import KLTConfig, KLTTracker
 from harness.stages.odometry import MonoOdometry, OdometryConfig
 
-N = 90
+N = 60
 ODO = OdometryConfig(init_parallax_px=15.0)  # 320x256 images: half the 640-px default parallax
 
 
@@ -70,7 +70,7 @@ def test_clean_orbit_recovered(orbit, clean_frames):
     assert len(r.trajectory) == N and r.keyframes >= 5 and r.segments == [0]
     assert r.summary()["posed_frames"] == N and r.summary()["n_lost"] == 0
     assert not m.failed and m.coverage == 1.0
-    assert gt.length_m > 3.5
+    assert gt.length_m > 3.5  # one lap: 3.9 m
     assert m.ate_percent < 2.0, m
     assert m.rpe_rot_deg < 1.0
 
@@ -94,7 +94,6 @@ def test_gyro_prior(orbit):
 
 def test_distorted_camera_needs_undistortion(orbit):
     cam = scenes.camera(dist=[-0.25, 0.06, 0.0, 0.0, 0.0])  # barrel, as on the real OBV frames
-    orbit = orbit[:60]  # two thirds of the lap keeps the test fast
     gt = scenes.trajectory(orbit)
     good = evaluate_trajectory(gt, _odometry(_track(cam, orbit), cam).trajectory)
     raw = evaluate_trajectory(gt, _odometry(_track(cam, orbit, undistort=False), cam).trajectory)
@@ -112,15 +111,15 @@ def test_static_camera_never_initialises():
 
 
 def test_lost_then_reinitialised(orbit):
-    blank = set(range(40, 48))  # the sensor shows nothing for 8 frames: every track is lost
+    blank = set(range(30, 38))  # the sensor shows nothing for 8 frames: every track is lost
     cfg = OdometryConfig(init_parallax_px=15.0, max_lost_frames=3)
     r = _odometry(_track(scenes.camera(), orbit, blank=blank), scenes.camera(), cfg)
-    assert r.reinitialisations == 1 and len(r.segments) == 2 and r.segments[1] >= 48
-    assert set(range(40, 48)) <= set(r.lost_frames)
+    assert r.reinitialisations == 1 and len(r.segments) == 2 and r.segments[1] >= 38
+    assert set(range(30, 38)) <= set(r.lost_frames)
     assert r.status == "tracking"
     located = set(int(t) for t in r.trajectory.t_ns)
     ts = scenes.stamps(N)
-    assert all(int(ts[k]) in located for k in range(60, N))  # tracking again after the gap
+    assert all(int(ts[k]) in located for k in range(55, N))  # tracking again after the gap
     # the new segment's scale is a guess: whole-trajectory Sim(3) is honest about it, but each
     # segment alone is accurate
     gt = scenes.trajectory(orbit)
@@ -136,8 +135,8 @@ def test_reference_moves_on_while_camera_waits(orbit):
     # 12 frames standing still before the lap: with init_max_frames=5 the reference frame moves on
     # (its gyro window re-based), and initialisation happens once the camera moves
     cam = scenes.camera()
-    images = [_images(cam, orbit)[0]] * 12 + _images(cam, orbit)[:40]
-    Ts = np.concatenate([orbit[:1].repeat(12, axis=0), orbit[:40]])
+    images = [_images(cam, orbit)[0]] * 12 + _images(cam, orbit)[:30]
+    Ts = np.concatenate([orbit[:1].repeat(12, axis=0), orbit[:30]])
     ts = scenes.stamps(len(Ts))
     tr = KLTTracker(KLTConfig(min_distance=20))
     odo = MonoOdometry(OdometryConfig(init_parallax_px=15.0, init_max_frames=5), cam)

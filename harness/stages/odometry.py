@@ -165,6 +165,7 @@ class MonoOdometry:
         self._kf: tuple[np.ndarray, np.ndarray] | None = None  # (ids, undistorted uv) of the last keyframe
         self._last_T_cw: np.ndarray | None = None
         self._prev_T_cw: np.ndarray | None = None
+        self._R_since: np.ndarray | None = np.eye(3)  # gyro R_last_cur since the last posed frame
         self._lost_run = 0
 
     def _seed(self) -> None:
@@ -190,14 +191,18 @@ class MonoOdometry:
         if self._state == "initialising":
             T_cw = self._initialise(int(tf.t_ns), ids, uv, R_gyro)
         else:
-            T_cw = self._track(ids, uv, R_gyro)
+            # gyro rotation since the last posed frame (several frames when some were lost)
+            R_since = None if (R_gyro is None or self._R_since is None) else self._R_since @ R_gyro
+            T_cw = self._track(ids, uv, R_since, self._lost_run + 1)
             if T_cw is None:
+                self._R_since = R_since
                 self._lost_run += 1
                 self._state = "lost"
                 if self._lost_run >= self.config.max_lost_frames:
                     self._start_reinit()
                     self._window.append((self._frame, int(tf.t_ns), ids, uv, np.eye(3)))
             else:
+                self._R_since = np.eye(3)
                 self._lost_run = 0
                 self._state = "tracking"
                 self._after_pose(ids, uv, T_cw)
@@ -364,17 +369,21 @@ class MonoOdometry:
         good &= cos < math.cos(math.radians(cfg.tri_min_angle_deg))
         return X, good
 
-    def _prior(self, R_gyro: np.ndarray | None) -> np.ndarray | None:
-        """Predicted ``T_cam_world`` of the current frame (constant velocity, gyro rotation)."""
+    def _prior(self, R_gyro: np.ndarray | None, steps: int = 1) -> np.ndarray | None:
+        """Predicted ``T_cam_world`` ``steps`` frames after the last posed one.
+
+        Constant velocity (the last frame-to-frame motion, repeated); with a gyro its rotation is
+        replaced by the gyro's ``R_last_cur``.
+        """
         if self._last_T_cw is None:
             return None
+        T_step = np.eye(4)
         if self._prev_T_cw is not None:
-            T_rel = self._last_T_cw @ np.linalg.inv(self._prev_T_cw)  # T_last_prev... as a motion step
-        else:
-            T_rel = np.eye(4)
+            T_step = self._last_T_cw @ np.linalg.inv(self._prev_T_cw)  # T_last_prev: one frame of motion
+        T_rel = np.linalg.matrix_power(T_step, max(1, int(steps)))
         if R_gyro is not None:
             T_rel = T_rel.copy()
-            T_rel[:3, :3] = R_gyro.T  # R_cur_prev
+            T_rel[:3, :3] = R_gyro.T  # R_cur_last
         return T_rel @ self._last_T_cw
 
     def _pnp(self, ids: np.ndarray, uv: np.ndarray, T_prior: np.ndarray | None, drop_outliers: bool = True):
@@ -414,13 +423,13 @@ class MonoOdometry:
         return T
 
     # ---------------------------------------------------------------- tracking
-    def _track(self, ids: np.ndarray, uv: np.ndarray, R_gyro: np.ndarray | None) -> np.ndarray | None:
+    def _track(self, ids: np.ndarray, uv: np.ndarray, R_gyro: np.ndarray | None, steps: int = 1) -> np.ndarray | None:
         alive = set(int(i) for i in ids)
         for i in [i for i in self._map if i not in alive]:
             del self._map[i]
         for i in [i for i in self._first_obs if i not in alive]:
             del self._first_obs[i]
-        prior = self._prior(R_gyro)
+        prior = self._prior(R_gyro, steps)
         T = self._pnp(ids, uv, prior)
         if T is None and prior is not None:
             T = self._pnp(ids, uv, None)  # the prior may be bad (a jump): try unguided
