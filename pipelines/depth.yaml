@@ -1,0 +1,42 @@
+# Stereo depth on each variant's denoised frames, scored as in the MS2/ViViD protocols (Table III-like).
+# `harness run depth --seq synthetic/corridor_circle_stereo --variants none,destripe,clean`
+# Once TIDY weights are shipped: `--variants none,tidy,destripe,clean`.
+name: depth
+description: >
+  Semi-global stereo matching (OpenCV SGBM, disparity range from baseline, focal length and the
+  nearest expected depth) on the left and right frames, both denoised by the variant's denoiser;
+  AbsRel, SqRel, RMSE, RMSE log and delta < 1.25^n against ground-truth depth (cap 10 m indoor,
+  80 m outdoor; stereo holes masked and reported as density).
+tonemap:
+  # One 8-bit range for the whole sequence from the first left frame; the right stream shares it,
+  # so both cameras land on the same 8-bit scale for matching.
+  method: fixed_sequence
+  lo_percentile: 0.5
+  hi_percentile: 99.5
+  calib_frames: 1
+  margin: 0.05
+stages:
+  - name: depth
+    params:
+      estimator: stereo-sgbm
+      params:
+        min_depth: 0.8      # nearest expected depth (m): synthetic corridor >= 0.94 m -> 112 disparities at f 420 px, B 0.2 m
+        block_size: 7
+        uniqueness_ratio: 10
+      every_n: 5            # score every 5th frame (SGBM is the slow part)
+      max_depth: null       # per dataset: 10 m indoor (synthetic, obv, vivid), 80 m outdoor (ms2)
+      median_scaling: auto  # only for non-metric (monocular) estimators
+      holes: mask           # or fill (row-wise background fill, scores every pixel)
+sinks: []
+variants:
+  none: {denoiser: none, description: "noisy input, tone-mapped only"}
+  tidy: {denoiser: tidy, params: {model: lite, backend: onnx}, description: "TIDY-lite (shipped weights)"}
+  median: {denoiser: median, params: {ksize: 5}}
+  bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
+  gaussian: {denoiser: gaussian, params: {sigma: 1.5}}
+  destripe: {denoiser: destripe, description: "moment-matching column/row destriper"}
+  clean: {denoiser: oracle_clean, description: "noise-free frames of the same instant (synthetic only)"}
+  worse: {denoiser: add_noise, params: {sigma: 6.0, stripe_sigma: 6.0}, description: "deliberately worse input (regression check)"}
+default_variants: [none, destripe, clean]
+trials: 1
+seed: 0
