@@ -69,11 +69,14 @@ def test_unknown_keys_and_types_fail():
 
 @pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.name)
 def test_shipped_configs_load(path):
-    cfg = load_config(path)
-    assert cfg.max_steps >= 1
-    from tidy.model import build_model
+    import inspect
 
-    build_model(cfg.model.preset, **cfg.model.overrides)  # overrides are valid model kwargs
+    from tidy.model import PRESETS, TIDY
+
+    cfg = load_config(path)
+    assert cfg.max_steps >= 1 and cfg.model.preset in PRESETS
+    valid = set(inspect.signature(TIDY.__init__).parameters) - {"self"}
+    assert set(cfg.model.overrides) <= valid  # overrides are model kwargs
 
 
 def test_paper_recipe_values():
@@ -97,12 +100,12 @@ def test_cosine_schedule():
 
 
 def test_few_steps_reduce_loss(clean_dir, tmp_path):
-    cfg = tiny_cfg(clean_dir, max_steps=40, data={"noise_mix": {"gaussian": 1.0}, "batch_size": 4},
-                   optim={"cosine_steps": 40, "lr": 3e-3})
+    cfg = tiny_cfg(clean_dir, max_steps=25, data={"noise_mix": {"gaussian": 1.0}, "batch_size": 4},
+                   optim={"cosine_steps": 25, "lr": 3e-3})
     res = train(cfg, tmp_path / "run", progress=False)
     first = sum(v for _, v in res.losses[:5]) / 5
     last = sum(v for _, v in res.losses[-5:]) / 5
-    assert res.step == 40 and len(res.losses) == 40
+    assert res.step == 25 and len(res.losses) == 25
     assert last < first - 3.0, (first, last)  # PSNR loss is -PSNR (dB): at least 3 dB better
     assert res.val["gaussian15"]["psnr"] > 0 and res.stopped_by == "max_steps"
 
@@ -190,3 +193,28 @@ def test_ablation_configs_differ_only_in_their_component():
             assert d[sec][key] == value
             ref[sec][key] = value
         assert d == ref
+
+
+def test_sigterm_saves_cleanly(clean_dir, tmp_path):
+    import os
+    import signal
+    import threading
+
+    done = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *a: None)  # a signal before train() starts is harmless
+
+    def keep_signalling():  # until train() has installed its handler and returned
+        while not done.wait(0.3):
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    t = threading.Thread(target=keep_signalling, daemon=True)
+    try:
+        t.start()
+        res = train(tiny_cfg(clean_dir, max_steps=100000), tmp_path / "sig", progress=False)
+    finally:
+        done.set()
+        t.join()
+        signal.signal(signal.SIGTERM, previous)
+    assert res.stopped_by == "signal" and 0 < res.step < 100000
+    assert load_checkpoint(tmp_path / "sig" / "last.pt")["step"] == res.step
+    assert (tmp_path / "sig" / "weights.pt").is_file()

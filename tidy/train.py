@@ -47,8 +47,10 @@ import datetime as _dt
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
+import threading
 import time
 import typing
 from dataclasses import dataclass, field
@@ -515,7 +517,7 @@ class TrainResult:
     checkpoint: Path | None
     weights: Path | None
     stopped_by: str
-    """max_steps or max_minutes."""
+    """max_steps, max_minutes or signal (SIGTERM: saved without the final validation)."""
     steps_per_s: float
     model: torch.nn.Module | None = None
     """The trained model (unwrapped from DDP), on its device."""
@@ -634,7 +636,7 @@ def train(cfg: TrainConfig, out_dir: str | Path, resume: str | Path | None = Non
             "config": cfg.to_dict(), "git": git, "data": data_desc, "val": val, "val_history": val_history,
             "rng": torch.get_rng_state(), "world_size": world,
             "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "torch": torch.__version__,
+            "torch": str(torch.__version__),
         }  # fmt: skip
         atomic_save(ck, out / "last.pt")
         return ck
@@ -665,16 +667,23 @@ def train(cfg: TrainConfig, out_dir: str | Path, resume: str | Path | None = Non
     autocast = torch.autocast("cuda", dtype=torch.bfloat16) if (cfg.amp and device.type == "cuda") else None
     net.train()
     run_avg = None
+    # SIGTERM (e.g. a job scheduler or `kill PID`) stops the run cleanly: it saves and exports.
+    signalled: list[int] = []
+    old_handler = None
+    if threading.current_thread() is threading.main_thread():
+        old_handler = signal.signal(signal.SIGTERM, lambda signum, frame: signalled.append(signum))
     for noisy, clean in loader:
         elapsed = elapsed0 + (time.perf_counter() - t0)
         # Stop decision and the schedule's clock come from rank 0 so that ranks agree.
         over = cfg.max_minutes is not None and elapsed >= 60.0 * cfg.max_minutes
-        if world > 1:
-            flag[0], flag[1] = float(over), elapsed
-            dist.broadcast(flag, 0)
+        if signalled:
+            stopped_by, over = "signal", True
+        if world > 1:  # any rank may stop (signal); the clock is rank 0's (others send 0)
+            flag[0], flag[1] = float(over), (elapsed if is_main else 0.0)
+            dist.all_reduce(flag, op=dist.ReduceOp.MAX)
             over, elapsed = bool(flag[0] > 0), float(flag[1])
         if over:
-            stopped_by = "max_minutes"
+            stopped_by = "signal" if signalled or (world > 1 and stopped_by == "signal") else "max_minutes"
             break
         lr = learning_rate(cfg, step, elapsed)
         for g in opt.param_groups:
@@ -719,11 +728,13 @@ def train(cfg: TrainConfig, out_dir: str | Path, resume: str | Path | None = Non
                 last_ckpt_t = now
                 log({"event": "checkpoint", "step": step, "path": str(out / "last.pt")})
     bar.close()
+    if old_handler is not None:
+        signal.signal(signal.SIGTERM, old_handler)
     elapsed = elapsed0 + (time.perf_counter() - t0)
     rate = (step - start_step) / max(time.perf_counter() - t0, 1e-9)
     ck_path = w_path = None
     if is_main:
-        if valset is not None:
+        if valset is not None and stopped_by != "signal":  # after a signal: save first, fast
             val = validate_now(full=cfg.data.final_val_full)
             val_history.append(val)
             log({"event": "val", **val})
