@@ -309,3 +309,16 @@ def test_synth_command_writes_a_sequence(tmp_path):
     poses = np.loadtxt(out / "poses_T.txt").reshape(-1, 12)
     assert poses.shape == (4, 12)
     assert main(["synth", "--format", "vivid", "--out", str(tmp_path), "--noise", "awful", "--no-progress"]) == 1
+
+
+@pytest.mark.parametrize("scene", ["corridor", "room"])
+def test_box_culling_changes_nothing(scene):
+    """Testing each box only inside its projected rectangle gives the brute-force nearest hits."""
+    seq = SyntheticSequence(scene, "circle", frames=200, noise="clean", width=W, height=H)
+    R, p = seq.poses_at(seq.frame_times_ns()[::40])
+    r = seq.renderer
+    for Ri, pi in zip(R, p):
+        t1, f1, _ = r.cast(Ri, pi, r.rays)
+        t2, f2, _ = r.cast(Ri, pi, r.rays, cull=False)
+        np.testing.assert_array_equal(t1, t2)
+        np.testing.assert_array_equal(f1, f2)

@@ -537,6 +537,11 @@ def build_scene(name: str, seed: int = 0) -> Scene:
 # Rendering
 
 
+_NEAR = 1e-3  # metres: the plane the projected bounding rectangles are clipped at
+# The 12 edges of a box as pairs of Box.corners() indices (corners differing in one coordinate).
+_EDGES = np.array([(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1])
+
+
 @dataclass
 class RenderResult:
     celsius: np.ndarray  # [H, W] float32
@@ -599,9 +604,30 @@ class Renderer:
             "colmin": xn.min(axis=0), "colmax": xn.max(axis=0), "rowmin": yn.min(axis=1), "rowmax": yn.max(axis=1),
         }  # fmt: skip
 
+    @staticmethod
+    def _rect(corners: np.ndarray, z: np.ndarray, rays: dict):
+        """Pixel rectangle (row, col slices) holding a box's projection, or None when off-screen."""
+        if not np.all(z > _NEAR):
+            # Straddles the camera plane: the part in front is bounded by the corners in front
+            # and the points where the box's edges cross z = near.
+            za, zb = z[_EDGES[:, 0]], z[_EDGES[:, 1]]
+            cross = (za - _NEAR) * (zb - _NEAR) < 0
+            s_ = (_NEAR - za[cross]) / (zb[cross] - za[cross])
+            ca, cb = corners[_EDGES[cross, 0]], corners[_EDGES[cross, 1]]
+            corners = np.concatenate([corners[z > _NEAR], ca + s_[:, None] * (cb - ca)])
+        xs, ys = corners[:, 0] / corners[:, 2], corners[:, 1] / corners[:, 2]
+        cols = np.nonzero((rays["colmax"] >= xs.min()) & (rays["colmin"] <= xs.max()))[0]
+        rows = np.nonzero((rays["rowmax"] >= ys.min()) & (rays["rowmin"] <= ys.max()))[0]
+        if len(cols) == 0 or len(rows) == 0:
+            return None
+        return (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+
     # -- casting ----------------------------------------------------------------------------------
-    def cast(self, R: np.ndarray, p: np.ndarray, rays: dict) -> tuple[np.ndarray, np.ndarray, list]:
-        """Nearest hit per ray: z-depth [h, w] float32, global face id [h, w] int32, world dirs."""
+    def cast(self, R: np.ndarray, p: np.ndarray, rays: dict, cull: bool = True) -> tuple[np.ndarray, np.ndarray, list]:
+        """Nearest hit per ray: z-depth [h, w] float32, global face id [h, w] int32, world dirs.
+
+        ``cull=False`` tests every box against every ray (slow; for checking the culling).
+        """
         sc = self.scene
         xn, yn = rays["xn"], rays["yn"]
         R32 = R.astype(np.float32)
@@ -634,18 +660,15 @@ class Renderer:
         Rt = R.T
         for b in range(1, len(sc.boxes)):
             corners = (sc.boxes[b].corners() - o) @ Rt.T  # camera frame, [8, 3]
-            if np.all(corners[:, 2] > 1e-3):
-                a_, b_ = (corners[:, 0] / corners[:, 2]).min(), (corners[:, 0] / corners[:, 2]).max()
-                c_, d_ = (corners[:, 1] / corners[:, 2]).min(), (corners[:, 1] / corners[:, 2]).max()
-                cols = np.nonzero((rays["colmax"] >= a_) & (rays["colmin"] <= b_))[0]
-                rows = np.nonzero((rays["rowmax"] >= c_) & (rays["rowmin"] <= d_))[0]
-                if len(cols) == 0 or len(rows) == 0:
-                    continue
-                sl = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
-            elif np.all(corners[:, 2] <= 1e-3):
+            z = corners[:, 2]
+            if not cull:
+                sl = (slice(0, h), slice(0, w))
+            elif np.all(z <= _NEAR):
                 continue  # entirely behind the camera
             else:
-                sl = (slice(0, h), slice(0, w))
+                sl = self._rect(corners, z, rays)
+                if sl is None:
+                    continue
             tn = None
             tf = None
             ax_n = None
