@@ -197,7 +197,8 @@ class Denoiser:
         if backend == "torch":
             if self.threads is not None and dev.type == "cpu":
                 torch.set_num_threads(self.threads)
-            self.model.to(dev)
+            # channels_last: about 1.5x faster for this convnet on the CPU (bench/README.md).
+            self.model.to(dev).to(memory_format=torch.channels_last)
         else:
             self._session = self._onnx_session()
 
@@ -313,7 +314,7 @@ class Denoiser:
         import torch
 
         with torch.inference_mode():
-            t = torch.from_numpy(xb[:, None]).to(self.device)
+            t = torch.from_numpy(xb[:, None]).to(self.device).contiguous(memory_format=torch.channels_last)
             if self.fp16:
                 with torch.autocast(device_type="cuda", dtype=torch.float16):
                     y = self.model(t)
