@@ -192,3 +192,17 @@ def test_committed_split_matches_rule(shared_thermal):
         assert [p.name for p in split_files(files)[1]] == entry["held_out"]
     assert len(split["folders"]["clean/roadscene"]["held_out"]) == 27
     assert len(split["folders"]["clean/infrared100"]["held_out"]) == 6
+
+
+def test_synthetic_renders_as_raw16_sources(clean_dir):
+    from tidy.data import render_synthetic_clean
+
+    frames = render_synthetic_clean(2, ["room"], width=64, height=48)
+    assert len(frames) == 2 and frames[0].dtype == np.uint16 and frames[0].shape == (48, 64)
+    assert 1000 < frames[0].mean() < 20000  # plausible raw counts (indoor scene)
+    from tidy.data import PairSource, TrainingPairs
+
+    ds = TrainingPairs(PairSource(frames, ["s0", "s1"]), crop=32, noise_mix={"raw16": 1.0, "gaussian": 1.0})
+    for i in range(6):
+        clean, noisy, _ = ds.sample(i)
+        assert clean.dtype == noisy.dtype == np.uint8 and clean.shape == (32, 32)
