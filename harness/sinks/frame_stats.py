@@ -1,0 +1,190 @@
+"""Per-frame numbers both recording sinks log (Rerun and MCAP), computed from plain stage data.
+
+For each variant and frame :class:`VariantLogState` turns the ``klt`` stage's
+:class:`~harness.stages.klt.TrackFrame` and the denoised image into a :class:`FrameStats`
+(features, static-feature ratio, WE, WDSI, denoiser latency) and keeps the last few positions of
+every live feature id for track line strips. :class:`OnlineAlignment` fits the monocular
+estimate so far to the ground truth so far (Sim(3), Umeyama) so a viewer can draw it beside the
+ground truth while the run goes on.
+
+Colours follow the paper's Fig. 7: green persistent, red new, purple outlier.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from harness.stages.klt import NEW, OUTLIER, PERSISTENT, STATUS_NAMES
+
+#: RGB per feature status (paper Fig. 7).
+STATUS_COLORS: dict[int, tuple[int, int, int]] = {
+    PERSISTENT: (0, 200, 0),
+    NEW: (230, 20, 20),
+    OUTLIER: (160, 32, 240),
+}
+
+#: Distinct line colours for variants (ground truth is drawn in white/grey by the sinks).
+VARIANT_COLORS: tuple[tuple[int, int, int], ...] = (
+    (255, 140, 0), (30, 144, 255), (50, 205, 50), (220, 20, 60), (186, 85, 211), (255, 215, 0),
+    (0, 206, 209), (244, 164, 96), (127, 255, 212), (199, 21, 133),
+)
+
+_METRICS_KEY = "_image_metrics"  # cache in FrameData.outputs so two sinks pay for WE/WDSI once
+
+
+def variant_color(i: int) -> tuple[int, int, int]:
+    return VARIANT_COLORS[i % len(VARIANT_COLORS)]
+
+
+def status_legend() -> list[tuple[int, str, tuple[int, int, int]]]:
+    """``(class id, label, rgb)`` for each feature status."""
+    return [(k, STATUS_NAMES[k], STATUS_COLORS[k]) for k in (PERSISTENT, NEW, OUTLIER)]
+
+
+@dataclass
+class FrameStats:
+    """One variant's numbers for one frame."""
+
+    features: int  # live features (persistent + new)
+    persistent: int
+    new: int
+    outliers: int
+    static_ratio: float  # live tracks >= min length still within static_px of their start; nan if none
+    denoise_ms: float
+    we: float | None = None  # wavelet entropy of the variant's 8-bit frame (None on skipped frames)
+    wdsi: float | None = None
+
+    def as_dict(self, timing: bool = True) -> dict[str, float | int | None]:
+        d: dict[str, float | int | None] = {
+            "features": self.features, "persistent": self.persistent, "new": self.new,
+            "outliers": self.outliers,
+            "static_ratio": None if not math.isfinite(self.static_ratio) else float(self.static_ratio),
+            "we": self.we, "wdsi": self.wdsi,
+        }  # fmt: skip
+        if timing:
+            d["denoise_ms"] = float(self.denoise_ms)
+        return d
+
+
+def image_metrics(fd, levels: int = 3) -> tuple[float, float]:
+    """``(WE, WDSI)`` of ``fd.image8``, computed once per frame and variant (cached in ``fd.outputs``)."""
+    cached = fd.outputs.get(_METRICS_KEY)
+    if cached is not None and cached[0] == levels:
+        return cached[1], cached[2]
+    from tidy.metrics import measure
+
+    m = measure(fd.image8, levels=levels)
+    fd.outputs[_METRICS_KEY] = (levels, float(m.we), float(m.wdsi))
+    return float(m.we), float(m.wdsi)
+
+
+class VariantLogState:
+    """What a sink remembers about one variant between frames (constant memory per live track).
+
+    Args:
+        track_history: positions kept per live feature id for line strips (including this frame).
+        static_px, static_min_track_len: the per-frame static-feature test, as the ``klt`` stage's
+            defaults (a track is static when, after ``static_min_track_len`` frames, it is still
+            within ``static_px`` pixels of where it started).
+    """
+
+    def __init__(self, track_history: int = 10, static_px: float = 0.5, static_min_track_len: int = 5) -> None:
+        self.track_history = max(1, int(track_history))
+        self.static_px = float(static_px)
+        self.static_min_track_len = int(static_min_track_len)
+        self._first: dict[int, np.ndarray] = {}
+        self._recent: dict[int, deque] = {}
+
+    def update(self, tf, fd, metrics: bool, levels: int = 3) -> FrameStats:
+        """Consume this frame's ``TrackFrame`` (or None without a ``klt`` stage) and ``FrameData``."""
+        if tf is None:
+            we, wd = image_metrics(fd, levels) if metrics else (None, None)
+            return FrameStats(0, 0, 0, 0, math.nan, float(fd.denoise_ms), we, wd)
+        status = np.asarray(tf.status)
+        live = status != OUTLIER
+        first: dict[int, np.ndarray] = {}
+        recent: dict[int, deque] = {}
+        n_old = n_static = 0
+        for fid, p, ln, ok in zip(np.asarray(tf.ids).tolist(), np.asarray(tf.pts, dtype=np.float64), tf.track_len, live):
+            if not ok:
+                continue
+            p0 = self._first.get(fid, p)
+            first[fid] = p0
+            q = self._recent.get(fid)
+            if q is None:
+                q = deque(maxlen=self.track_history)
+            q.append(p.copy())
+            recent[fid] = q
+            if ln >= self.static_min_track_len:
+                n_old += 1
+                n_static += bool(math.hypot(p[0] - p0[0], p[1] - p0[1]) <= self.static_px)
+        self._first, self._recent = first, recent
+        we, wd = image_metrics(fd, levels) if metrics else (None, None)
+        return FrameStats(
+            features=int(np.count_nonzero(live)), persistent=int(np.count_nonzero(status == PERSISTENT)),
+            new=int(np.count_nonzero(status == NEW)), outliers=int(np.count_nonzero(status == OUTLIER)),
+            static_ratio=n_static / n_old if n_old else math.nan, denoise_ms=float(fd.denoise_ms), we=we, wdsi=wd,
+        )  # fmt: skip
+
+    def strips(self) -> list[np.ndarray]:
+        """Recent positions ``[n <= track_history, 2]`` px of every live track seen at least twice."""
+        return [np.asarray(q) for q in self._recent.values() if len(q) > 1]
+
+
+class OnlineAlignment:
+    """Sim(3) alignment of a monocular estimate to the ground truth known so far.
+
+    ``add(est_position, gt_position)`` records one frame where both are known; ``aligned()`` returns
+    every recorded estimate position mapped by the Umeyama Sim(3) fitted to all pairs so far
+    (``[N, 3]`` metres), or None while the geometry is degenerate (fewer than 3 pairs, or the
+    estimate has not moved). Refitting costs O(N) per call; ``every`` refits only every few frames
+    and reuses the last transform in between.
+    """
+
+    def __init__(self, every: int = 1) -> None:
+        self.every = max(1, int(every))
+        self._est: list[np.ndarray] = []
+        self._gt: list[np.ndarray] = []
+        self._sRt: tuple[float, np.ndarray, np.ndarray] | None = None
+        self._since = 0
+
+    def __len__(self) -> int:
+        return len(self._est)
+
+    def add(self, est_position: np.ndarray, gt_position: np.ndarray) -> None:
+        self._est.append(np.asarray(est_position, dtype=np.float64).reshape(3))
+        self._gt.append(np.asarray(gt_position, dtype=np.float64).reshape(3))
+
+    def transform(self) -> tuple[float, np.ndarray, np.ndarray] | None:
+        """The current ``(s, R [3,3], t [3])`` with ``gt ~ s R est + t``, or None."""
+        self._since += 1
+        if self._sRt is not None and self._since < self.every:
+            return self._sRt
+        self._since = 0
+        if len(self._est) < 3:
+            return None
+        x = np.asarray(self._est).T
+        y = np.asarray(self._gt).T
+        if np.ptp(x, axis=1).max() < 1e-9 or np.ptp(y, axis=1).max() < 1e-9:
+            return None
+        from evo.core.geometry import GeometryException, umeyama_alignment
+
+        try:
+            R, t, s = umeyama_alignment(x, y, with_scale=True)
+        except (GeometryException, np.linalg.LinAlgError):
+            return None
+        if not (np.isfinite(s) and s > 0 and np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
+            return None
+        self._sRt = (float(s), R, t)
+        return self._sRt
+
+    def aligned(self) -> np.ndarray | None:
+        sRt = self.transform()
+        if sRt is None:
+            return None
+        s, R, t = sRt
+        return s * np.asarray(self._est) @ R.T + t

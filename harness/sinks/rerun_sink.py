@@ -1,0 +1,241 @@
+"""The ``rerun`` sink: ``recording.rrd`` in the run folder, streamed frame by frame (rerun-sdk 0.41).
+
+Entities (``<v>`` is a variant name)::
+
+    /                               AnnotationContext (static): class 0 persistent (green),
+                                    1 new (red), 2 outlier (purple), as the paper's Fig. 7
+    /<v>/image                      the variant's 8-bit frame ("none": the tone-mapped noisy
+                                    input; others their denoised output), JPEG unless lossless
+    /<v>/image/features             Points2D, class_ids = feature status
+    /<v>/image/tracks               LineStrips2D: the last ``track_history`` positions of live tracks
+    /world                          ViewCoordinates of the dataset's world (static)
+    /world/gt                       LineStrips3D of the whole ground truth (static)
+    /world/camera                   Transform3D at the ground-truth pose + Pinhole (K, W x H)
+    /world/<v>/trajectory           the estimate so far, Sim(3)-aligned to the ground truth so far
+    /world/<v>/aligned              at the end: the whole estimate Sim(3)-aligned to the whole
+                                    ground truth (static; :func:`harness.sinks.report.aligned`)
+    /metrics/<m>/<v>                Scalars: features, static_ratio, we, wdsi, denoise_ms
+
+The estimate's own monocular frame is arbitrary, so the sink aligns it **online**: each frame it
+fits a Sim(3) (Umeyama) between the positions estimated so far and the ground-truth positions of
+the same frames and logs the whole estimate so far under that transform (the drawn trajectory may
+therefore shift as the fit improves). Without ground truth the raw estimate is logged instead.
+
+Timelines: ``frame`` (the frame index) and ``sensor_time`` (the frame's ``t_ns``). The default
+blueprint puts the variants' 2D views side by side in one row, the 3D view and the time series
+below. Data reaches the file as it is logged: the recording stream's batcher writes a chunk at
+least every 200 ms (rerun's default ``flush_tick``; flushing after every frame instead made files
+about 1.7x larger, each chunk carries its own Arrow schema), so a run stopped half-way leaves a
+file that ``rerun.chunk.RrdReader(path).stream()`` reads, missing at most the last 200 ms.
+``close()`` (also called when a run is interrupted) flushes and adds the footer that ``store()``
+needs. A file cut inside a message (a kill during a write) fails to load in rerun 0.41.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from harness.datasets.base import Frame
+from harness.errors import HarnessError
+from harness.sinks.frame_stats import OnlineAlignment, VariantLogState, status_legend, variant_color
+from harness.stages.base import FrameData, RunContext, Sink
+
+METRIC_SERIES: tuple[tuple[str, str], ...] = (
+    ("features", "features per frame"),
+    ("static_ratio", "static-feature ratio"),
+    ("we", "wavelet entropy (WE)"),
+    ("wdsi", "stripe index (WDSI)"),
+    ("denoise_ms", "denoiser latency [ms]"),
+)
+
+
+@dataclass
+class RerunSinkConfig:
+    """Options of the ``rerun`` sink (``sinks: [{name: rerun, params: {...}}]``)."""
+
+    jpeg_quality: int = 75
+    """JPEG quality of the logged frames (1-100); ignored when ``lossless``."""
+    lossless: bool = False
+    """Log frames as raw 8-bit images instead of JPEG (about 5-10x larger files)."""
+    spawn: bool = False
+    """Also open a Rerun viewer and stream to it live (the file is written either way)."""
+    track_history: int = 10
+    """Positions kept per live feature for the track line strips."""
+    metrics_every: int = 1
+    """Compute and log WE/WDSI every Nth frame (each costs a few ms per variant at 640x512)."""
+    wavelet_levels: int = 3
+    """Haar levels for WE/WDSI (the paper: 3)."""
+    align_every: int = 1
+    """Refit the online Sim(3) alignment every Nth frame (it is O(frames so far))."""
+    static_px: float = 0.5
+    """Per-frame static-feature test: within this radius (px) of the track's start..."""
+    static_min_track_len: int = 5
+    """...after at least this many frames (as the ``klt`` stage's defaults)."""
+    point_radius: float = 2.5
+    """Feature marker radius in pixels."""
+    filename: str = "recording.rrd"
+    """File name inside the run folder."""
+
+    def __post_init__(self) -> None:
+        if not 1 <= int(self.jpeg_quality) <= 100:
+            raise ValueError(f"jpeg_quality must be in 1..100, got {self.jpeg_quality}")
+        for name in ("track_history", "metrics_every", "align_every", "wavelet_levels"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+
+
+def entity_name(name: str) -> str:
+    """A variant name as one entity-path part (letters, digits, ``_ - .``)."""
+    return re.sub(r"[^A-Za-z0-9_.\-]", "_", str(name)) or "_"
+
+
+def build_blueprint(variants: list[str]):
+    """The default layout: 2D views in one row; the 3D view and the time series below."""
+    import rerun.blueprint as rrb
+
+    views2d = [rrb.Spatial2DView(origin=f"/{entity_name(v)}", name=v) for v in variants]
+    series = [rrb.TimeSeriesView(origin=f"/metrics/{key}", name=title) for key, title in METRIC_SERIES]
+    return rrb.Blueprint(
+        rrb.Vertical(
+            rrb.Horizontal(*views2d, name="frames"),
+            rrb.Horizontal(
+                rrb.Spatial3DView(origin="/world", name="trajectories"),
+                rrb.Grid(*series, name="metrics"),
+                column_shares=[2, 3],
+            ),
+            row_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+class RerunSink(Sink):
+    name = "rerun"
+    Config = RerunSinkConfig
+
+    def __init__(self, config: RerunSinkConfig, ctx: RunContext) -> None:
+        super().__init__(config, ctx)
+        import rerun as rr
+
+        self._rr = rr
+        self.path = ctx.out_dir / config.filename
+        self._ents = {v: entity_name(v) for v in ctx.variants}
+        if len(set(self._ents.values())) != len(self._ents):
+            raise HarnessError(f"rerun sink: variant names collide as entity paths: {', '.join(ctx.variants)}")
+        seq = ctx.sequence
+        rec = rr.RecordingStream("tidy-harness", recording_id=f"{ctx.pipeline}/{seq.dataset}/{seq.name}/{ctx.out_dir.name}")
+        blueprint = build_blueprint(ctx.variants)
+        try:
+            if config.spawn:
+                rec.spawn(connect=False)
+                rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(), default_blueprint=blueprint)
+            else:
+                rec.save(str(self.path), default_blueprint=blueprint)
+        except Exception as exc:  # noqa: BLE001 - rerun raises plain exceptions
+            raise HarnessError(f"{self.path}: cannot start the Rerun recording ({exc})") from None
+        self.rec = rec
+        self._state = {v: VariantLogState(config.track_history, config.static_px, config.static_min_track_len)
+                       for v in ctx.variants}  # fmt: skip
+        self._align = {v: OnlineAlignment(config.align_every) for v in ctx.variants}
+        self._raw: dict[str, list[np.ndarray]] = {v: [] for v in ctx.variants}
+        self._n = 0
+        self._closed = False
+        self._log_static()
+
+    # -- static content -------------------------------------------------------------------------
+    def _log_static(self) -> None:
+        rr, rec, ctx = self._rr, self.rec, self.ctx
+        rec.log("/", rr.AnnotationContext([rr.AnnotationInfo(id=k, label=lbl, color=c) for k, lbl, c in status_legend()]),
+                static=True)  # fmt: skip
+        rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        gt = ctx.ground_truth
+        if gt is not None and len(gt) > 1:
+            rec.log("/world/gt", rr.LineStrips3D([gt.positions.astype(np.float32)], colors=[(230, 230, 230)],
+                                                 radii=rr.Radius.ui_points(1.5), labels=["ground truth"]), static=True)  # fmt: skip
+        cam = ctx.sequence.camera
+        rec.log("/world/camera", rr.Pinhole(image_from_camera=cam.K, resolution=[cam.width, cam.height],
+                                            camera_xyz=rr.ViewCoordinates.RDF, image_plane_distance=0.3), static=True)  # fmt: skip
+        for i, v in enumerate(ctx.variants):
+            e = self._ents[v]
+            for key, _title in METRIC_SERIES:
+                rec.log(f"/metrics/{key}/{e}", rr.SeriesLines(colors=[variant_color(i)], names=[v]), static=True)
+
+    # -- per frame ------------------------------------------------------------------------------
+    def observe(self, frame: Frame, per_variant: dict[str, FrameData]) -> None:
+        rr, rec, cfg = self._rr, self.rec, self.config
+        rec.set_time("frame", sequence=int(frame.index))
+        rec.set_time("sensor_time", timestamp=np.datetime64(int(frame.t_ns), "ns"))
+        if frame.gt_pose is not None:
+            q = np.asarray(frame.gt_pose.quat_wxyz, dtype=np.float64)
+            rec.log("/world/camera", rr.Transform3D(translation=np.asarray(frame.gt_pose.position, dtype=np.float32),
+                                                    quaternion=rr.Quaternion(xyzw=[q[1], q[2], q[3], q[0]])))  # fmt: skip
+        do_metrics = self._n % cfg.metrics_every == 0
+        for i, (v, fd) in enumerate(per_variant.items()):
+            e = self._ents.get(v, entity_name(v))
+            img = np.ascontiguousarray(fd.image8)
+            image = rr.Image(img) if cfg.lossless or img.dtype != np.uint8 else rr.Image(img).compress(jpeg_quality=cfg.jpeg_quality)
+            rec.log(f"/{e}/image", image)
+            tf = fd.outputs.get("klt")
+            st = self._state[v].update(tf, fd, do_metrics, cfg.wavelet_levels)
+            if tf is not None:
+                rec.log(f"/{e}/image/features", rr.Points2D(np.asarray(tf.pts, dtype=np.float32),
+                                                            class_ids=np.asarray(tf.status, dtype=np.uint16),
+                                                            radii=cfg.point_radius))  # fmt: skip
+                strips = self._state[v].strips()
+                rec.log(f"/{e}/image/tracks", rr.LineStrips2D([s.astype(np.float32) for s in strips], class_ids=0,
+                                                              radii=rr.Radius.ui_points(1.0)))  # fmt: skip
+            for key, _title in METRIC_SERIES:
+                val = getattr(st, key)
+                if val is None or not np.isfinite(val):
+                    continue
+                rec.log(f"/metrics/{key}/{e}", rr.Scalars(float(val)))
+            self._log_estimate(v, e, i, fd, frame)
+        self._n += 1
+
+    def _log_estimate(self, v: str, e: str, i: int, fd: FrameData, frame: Frame) -> None:
+        T = fd.outputs.get("odometry")
+        if T is None:
+            return
+        rr = self._rr
+        p = np.asarray(T, dtype=np.float64)[:3, 3]
+        if self.ctx.ground_truth is None or frame.gt_pose is None:
+            self._raw[v].append(p)
+            pts = np.asarray(self._raw[v])
+        else:
+            self._align[v].add(p, frame.gt_pose.position)
+            pts = self._align[v].aligned()
+            if pts is None:
+                return
+        if len(pts) > 1:
+            self.rec.log(f"/world/{e}/trajectory", rr.LineStrips3D([pts.astype(np.float32)], colors=[variant_color(i)],
+                                                                   radii=rr.Radius.ui_points(1.5), labels=[v]))  # fmt: skip
+
+    # -- end ------------------------------------------------------------------------------------
+    def close(self, result: Any | None = None) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        rr = self._rr
+        try:
+            if result is not None and result.ground_truth is not None:
+                from harness.sinks.report import aligned
+
+                for i, v in enumerate(self.ctx.variants):
+                    vr = result.variants.get(v)
+                    est = None if vr is None else vr.artifacts.get("trajectory")
+                    if est is None or len(est) < 3:
+                        continue
+                    pts = aligned(result.ground_truth, est)
+                    if pts is None:
+                        continue
+                    label = f"{v} (Sim(3)-aligned)"
+                    self.rec.log(f"/world/{self._ents[v]}/aligned",
+                                 rr.LineStrips3D([np.asarray(pts, dtype=np.float32)], colors=[variant_color(i)],
+                                                 radii=rr.Radius.ui_points(2.5), labels=[label]), static=True)  # fmt: skip
+        finally:
+            self.rec.flush()
+            self.rec.disconnect()  # writes the footer (``RrdReader.store()`` needs it)

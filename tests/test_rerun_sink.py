@@ -1,0 +1,210 @@
+"""The ``rerun`` sink: entity paths, blueprint, frame counts and logged values read back from the .rrd."""
+
+from __future__ import annotations
+
+import math
+import shutil
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rerun")
+from rerun.chunk import RrdReader  # noqa: E402
+
+from harness.datasets.base import Trajectory  # noqa: E402
+from harness.sinks.frame_stats import OnlineAlignment  # noqa: E402
+from harness.sinks.rerun_sink import RerunSink, RerunSinkConfig  # noqa: E402
+from sink_fakes import (  # noqa: E402
+    EXPECTED_FEATURES, EXPECTED_STATIC, INIT_FRAME, SIM3, fake_context, fake_estimate, fake_frames,
+)
+
+VARIANTS = ["none", "destripe"]
+N_FRAMES = 8
+
+
+def columns(store, entity: str, column: str) -> list:
+    """Values of ``column`` over every row of ``entity``, in frame order (never whole image rows)."""
+    rows = []
+    for chunk in store.stream().to_chunks():
+        if chunk.entity_path != entity:
+            continue
+        rb = chunk.to_record_batch()
+        if column not in rb.schema.names:
+            continue
+        frames = rb.column("frame").to_pylist() if "frame" in rb.schema.names else [None] * rb.num_rows
+        rows += list(zip(frames, rb.column(column).to_pylist()))
+    rows.sort(key=lambda r: -1 if r[0] is None else r[0])
+    return rows
+
+
+def frames_of(store, entity: str, column: str) -> list[int]:
+    return [f for f, _ in columns(store, entity, column)]
+
+
+@pytest.fixture(scope="module")
+def tio_run(tmp_path_factory):
+    from harness.datasets.synthetic import SyntheticSequence
+    from harness.runner import run
+
+    seq = SyntheticSequence(scene="corridor", trajectory="circle", frames=N_FRAMES, width=160, height=128,
+                            noise="indoor_severe")  # fmt: skip
+    res = run("tio", seq, variants=VARIANTS, trials=1, out=tmp_path_factory.mktemp("rr"), sinks=["rerun"])
+    reader = RrdReader(str(res.out_dir / "recording.rrd"))
+    return res, reader, reader.store()
+
+
+def test_rrd_entities_blueprint_and_frames(tio_run):
+    res, reader, store = tio_run
+    paths = set(store.schema().entity_paths())
+    for v in VARIANTS:
+        assert {f"/{v}/image", f"/{v}/image/features", f"/{v}/image/tracks"} <= paths
+        for m in ("features", "static_ratio", "we", "wdsi", "denoise_ms"):
+            assert f"/metrics/{m}/{v}" in paths
+    assert {"/", "/world", "/world/gt", "/world/camera"} <= paths
+    assert len(reader.recordings()) == 1
+    assert len(reader.blueprints()) == 1
+    arch = set(store.schema().archetypes())
+    assert {"rerun.archetypes.EncodedImage", "rerun.archetypes.Points2D", "rerun.archetypes.LineStrips2D",
+            "rerun.archetypes.Pinhole", "rerun.archetypes.Transform3D", "rerun.archetypes.Scalars",
+            "rerun.archetypes.AnnotationContext", "rerun.archetypes.LineStrips3D"} <= arch  # fmt: skip
+    assert "rerun.archetypes.Image" not in arch  # JPEG by default
+    for v in VARIANTS:
+        assert frames_of(store, f"/{v}/image", "EncodedImage:media_type") == list(range(N_FRAMES))
+    assert frames_of(store, "/world/camera", "Transform3D:translation") == list(range(N_FRAMES))
+    # the 3D ground truth is the whole sequence, logged once (static)
+    gt = columns(store, "/world/gt", "LineStrips3D:strips")
+    assert len(gt) == 1 and gt[0][0] is None
+    np.testing.assert_allclose(np.asarray(gt[0][1][0]), res.ground_truth.positions, atol=1e-5)
+
+
+def test_rrd_series_match_the_klt_stage(tio_run):
+    res, _, store = tio_run
+    for v in VARIANTS:
+        art = res.variants[v].artifacts
+        feats = columns(store, f"/metrics/features/{v}", "Scalars:scalars")
+        assert [f for f, _ in feats] == list(range(N_FRAMES))
+        assert [x[0] for _, x in feats] == [float(n) for n in art["features_per_frame"]]
+        static = dict((f, x[0]) for f, x in columns(store, f"/metrics/static_ratio/{v}", "Scalars:scalars"))
+        for i, s in enumerate(art["static_ratio_per_frame"]):
+            assert (i not in static) if math.isnan(s) else static[i] == pytest.approx(s)
+        # Fig. 7 colours as class ids: frame 0 has only new features, later frames mostly persistent
+        ids = columns(store, f"/{v}/image/features", "Points2D:class_ids")
+        assert set(ids[0][1]) == {1}
+        assert set(ids[-1][1]) <= {0, 1, 2} and 0 in ids[-1][1]
+
+
+def test_rrd_annotation_context_colours(tio_run):
+    _, _, store = tio_run
+    ctx = columns(store, "/", "AnnotationContext:context")
+    assert len(ctx) == 1
+    infos = {c["class_id"]: (c["class_description"]["info"]["label"], c["class_description"]["info"]["color"])
+             for c in ctx[0][1][0]}  # fmt: skip
+    rgba = lambda c: ((c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255)  # noqa: E731
+    assert infos[0][0] == "persistent" and rgba(infos[0][1]) == (0, 200, 0)
+    assert infos[1][0] == "new" and rgba(infos[1][1]) == (230, 20, 20)
+    assert infos[2][0] == "outlier" and rgba(infos[2][1]) == (160, 32, 240)
+
+
+def _feed(tmp_path, n, **cfg):
+    ctx = fake_context(tmp_path, n, ["none", "tidy"])
+    sink = RerunSink(RerunSinkConfig(**cfg), ctx)
+    frames = fake_frames(n, ctx.variants)
+    for fr, per in frames:
+        sink.observe(fr, per)
+    return sink, ctx, frames
+
+
+def test_fake_frames_values_tracks_and_online_alignment(tmp_path):
+    from tidy.metrics import wavelet_entropy, wdsi
+
+    n = 8
+    sink, ctx, frames = _feed(tmp_path, n, track_history=3, metrics_every=2)
+    sink.close(None)
+    store = RrdReader(str(tmp_path / "recording.rrd")).store()
+    feats = columns(store, "/metrics/features/tidy", "Scalars:scalars")
+    assert [x[0] for _, x in feats] == [EXPECTED_FEATURES] * n
+    static = columns(store, "/metrics/static_ratio/none", "Scalars:scalars")
+    assert [f for f, _ in static] == [i for i in range(n) if not math.isnan(EXPECTED_STATIC[i])]
+    assert all(x[0] == pytest.approx(0.4) for _, x in static)
+    lat = columns(store, "/metrics/denoise_ms/tidy", "Scalars:scalars")
+    assert [x[0] for _, x in lat] == [2.5] * n
+    # WE/WDSI every 2nd frame, of the variant's own image
+    we = columns(store, "/metrics/we/tidy", "Scalars:scalars")
+    assert [f for f, _ in we] == [0, 2, 4, 6]
+    for f, x in we:
+        assert x[0] == pytest.approx(wavelet_entropy(frames[f][1]["tidy"].image8))
+    wd = columns(store, "/metrics/wdsi/none", "Scalars:scalars")
+    assert wd[1][1][0] == pytest.approx(wdsi(frames[2][1]["none"].image8))
+    # tracks: at most 3 positions, only for features seen twice; moving ids shift 1 px a frame
+    strips = columns(store, "/none/image/tracks", "LineStrips2D:strips")
+    assert strips[0][1] == []  # frame 0: nothing seen twice
+    last = [np.asarray(s) for s in strips[-1][1]]
+    assert len(last) == 5 and all(len(s) == 3 for s in last)
+    np.testing.assert_allclose(last[2], [[30 + n - 3, 20], [30 + n - 2, 20], [30 + n - 1, 20]])
+    # the online Sim(3) alignment brings the estimate back onto the ground truth
+    traj = columns(store, "/world/tidy/trajectory", "LineStrips3D:strips")
+    assert traj[0][0] == INIT_FRAME + 2  # three pairs are needed for a Sim(3) fit
+    gt = ctx.ground_truth.positions
+    for f, s in traj:
+        np.testing.assert_allclose(np.asarray(s[0]), gt[INIT_FRAME:f + 1], atol=1e-4)
+
+
+def test_close_with_result_logs_the_aligned_trajectory(tmp_path):
+    n = 10
+    sink, ctx, frames = _feed(tmp_path, n, lossless=True)
+    gt = ctx.ground_truth
+    est_T = np.array([fake_estimate(fr.gt_pose.matrix()) for fr, _ in frames[INIT_FRAME:]])
+    est = Trajectory.from_matrices(gt.t_ns[INIT_FRAME:], est_T)
+    result = SimpleNamespace(ground_truth=gt, variants={"tidy": SimpleNamespace(artifacts={"trajectory": est}),
+                                                        "none": SimpleNamespace(artifacts={})})  # fmt: skip
+    sink.close(result)
+    sink.close(result)  # idempotent
+    store = RrdReader(str(tmp_path / "recording.rrd")).store()
+    paths = set(store.schema().entity_paths())
+    assert "/world/tidy/aligned" in paths and "/world/none/aligned" not in paths
+    al = columns(store, "/world/tidy/aligned", "LineStrips3D:strips")
+    assert len(al) == 1 and al[0][0] is None  # static
+    np.testing.assert_allclose(np.asarray(al[0][1][0]), gt.positions[INIT_FRAME:], atol=1e-4)
+    arch = set(store.schema().archetypes())
+    assert "rerun.archetypes.Image" in arch and "rerun.archetypes.EncodedImage" not in arch  # lossless
+    assert frames_of(store, "/tidy/image", "Image:buffer") == list(range(n))
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")
+def test_unfinished_file_streams(tmp_path):
+    """A run killed before close(): the file has no footer but every flushed frame is readable."""
+    sink, _, _ = _feed(tmp_path, 3)
+    sink.rec.flush()  # what the batcher does by itself within 200 ms
+    cut = tmp_path / "killed.rrd"
+    shutil.copy(tmp_path / "recording.rrd", cut)
+    sink.close(None)
+    store = RrdReader(str(cut)).stream().collect()
+    assert frames_of(store, "/tidy/image", "EncodedImage:media_type") == [0, 1, 2]
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="jpeg_quality"):
+        RerunSinkConfig(jpeg_quality=0)
+    with pytest.raises(ValueError, match="metrics_every"):
+        RerunSinkConfig(metrics_every=0)
+
+
+def test_online_alignment_recovers_a_known_sim3():
+    s, R, t = SIM3
+    rng = np.random.default_rng(3)
+    gt = rng.normal(size=(12, 3))
+    est = (gt - t) @ R / s  # R^T (gt - t) / s, row-wise
+    al = OnlineAlignment()
+    for k in range(2):
+        al.add(est[k], gt[k])
+    assert al.aligned() is None  # two pairs do not fix a Sim(3)
+    for k in range(2, 12):
+        al.add(est[k], gt[k])
+    np.testing.assert_allclose(al.aligned(), gt, atol=1e-9)
+    s_fit, R_fit, t_fit = al.transform()
+    assert s_fit == pytest.approx(s) and np.allclose(R_fit, R) and np.allclose(t_fit, t)
+    still = OnlineAlignment()
+    for k in range(5):
+        still.add(np.zeros(3), gt[k])
+    assert still.aligned() is None  # an estimate that does not move
