@@ -214,7 +214,8 @@ def test_errors_are_one_line_tidy_errors():
         build_model("tiny", dwt_levels=3)
 
 
-def test_presets_are_plain_data():
+def test_presets_are_plain_data(big_models):
     for name, kw in PRESETS.items():
         assert all(isinstance(v, (int, bool, list)) for v in kw.values()), name
-        assert build_model(name).config["width"] == kw["width"]
+        net = big_models[name] if name in big_models else build_model(name)
+        assert {k: net.config[k] for k in kw} == kw
