@@ -9,6 +9,9 @@ scene is painted before timing):
 * ``stereo``: the same with the right camera
 * ``ss2``: clean with 2x2 supersampling (optional, ``--supersample``)
 
+Wall time and process CPU time per frame are both printed; on a shared machine the CPU time is
+the steadier figure (rendering is single-threaded numpy).
+
 Usage::
 
     .venv/bin/python bench/render_speed.py [--scene corridor] [--frames 20] [--runs 5] [--supersample]
@@ -28,11 +31,13 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
-def _time_per_frame(fn, n: int) -> float:
-    t0 = time.perf_counter()
+def _time_per_frame(fn, n: int) -> tuple[float, float]:
+    """(wall seconds, process CPU seconds) per frame. The renderer is single-threaded numpy, so
+    CPU time is a steadier proxy for quiet-machine wall time when the machine is shared."""
+    t0, c0 = time.perf_counter(), time.process_time()
     for i in range(n):
         fn(i)
-    return (time.perf_counter() - t0) / n
+    return (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -86,11 +91,13 @@ def main(argv: list[str] | None = None) -> int:
         ss.renderer.render(Rs[0], ps[0])
         cases["ss2"] = lambda: (lambda i: ss.render_clean(Rs[i + 1], ps[i + 1]))
 
-    print(f"{'case':<8} {'ms/frame':>9} {'frames/s':>9}   (median of runs; min ms)")
+    print(f"{'case':<8} {'wall ms':>8} {'frames/s':>9} {'cpu ms':>8} {'cpu fps':>8}   (medians of runs; min wall ms)")
     for name, make in cases.items():
-        per = [_time_per_frame(make(), a.frames) for _ in range(a.runs)]
-        med = float(np.median(per))
-        print(f"{name:<8} {med * 1e3:9.1f} {1.0 / med:9.1f}   (min {min(per) * 1e3:.1f})")
+        per = np.array([_time_per_frame(make(), a.frames) for _ in range(a.runs)])
+        wall, cpu = np.median(per, axis=0)
+        print(f"{name:<8} {wall * 1e3:8.1f} {1.0 / wall:9.1f} {cpu * 1e3:8.1f} {1.0 / cpu:8.1f}   (min {per[:, 0].min() * 1e3:.1f})")
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    print(f"load average at the end: {load[0]:.2f}")
     return 0
 
 
