@@ -2,7 +2,10 @@
 
 ``run(pipeline, seq, ...)`` streams frames from the reader exactly once. Each frame is tone-mapped
 (temporally stable, see :mod:`harness.tonemapping`), then every variant denoises it once and feeds
-its own branch of stages once per trial (trials differ only in their RANSAC seed). Sinks see all
+its own branch of stages once per trial (trials differ only in their RANSAC seed). When a stage
+declares ``needs_right`` (stereo depth), each frame's right image is tone-mapped by its own mapper
+sharing the left's range and denoised by the same variant's denoiser (``oracle_clean``: the clean
+right frame) into ``FrameData.right8``; otherwise right images are never touched. Sinks see all
 variants of each frame. Memory stays constant: nothing keeps frames, only per-frame statistics.
 
 The library returns a :class:`RunResult`; only the CLI prints. When ``out`` is given the run folder
@@ -193,6 +196,9 @@ def run(
             ctx = StageContext(sequence=sequence, variant=name, trial=trial, seed=base_seed + 1000 * trial,
                                ground_truth=gt, out_dir=out_dir)
             branches[name].append([cls(c, ctx) for (spec, cls), c in zip(stage_classes, stage_cfgs)])
+    # A stage asks for the right stereo image with ``needs_right`` (a class attribute, or a property
+    # when it depends on the stage's config, e.g. stereo vs monocular depth).
+    need_right = any(bool(getattr(st, "needs_right", False)) for br in branches.values() for sts in br for st in sts)
 
     # Sinks.
     sink_objs = []
@@ -226,6 +232,9 @@ def run(
     mapper_noisy = StreamToneMapper(cfg.tonemap)
     mapper_clean = StreamToneMapper(cfg.tonemap, share_range_from=mapper_noisy)
     need_clean = any(vs.denoiser == "oracle_clean" for vs in vspecs.values())
+    # Right stereo images: own mapper state, the left's fixed range (same 8-bit scale for matching).
+    mapper_right = StreamToneMapper(cfg.tonemap, share_range_from=mapper_noisy)
+    mapper_clean_right = StreamToneMapper(cfg.tonemap, share_range_from=mapper_noisy)
     warnings: Counter = Counter()
     denoise_ms: dict[str, list[float]] = {n: [] for n in variant_names}
 
@@ -256,14 +265,27 @@ def run(
                 if frame.clean is None:
                     raise HarnessError(f"variant oracle_clean needs clean frames; {sequence.name} has none")
                 clean8 = mapper_clean(frame.clean)
+            right8 = clean_right8 = None
+            if need_right:
+                if frame.right is None:
+                    raise HarnessError(f"{sequence.source or sequence.name}: frame {frame.index} has no right stereo image "
+                                       f"(a stage of pipeline {cfg.name!r} needs stereo)")
+                right8 = mapper_right(frame.right)
+                if need_clean:
+                    if frame.clean_right is None:
+                        raise HarnessError(f"variant oracle_clean needs clean right frames; {sequence.name} has none")
+                    clean_right8 = mapper_clean_right(frame.clean_right)
             per_variant: dict[str, FrameData] = {}
             for name in variant_names:
                 t0 = time.perf_counter()
                 img8 = clean8 if denoisers[name] is None else denoisers[name](input8)
                 ms = (time.perf_counter() - t0) * 1e3
                 denoise_ms[name].append(ms)
+                r8 = None
+                if need_right:
+                    r8 = clean_right8 if denoisers[name] is None else denoisers[name](right8)
                 for trial, stages in enumerate(branches[name]):
-                    fd = FrameData(frame=frame, input8=input8, image8=img8, denoise_ms=ms)
+                    fd = FrameData(frame=frame, input8=input8, image8=img8, denoise_ms=ms, right8=r8)
                     for st in stages:
                         st.process(fd)
                     if trial == 0:

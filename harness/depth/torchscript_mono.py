@@ -7,6 +7,7 @@ The module is called with one tensor; when it returns a tuple, list or dict, the
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,7 +47,9 @@ class TorchScriptMonoDepth(DepthEstimator):
 
         try:
             self.device = torch.device(config.device)
-            self.module = torch.jit.load(str(path), map_location=self.device).eval()
+            with warnings.catch_warnings():  # torch.jit.load is deprecated in torch >= 2.9, still what users ship
+                warnings.simplefilter("ignore", DeprecationWarning)
+                self.module = torch.jit.load(str(path), map_location=self.device).eval()
         except (RuntimeError, ValueError) as exc:
             raise HarnessError(f"{path}: cannot load as TorchScript on {config.device} ({str(exc).splitlines()[0]})") from None
         self.path = path

@@ -195,10 +195,33 @@ TIO_COLUMNS = [
 ]
 
 
+# The paper's Table III-like summary of a depth run (MS2/ViViD protocol, harness.eval.depth).
+DEPTH_COLUMNS = [
+    ("abs_rel", "AbsRel", 3),
+    ("sq_rel", "SqRel", 3),
+    ("rmse", "RMSE", 3),
+    ("rmse_log", "RMSE log", 3),
+    ("a1", "d<1.25", 3),
+    ("a2", "d<1.25^2", 3),
+    ("a3", "d<1.25^3", 3),
+    ("density", "density", 3),
+    ("depth_ms", "depth ms", 1),
+    ("denoise_ms_mean", "denoise ms", 1),
+]
+
+
+def _default_columns(result) -> list[tuple[str, str, int]]:
+    """Depth columns when the run scored depth (``abs_rel`` present) and tracked nothing, else tio's."""
+    ms = [v.metrics for v in result.variants.values()]
+    if any("abs_rel" in m for m in ms) and not any("ate_rmse" in m or "features_per_frame" in m for m in ms):
+        return DEPTH_COLUMNS
+    return TIO_COLUMNS
+
+
 def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> str:
     """A plain-text table with one row per variant (the paper's Table II, with more columns)."""
     if columns is None:
-        columns = getattr(result, "table_columns", None) or TIO_COLUMNS
+        columns = getattr(result, "table_columns", None) or _default_columns(result)
     present = [c for c in columns if any(c[0] in v.metrics for v in result.variants.values())]
     header = ["variant"] + [t for _, t, _ in present]
     rows = []

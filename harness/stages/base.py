@@ -42,7 +42,9 @@ class FrameData:
     frame: Frame
     input8: np.ndarray  # tone-mapped 8-bit input (noisy), [H, W] uint8
     image8: np.ndarray  # this variant's denoised 8-bit image, [H, W] uint8
-    denoise_ms: float = 0.0
+    denoise_ms: float = 0.0  # time to denoise the left image (image8) only
+    right8: np.ndarray | None = None  # right stereo image, tone-mapped and denoised like image8; set only
+    # when a stage of the pipeline declares ``needs_right`` (else None), [H, W] uint8
     outputs: dict[str, Any] = field(default_factory=dict)  # stage name -> its per-frame output
 
 
@@ -63,6 +65,10 @@ class Stage(abc.ABC):
 
     name: ClassVar[str]
     Config: ClassVar[type]
+    needs_right: ClassVar[bool] = False
+    """True when the stage reads ``FrameData.right8``: the runner then tone-maps each frame's right
+    image (sharing the left's range) and denoises it with the variant's own denoiser. A stage whose
+    need depends on its config may override it with a property (the runner asks the instances)."""
 
     def __init__(self, config: Any, ctx: StageContext) -> None:
         self.config = config
