@@ -146,7 +146,6 @@ def _paint_wall(u, v, rng, opts) -> np.ndarray:
     tex -= np.float32(0.12) * _lines(v, 1.0, 0.01, 0.45)[:, None]
     _rect(tex, u, v, u[0] - 1, u[-1] + 1, -1.0, 0.10, -0.5)  # skirting board
     _rect(tex, u, v, u[0] - 1, u[-1] + 1, 0.095, 0.11, 0.3)  # its top edge
-    length = u[-1] - u[0]
     pos = u[0] + rng.uniform(0.3, 1.5)
     while pos < u[-1] - 1.0:
         kind = rng.choice(["door", "poster", "board", "window", "sign"], p=opts.get("p", [0.3, 0.25, 0.2, 0.1, 0.15]))
@@ -203,7 +202,6 @@ def _paint_wall(u, v, rng, opts) -> np.ndarray:
             su = pos - rng.uniform(0.2, 0.4)
             _rect(tex, u, v, su, su + 0.08, 0.28, 0.36, 0.8)
             _rect(tex, u, v, su + 0.02, su + 0.06, 0.31, 0.33, 1.2)
-    del length
     return smooth + np.float32(opts.get("decal_gain", DECAL_GAIN)) * tex
 
 
@@ -306,8 +304,11 @@ def _paint_solid(material: str, axis: int, side: int, u, v, rng, opts) -> np.nda
         return tex
     if material == "bench":
         tex = np.full((nv, nu), 20.4, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.08, 0.1, 0.0))
-        if top:
-            tex -= np.float32(0.4) * _lines(v if (v[-1] - v[0]) < (u[-1] - u[0]) else u, 0.12, 0.01)[:, None] if (v[-1] - v[0]) < (u[-1] - u[0]) else np.float32(0.4) * _lines(u, 0.12, 0.01)[None, :]
+        if top:  # slats along the bench's long side
+            if (v[-1] - v[0]) < (u[-1] - u[0]):
+                tex -= np.float32(0.4) * _lines(v, 0.12, 0.01)[:, None]
+            else:
+                tex -= np.float32(0.4) * _lines(u, 0.12, 0.01)[None, :]
         return tex
     if material == "exit_sign":  # illuminated sign hanging from the ceiling: warm, with lettering
         tex = np.full((nv, nu), 24.5, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.05, 0.0, 0.0))
