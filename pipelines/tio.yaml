@@ -17,7 +17,12 @@ stages:
       max_features: 150
   - name: odometry
     params: {}
-sinks: []
+sinks:
+  # recording.rrd (Rerun viewer; --no-rerun, --spawn, --lossless) and recording.mcap (Foxglove; --no-mcap)
+  - name: rerun
+    params: {jpeg_quality: 75, track_history: 10, metrics_every: 1}
+  - name: mcap
+    params: {jpeg_quality: 75}
 variants:
   none: {denoiser: none, description: "noisy input, tone-mapped only"}
   tidy: {denoiser: tidy, params: {model: lite, backend: onnx}, description: "TIDY-lite (shipped weights)"}

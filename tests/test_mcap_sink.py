@@ -179,3 +179,23 @@ def test_config_validation(tmp_path):
         McapSinkConfig(compression="gzip")
     with pytest.raises(ValueError, match="chunk_size"):
         McapSinkConfig(chunk_size=0)
+
+
+def test_depth_maps(tmp_path):
+    n = 2
+    ctx = fake_context(tmp_path, n, ["none", "tidy"])
+    sink = McapSink(McapSinkConfig(), ctx)
+    for fr, per in fake_frames(n, ctx.variants):
+        for k, fd in enumerate(per.values()):
+            depth = np.full(fd.image8.shape, 1.25 + k, np.float32)
+            depth[1, 2] = 0.0
+            fd.outputs["depth"] = SimpleNamespace(depth=depth, max_depth=10.0, metrics=SimpleNamespace(abs_rel=0.2))
+        sink.observe(fr, per)
+    sink.close(None)
+    _, msgs = seeking_messages(tmp_path / "recording.mcap")
+    dm = [d for t, s, _, d in msgs if t == "/none/depth"]
+    assert len(dm) == n and dm[0].encoding == "16UC1" and dm[0].step == 2 * dm[0].width
+    mm = np.frombuffer(dm[0].data, "<u2").reshape(dm[0].height, dm[0].width)
+    assert mm[1, 2] == 0 and mm[0, 0] == 1250
+    metrics = [d for t, _, _, d in msgs if t == "/metrics"]
+    assert [m["variants"]["tidy"]["abs_rel"] for m in metrics] == [0.2] * n

@@ -208,3 +208,25 @@ def test_online_alignment_recovers_a_known_sim3():
     for k in range(5):
         still.add(np.zeros(3), gt[k])
     assert still.aligned() is None  # an estimate that does not move
+
+
+def test_depth_maps_get_their_own_views(tmp_path):
+    n = 3
+    ctx = fake_context(tmp_path, n, ["none", "tidy"])
+    sink = RerunSink(RerunSinkConfig(), ctx)
+    for fr, per in fake_frames(n, ctx.variants):
+        for k, fd in enumerate(per.values()):
+            depth = np.full(fd.image8.shape, 2.0 + k, np.float32)
+            depth[0, 0] = 0.0  # invalid
+            fd.outputs["depth"] = SimpleNamespace(depth=depth, max_depth=10.0, metrics=SimpleNamespace(abs_rel=0.1 * (k + 1)))
+        sink.observe(fr, per)
+    sink.close(None)
+    reader = RrdReader(str(tmp_path / "recording.rrd"))
+    store = reader.store()
+    assert "rerun.archetypes.DepthImage" in set(store.schema().archetypes())
+    assert frames_of(store, "/tidy/depth", "DepthImage:buffer") == [0, 1, 2]
+    meter = columns(store, "/tidy/depth", "DepthImage:meter")
+    assert meter[0][1] == [1000.0]  # u16 millimetres
+    buf = np.frombuffer(bytes(columns(store, "/tidy/depth", "DepthImage:buffer")[0][1][0]), np.uint16)
+    assert buf[0] == 0 and set(buf[1:].tolist()) == {3000}
+    assert [x[0] for _, x in columns(store, "/metrics/abs_rel/none", "Scalars:scalars")] == [pytest.approx(0.1)] * 3

@@ -7,6 +7,8 @@ Topics (``<v>`` is a variant name; schemas from ``foxglove_schemas_protobuf``)::
     /<v>/features      foxglove.ImageAnnotations: one POINTS annotation per feature status
                        (green persistent, red new, purple outlier, as the paper's Fig. 7) and one
                        LINE_LIST of the recent track segments
+    /<v>/depth         foxglove.RawImage 16UC1 (millimetres, 0 = invalid) when a ``depth``
+                       stage ran (``fd.outputs["depth"].depth``); its AbsRel joins /metrics
     /<v>/calibration   foxglove.CameraCalibration of the sequence's camera (frame ``camera``)
     /<v>/pose          foxglove.PoseInFrame in ``world``: the estimate, Sim(3)-aligned online to
                        the ground truth known so far (raw estimate in frame ``<v>_odom`` when
@@ -60,7 +62,8 @@ METRICS_SCHEMA = {
                 "type": "object",
                 "properties": {
                     k: {"type": ["number", "null"]}
-                    for k in ("features", "persistent", "new", "outliers", "static_ratio", "we", "wdsi", "denoise_ms")
+                    for k in ("features", "persistent", "new", "outliers", "static_ratio", "we", "wdsi", "denoise_ms",
+                              "abs_rel")
                 },
             },
         },
@@ -95,6 +98,10 @@ class McapSinkConfig:
     """Tracks shorter than this are not judged static, as the ``klt`` stage's default."""
     log_timing: bool = True
     """Include the measured denoiser latency in /metrics (off: byte-reproducible files)."""
+    log_depth: bool = True
+    """Write depth maps of a ``depth`` stage (16UC1 millimetres)."""
+    depth_every: int = 1
+    """Write every Nth depth map."""
     point_size: float = 5.0
     """Feature marker diameter in px."""
     filename: str = "recording.mcap"
@@ -105,7 +112,7 @@ class McapSinkConfig:
             raise ValueError(f"jpeg_quality must be in 1..100, got {self.jpeg_quality}")
         if self.compression not in COMPRESSIONS:
             raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {self.compression!r}")
-        for name in ("chunk_size", "track_history", "metrics_every", "align_every", "wavelet_levels"):
+        for name in ("chunk_size", "track_history", "metrics_every", "align_every", "wavelet_levels", "depth_every"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
@@ -254,6 +261,7 @@ class McapSink(Sink):
                 self._write_features(f"/{tv}/features", tf, self._state[v].strips(), t, seq)
             self._write_estimate(v, tv, fd, frame, t, seq)
             metrics[v] = st.as_dict(timing=cfg.log_timing)
+            self._write_depth(f"/{tv}/depth", fd, metrics[v], t, seq)
         self._t.write_json("/metrics", {"frame": seq, "t_ns": t, "variants": metrics}, t, seq)
         self._n += 1
         self._f.flush()
@@ -285,6 +293,23 @@ class McapSink(Sink):
             if not ok:
                 raise HarnessError(f"mcap sink: JPEG encoding failed for {topic}")
             msg = CompressedImage(timestamp=_stamp(t), frame_id="camera", data=buf.tobytes(), format="jpeg")
+        self._t.write(topic, msg, t, seq)
+
+    def _write_depth(self, topic: str, fd: FrameData, metrics: dict, t: int, seq: int) -> None:
+        dep = fd.outputs.get("depth")
+        depth = getattr(dep, "depth", None)
+        if not self.config.log_depth or depth is None:
+            return
+        m = getattr(dep, "metrics", None)
+        if m is not None and np.isfinite(getattr(m, "abs_rel", np.nan)):
+            metrics["abs_rel"] = float(m.abs_rel)
+        if self._n % self.config.depth_every:
+            return
+        from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
+
+        mm = np.clip(np.nan_to_num(np.asarray(depth, dtype=np.float64)) * 1000.0, 0, 65535).astype("<u2")
+        msg = RawImage(timestamp=_stamp(t), frame_id="camera", width=mm.shape[1], height=mm.shape[0], encoding="16UC1",
+                       step=2 * mm.shape[1], data=mm.tobytes())  # fmt: skip
         self._t.write(topic, msg, t, seq)
 
     def _write_features(self, topic: str, tf, strips: list[np.ndarray], t: int, seq: int) -> None:

@@ -8,6 +8,8 @@ Entities (``<v>`` is a variant name)::
                                     input; others their denoised output), JPEG unless lossless
     /<v>/image/features             Points2D, class_ids = feature status
     /<v>/image/tracks               LineStrips2D: the last ``track_history`` positions of live tracks
+    /<v>/depth                      DepthImage (u16 millimetres) when a ``depth`` stage ran
+                                    (``fd.outputs["depth"].depth``); its AbsRel under /metrics
     /world                          ViewCoordinates of the dataset's world (static)
     /world/gt                       LineStrips3D of the whole ground truth (static)
     /world/camera                   Transform3D at the ground-truth pose + Pinhole (K, W x H)
@@ -51,6 +53,7 @@ METRIC_SERIES: tuple[tuple[str, str], ...] = (
     ("wdsi", "stripe index (WDSI)"),
     ("denoise_ms", "denoiser latency [ms]"),
 )
+DEPTH_SERIES = ("abs_rel", "depth AbsRel")
 
 
 @dataclass
@@ -75,6 +78,10 @@ class RerunSinkConfig:
     """Per-frame static-feature test: within this radius (px) of the track's start..."""
     static_min_track_len: int = 5
     """...after at least this many frames (as the ``klt`` stage's defaults)."""
+    log_depth: bool = True
+    """Log depth maps of a ``depth`` stage (as u16 millimetres)."""
+    depth_every: int = 1
+    """Log every Nth depth map (each is W x H x 2 bytes, uncompressed)."""
     point_radius: float = 2.5
     """Feature marker radius in pixels."""
     filename: str = "recording.rrd"
@@ -83,7 +90,7 @@ class RerunSinkConfig:
     def __post_init__(self) -> None:
         if not 1 <= int(self.jpeg_quality) <= 100:
             raise ValueError(f"jpeg_quality must be in 1..100, got {self.jpeg_quality}")
-        for name in ("track_history", "metrics_every", "align_every", "wavelet_levels"):
+        for name in ("track_history", "metrics_every", "align_every", "wavelet_levels", "depth_every"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
@@ -93,21 +100,27 @@ def entity_name(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.\-]", "_", str(name)) or "_"
 
 
-def build_blueprint(variants: list[str]):
-    """The default layout: 2D views in one row; the 3D view and the time series below."""
+def build_blueprint(variants: list[str], depth: bool = False):
+    """The default layout: 2D views in one row (depth maps in a second row); the 3D view and the
+    time series below."""
     import rerun.blueprint as rrb
 
-    views2d = [rrb.Spatial2DView(origin=f"/{entity_name(v)}", name=v) for v in variants]
-    series = [rrb.TimeSeriesView(origin=f"/metrics/{key}", name=title) for key, title in METRIC_SERIES]
+    views2d = [rrb.Spatial2DView(origin=f"/{entity_name(v)}/image", name=v) for v in variants]
+    keyed = list(METRIC_SERIES) + ([DEPTH_SERIES] if depth else [])
+    series = [rrb.TimeSeriesView(origin=f"/metrics/{key}", name=title) for key, title in keyed]
+    rows = [rrb.Horizontal(*views2d, name="frames")]
+    if depth:
+        rows.append(rrb.Horizontal(*[rrb.Spatial2DView(origin=f"/{entity_name(v)}/depth", name=f"{v} depth")
+                                     for v in variants], name="depth"))  # fmt: skip
     return rrb.Blueprint(
         rrb.Vertical(
-            rrb.Horizontal(*views2d, name="frames"),
+            *rows,
             rrb.Horizontal(
                 rrb.Spatial3DView(origin="/world", name="trajectories"),
                 rrb.Grid(*series, name="metrics"),
                 column_shares=[2, 3],
             ),
-            row_shares=[3, 2],
+            row_shares=[3] * len(rows) + [2],
         ),
         collapse_panels=True,
     )
@@ -143,6 +156,7 @@ class RerunSink(Sink):
         self._align = {v: OnlineAlignment(config.align_every) for v in ctx.variants}
         self._raw: dict[str, list[np.ndarray]] = {v: [] for v in ctx.variants}
         self._n = 0
+        self._depth_seen = False
         self._closed = False
         self._log_static()
 
@@ -194,7 +208,30 @@ class RerunSink(Sink):
                     continue
                 rec.log(f"/metrics/{key}/{e}", rr.Scalars(float(val)))
             self._log_estimate(v, e, i, fd, frame)
+            self._log_depth(v, e, i, fd)
         self._n += 1
+
+    def _log_depth(self, v: str, e: str, i: int, fd: FrameData) -> None:
+        dep = fd.outputs.get("depth")
+        depth = getattr(dep, "depth", None)
+        if not self.config.log_depth or depth is None:
+            return
+        rr = self._rr
+        if not self._depth_seen:  # the layout gains a row of depth views
+            self._depth_seen = True
+            self.rec.send_blueprint(build_blueprint(self.ctx.variants, depth=True), make_active=True, make_default=True)
+            for k, name in enumerate(self.ctx.variants):
+                self.rec.log(f"/metrics/{DEPTH_SERIES[0]}/{self._ents[name]}",
+                             rr.SeriesLines(colors=[variant_color(k)], names=[name]), static=True)  # fmt: skip
+        m = getattr(dep, "metrics", None)
+        if m is not None and np.isfinite(getattr(m, "abs_rel", np.nan)):
+            self.rec.log(f"/metrics/{DEPTH_SERIES[0]}/{e}", rr.Scalars(float(m.abs_rel)))
+        if self._n % self.config.depth_every:
+            return
+        mm = np.clip(np.nan_to_num(np.asarray(depth, dtype=np.float64)) * 1000.0, 0, 65535).astype(np.uint16)
+        cap = getattr(dep, "max_depth", None)
+        rng = [0.0, 1000.0 * float(cap)] if cap and np.isfinite(cap) else None  # in the image's units (mm)
+        self.rec.log(f"/{e}/depth", rr.DepthImage(mm, meter=1000.0, colormap="Turbo", depth_range=rng))
 
     def _log_estimate(self, v: str, e: str, i: int, fd: FrameData, frame: Frame) -> None:
         T = fd.outputs.get("odometry")
