@@ -2,8 +2,9 @@
 
 Methods: ``none`` and the classical filters of :mod:`tidy.classical` (median 5x5, bilateral,
 non-local means, wavelet BayesShrink, BM3D, destripe, destripe+BM3D) and TIDY through
-:class:`tidy.Denoiser` (``lite`` with the torch and onnxruntime backends; ``base`` and ``paper``
-too unless ``--skip-big``). Every method gets the same noisy 8-bit frame (a held-out real image
+:class:`tidy.Denoiser` (``lite`` with the torch and onnxruntime backends, the latter also with
+``spin=False``, onnxruntime's threads not busy-waiting, which matters on a shared CPU; ``base``
+and ``paper`` too unless ``--skip-big``). Every method gets the same noisy 8-bit frame (a held-out real image
 with the ``stripes`` benchmark noise when ``../shared/data`` is there, else a synthetic frame)
 and is timed as ``median`` over ``--repeats`` calls after one warm-up call; slow methods (BM3D:
 seconds per frame) get ``--slow-repeats`` calls, and a method whose warm-up call takes longer than
@@ -98,7 +99,7 @@ def time_fn(fn, img: np.ndarray, repeats: int, max_seconds: float) -> tuple[list
     return times, warm
 
 
-def tidy_denoiser(preset_or_path: str, backend: str, threads: int):
+def tidy_denoiser(preset_or_path: str, backend: str, threads: int, spin: bool = True):
     """(Denoiser, note): trained weights when available, else a random network of the preset."""
     from tidy import weights as W
     from tidy.denoiser import Denoiser
@@ -106,7 +107,8 @@ def tidy_denoiser(preset_or_path: str, backend: str, threads: int):
     from tidy.model import PRESETS, build_model
 
     try:
-        return Denoiser.from_pretrained(preset_or_path, backend=backend, threads=threads), "trained weights"
+        return (Denoiser.from_pretrained(preset_or_path, backend=backend, threads=threads, spin=spin),
+                "trained weights")
     except TidyError as exc:
         if preset_or_path not in PRESETS:
             raise
@@ -114,7 +116,7 @@ def tidy_denoiser(preset_or_path: str, backend: str, threads: int):
         import torch
 
         torch.manual_seed(0)
-        return (Denoiser(build_model(preset_or_path), backend=backend, threads=threads,
+        return (Denoiser(build_model(preset_or_path), backend=backend, threads=threads, spin=spin,
                          name=f"{preset_or_path}(random)"), f"random init ({why}; speed only)")
 
 
@@ -141,7 +143,8 @@ def main() -> int:
     info = machine_info(args.threads)
     img, source = test_frame()
     methods: list[tuple[str, object, str]] = [(m, classical.get(m), "") for m in CLASSICAL]
-    tidy_rows = [("tidy-lite torch", args.model, "torch"), ("tidy-lite onnx", args.model, "onnx")]
+    tidy_rows = [("tidy-lite torch", args.model, "torch"), ("tidy-lite onnx", args.model, "onnx"),
+                 ("tidy-lite onnx no-spin", args.model, "onnx-nospin")]
     if not args.skip_big:
         tidy_rows += [("tidy-base torch", "base", "torch"), ("tidy-base onnx", "base", "onnx"),
                       ("tidy-paper torch", "paper", "torch")]
@@ -149,7 +152,7 @@ def main() -> int:
     for label, model, backend in tidy_rows:
         if wanted is not None and label not in wanted:
             continue
-        den, note = tidy_denoiser(model, backend, args.threads)
+        den, note = tidy_denoiser(model, backend.split("-")[0], args.threads, spin=not backend.endswith("nospin"))
         methods.append((label, den, note))
 
     print(f"# Denoiser speed at {W}x{H} ({source})\n")

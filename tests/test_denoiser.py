@@ -151,11 +151,12 @@ def test_onnx_export_is_cached_and_a_corrupt_cache_file_is_replaced(den_onnx, ti
     assert len(path.stem) == 32
     assert not [p for p in path.parent.iterdir() if p.suffix == ".tmp"]  # atomic write left no temp file
     mtime = path.stat().st_mtime_ns
-    again = Denoiser.from_pretrained(tiny_file, backend="onnx")
+    again = Denoiser.from_pretrained(tiny_file, backend="onnx", spin=False)
     assert again.onnx_path == path and path.stat().st_mtime_ns == mtime  # reused, not re-exported
+    x = smooth_thermal_image(32, 48)
+    assert np.array_equal(again(x), den_onnx(x))
     path.write_bytes(b"garbage")
     fixed = Denoiser.from_pretrained(tiny_file, backend="onnx")
-    x = smooth_thermal_image(32, 48)
     assert np.array_equal(fixed(x), den_onnx(x))
     assert path.stat().st_size > 1000
 

@@ -133,6 +133,9 @@ class Denoiser:
         threads: CPU threads (onnxruntime intra-op, or ``torch.set_num_threads``); None leaves them.
         fp16: half precision on CUDA (torch autocast); default True on CUDA, always off on CPU.
         nan_policy: ``"raise"`` or ``"propagate"`` for NaN/inf in float input.
+        spin: onnxruntime worker threads busy-wait between ops (its default, True). False
+            (``session.intra_op.allow_spinning = 0``) is faster when other busy processes share the
+            cores, e.g. the rest of a robot's pipeline.
         name: a label for messages (file or shipped name).
         weights_sha256: digest of the weights file (the ONNX cache key); computed from the
             state dict when None.
@@ -151,6 +154,7 @@ class Denoiser:
         threads: int | None = 2,
         fp16: bool | None = None,
         nan_policy: str = "raise",
+        spin: bool = True,
         name: str = "model",
         weights_sha256: str | None = None,
         meta: dict[str, Any] | None = None,
@@ -181,6 +185,7 @@ class Denoiser:
         self.threads = None if threads is None else int(threads)
         self.fp16 = (dev.type == "cuda") if fp16 is None else bool(fp16) and dev.type == "cuda"
         self.nan_policy = nan_policy
+        self.spin = bool(spin)
         self.keep_16bit = bool(keep_16bit)
         self.name = name
         self.meta = dict(meta or {})
@@ -279,6 +284,8 @@ class Denoiser:
             opts.intra_op_num_threads = self.threads
         opts.inter_op_num_threads = 1
         opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+        if not self.spin:
+            opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
         for attempt in range(2):
             if not path.is_file():
                 self._export(path)
