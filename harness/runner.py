@@ -8,6 +8,11 @@ sharing the left's range and denoised by the same variant's denoiser (``oracle_c
 right frame) into ``FrameData.right8``; otherwise right images are never touched. Sinks see all
 variants of each frame. Memory stays constant: nothing keeps frames, only per-frame statistics.
 
+Bad frames: a frame whose size differs from the first frame's is an error naming the frame; a
+frame whose stamp is not after the previous frame's (time going backwards, a repeated stamp) is
+skipped and counted in ``RunResult.warnings["frames_skipped_time_not_increasing"]`` (and so in
+``metrics.json``), so stages and evo only ever see increasing time.
+
 The library returns a :class:`RunResult`; only the CLI prints. When ``out`` is given the run folder
 ``<out>/<pipeline>/<dataset>/<seq>/<time>/`` receives the resolved config, ``metrics.json``, one TUM
 trajectory per variant plus ground truth, and plots (see :mod:`harness.sinks.report`).
@@ -249,9 +254,15 @@ def run(
 
     n_frames = 0
     shape = None
+    last_t: int | None = None
     completed = False
     try:
         for frame in sequence.frames(max_frames=max_frames):
+            if last_t is not None and frame.t_ns <= last_t:
+                # Time going backwards (or a repeated stamp): skip the frame, count it in metrics.json.
+                warnings["frames_skipped_time_not_increasing"] += 1
+                continue
+            last_t = frame.t_ns
             if shape is None:
                 shape = frame.image.shape
             elif frame.image.shape != shape:
