@@ -79,13 +79,23 @@ def face_axes(axis: int) -> tuple[int, int]:
 
 
 def _noise(nv: int, nu: int, scale_m: float, rng: np.random.Generator) -> np.ndarray:
-    """Smooth value noise with feature size ``scale_m``, unit std, float32 [nv, nu]."""
+    """Smooth value noise with feature size ``scale_m``, unit std, float32 [nv, nu].
+
+    Random values on a grid of ``scale_m`` cells, bicubic-interpolated to at most 8 samples per
+    cell and then bilinearly to texels (the cubic pass over a whole 14 m x 9 m wall at 1 cm was
+    most of the painting time; 8 samples per cell leave no visible facets).
+    """
     import cv2
 
     step = scale_m / TEXEL_M  # texels per noise cell
     gv, gu = int(np.ceil(nv / step)) + 2, int(np.ceil(nu / step)) + 2
     coarse = rng.standard_normal((gv, gu)).astype(np.float32)
-    big = cv2.resize(coarse, (max(2, int(round(gu * step))), max(2, int(round(gv * step)))), interpolation=cv2.INTER_CUBIC)
+    sub = min(step, 8.0)  # samples per cell of the intermediate grid
+    mid = cv2.resize(coarse, (max(2, int(round(gu * sub))), max(2, int(round(gv * sub)))), interpolation=cv2.INTER_CUBIC)
+    if sub == step:
+        big = mid
+    else:
+        big = cv2.resize(mid, (max(2, int(round(gu * step))), max(2, int(round(gv * step)))), interpolation=cv2.INTER_LINEAR)
     return big[:nv, :nu] if big.shape[0] >= nv and big.shape[1] >= nu else cv2.resize(big, (nu, nv))
 
 
@@ -169,7 +179,7 @@ def _paint_wall(u, v, rng, opts) -> np.ndarray:
             w = rng.uniform(1.0, 1.5)
             top = min(v[-1] - 0.3, 2.4)
             _rect(tex, u, v, pos - 0.05, pos + w + 0.05, 0.85, top + 0.05, -1.5)  # frame
-            glass = -5.0 + _octaves(nv, nu, rng, amps=(0.0, 0.1, 0.2, 0.4))
+            glass = -3.0 + _octaves(nv, nu, rng, amps=(0.0, 0.1, 0.2, 0.4))  # cold glass (x decal gain)
             _rect(tex, u, v, pos, pos + w, 0.9, top, glass)
             _rect(tex, u, v, pos + w / 2 - 0.03, pos + w / 2 + 0.03, 0.9, top, 3.0)  # mullion
             pos += w + rng.uniform(0.6, 1.5)
@@ -422,8 +432,10 @@ class Scene:
             gu = np.exp(-((u - c[ua]) ** 2) / (2 * s.sigma**2))
             gv = np.exp(-((v - c[va]) ** 2) / (2 * s.sigma**2))
             k = s.amp * np.exp(-d2n / (2 * s.sigma**2))
-            if abs(k) * gu.max() * gv.max() > 1e-3:
-                tex = tex + np.float32(k) * np.outer(gv, gu).astype(np.float32)
+            iu, iv = np.nonzero(abs(k) * gu > 1e-4)[0], np.nonzero(gv > 1e-4)[0]
+            if len(iu) and len(iv) and abs(k) * gu.max() * gv.max() > 1e-3:
+                su, sv = slice(iu[0], iu[-1] + 1), slice(iv[0], iv[-1] + 1)
+                tex[sv, su] += np.float32(k) * np.outer(gv[sv], gu[su]).astype(np.float32)
         return tex
 
 
