@@ -147,3 +147,25 @@ def test_reference_moves_on_while_camera_waits(orbit):
     assert r.init_frame is not None and r.init_frame >= 12 and r.segments[0] >= 6
     m = evaluate_trajectory(scenes.trajectory(Ts), r.trajectory)
     assert not m.failed and m.ate_percent < 2.0
+
+
+@pytest.mark.slow
+def test_synthetic_sequence_clean_corridor():
+    """The real synthetic world (harness.datasets.synthetic) at 320x256, fixed tone-map range, IMU on."""
+    synthetic = pytest.importorskip("harness.datasets.synthetic")
+    from tidy.tonemap import fixed_range
+
+    seq = synthetic.SyntheticSequence(scene="corridor", trajectory="circle", frames=90, noise="clean",
+                                      width=320, height=256)
+    tr = KLTTracker(KLTConfig(min_distance=15), seq.T_imu_cam)
+    odo = MonoOdometry(OdometryConfig(init_parallax_px=12.5), seq.camera, seq.T_imu_cam)
+    lo = hi = None
+    for fr in seq.frames():
+        if lo is None:  # one range for the whole sequence, from the first frame
+            lo, hi = np.percentile(fr.image, [0.5, 99.5])
+            lo, hi = lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo)
+        odo.step(tr.track(fixed_range(fr.image, lo, hi), seq.camera, fr.t_ns, fr.imu), fr.imu)
+    r = odo.result()
+    m = evaluate_trajectory(seq.ground_truth(), r.trajectory)
+    assert r.reinitialisations == 0 and m.coverage > 0.9
+    assert m.ate_percent < 2.0, m  # measured 0.28 % of 2.15 m
