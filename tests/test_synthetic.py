@@ -117,13 +117,14 @@ def _integrate(batches, R, v, p):
 
 
 @pytest.mark.parametrize(
-    "imu_noise,rot_tol_deg,pos_tol_m", [(False, 0.05, 0.005), (True, 1.0, 0.10)]
+    "imu_noise,rot_tol_deg,pos_tol_m", [(False, 0.01, 0.001), (True, 1.0, 0.10)]
 )
 def test_imu_integration_reproduces_gt(imu_noise, rot_tol_deg, pos_tol_m):
     """Integrating 1 s of IMU from the true initial state lands on the GT camera pose.
 
-    Noise off: rotation < 0.05 deg, position < 5 mm (discretisation only). Noise on (OBV-like
-    densities, bias ~0.003 rad/s and ~0.03 m/s^2 per axis): rotation < 1 deg, position < 10 cm.
+    Noise off: rotation < 0.01 deg, position < 1 mm (discretisation only; measured 0.0002 deg,
+    0.1 mm). Noise on (OBV-like densities, bias ~0.003 rad/s and ~0.03 m/s^2 per axis): rotation
+    < 1 deg, position < 10 cm (measured 0.36 deg, 2.4 cm with seed 0, mostly the gyro bias).
     """
     seq = SyntheticSequence("corridor", "eight", frames=32, noise="clean", width=32, height=24, imu_noise=imu_noise)
     # Only the IMU is needed: use the sequence's own per-frame batches without rendering.
