@@ -15,6 +15,7 @@ a frame; the static ratio is nan while no track is 5 frames long (frames 0-3), t
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Iterator
 
 import numpy as np
@@ -56,6 +57,16 @@ class FakeSequence(Sequence):
 
     def __len__(self) -> int:
         return self.n
+
+
+@lru_cache(maxsize=1)
+def corridor(frames: int = 8):
+    """The small synthetic sequence of the run-level sink tests, built once per test session
+    (building the scene takes seconds; ``frames()`` streams afresh on every call)."""
+    from harness.datasets.synthetic import SyntheticSequence
+
+    return SyntheticSequence(scene="corridor", trajectory="circle", frames=frames, width=160, height=128,
+                             noise="indoor_severe")  # fmt: skip
 
 
 def fake_image(i: int, variant_index: int) -> np.ndarray:

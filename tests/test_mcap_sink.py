@@ -19,6 +19,7 @@ from harness.datasets.base import Trajectory  # noqa: E402
 from harness.errors import HarnessError  # noqa: E402
 from harness.sinks.mcap_sink import McapSink, McapSinkConfig, read_messages  # noqa: E402
 from sink_fakes import (  # noqa: E402
+    corridor,
     EXPECTED_FEATURES, EXPECTED_STATIC, INIT_FRAME, fake_context, fake_estimate, fake_frames, fake_image,
 )
 
@@ -42,11 +43,9 @@ def seeking_messages(path):
 
 @pytest.fixture(scope="module")
 def tio_runs(tmp_path_factory):
-    from harness.datasets.synthetic import SyntheticSequence
     from harness.runner import run
 
-    seq = SyntheticSequence(scene="corridor", trajectory="circle", frames=N_FRAMES, width=160, height=128,
-                            noise="indoor_severe")  # fmt: skip
+    seq = corridor(N_FRAMES)
     out = tmp_path_factory.mktemp("mcap")
     kw = dict(variants=VARIANTS, trials=1, out=out, sinks=["mcap"], sink_params={"mcap": {"log_timing": False}})
     return run("tio", seq, **kw), run("tio", seq, **kw)

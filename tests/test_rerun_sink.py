@@ -16,6 +16,7 @@ from harness.datasets.base import Trajectory  # noqa: E402
 from harness.sinks.frame_stats import OnlineAlignment  # noqa: E402
 from harness.sinks.rerun_sink import RerunSink, RerunSinkConfig  # noqa: E402
 from sink_fakes import (  # noqa: E402
+    corridor,
     EXPECTED_FEATURES, EXPECTED_STATIC, INIT_FRAME, SIM3, fake_context, fake_estimate, fake_frames,
 )
 
@@ -44,11 +45,9 @@ def frames_of(store, entity: str, column: str) -> list[int]:
 
 @pytest.fixture(scope="module")
 def tio_run(tmp_path_factory):
-    from harness.datasets.synthetic import SyntheticSequence
     from harness.runner import run
 
-    seq = SyntheticSequence(scene="corridor", trajectory="circle", frames=N_FRAMES, width=160, height=128,
-                            noise="indoor_severe")  # fmt: skip
+    seq = corridor(N_FRAMES)
     res = run("tio", seq, variants=VARIANTS, trials=1, out=tmp_path_factory.mktemp("rr"), sinks=["rerun"])
     reader = RrdReader(str(res.out_dir / "recording.rrd"))
     return res, reader, reader.store()

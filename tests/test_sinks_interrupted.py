@@ -38,16 +38,15 @@ class StopsHalfWay(Sequence):
 
 
 @pytest.fixture(scope="module")
-def corridor():
-    from harness.datasets.synthetic import SyntheticSequence
+def seq8():
+    from sink_fakes import corridor
 
-    return SyntheticSequence(scene="corridor", trajectory="circle", frames=8, width=160, height=128,
-                             noise="indoor_severe")  # fmt: skip
+    return corridor(8)
 
 
 @pytest.mark.parametrize("exc", [KeyboardInterrupt(), HarnessError("reader: frame 3 is corrupt")],
                          ids=["ctrl-c", "reader-error"])  # fmt: skip
-def test_interrupted_run_leaves_readable_recordings(tmp_path, corridor, exc):
+def test_interrupted_run_leaves_readable_recordings(tmp_path, seq8, exc):
     from mcap.reader import make_reader
     from rerun.chunk import RrdReader
 
@@ -55,7 +54,7 @@ def test_interrupted_run_leaves_readable_recordings(tmp_path, corridor, exc):
     from harness.sinks.mcap_sink import read_messages
 
     with pytest.raises(type(exc)):
-        run("tio", StopsHalfWay(corridor, exc), variants=["none", "destripe"], trials=1, out=tmp_path,
+        run("tio", StopsHalfWay(seq8, exc), variants=["none", "destripe"], trials=1, out=tmp_path,
             sinks=["rerun", "mcap"])  # fmt: skip
     (folder,) = [p.parent for p in tmp_path.rglob("config.yaml")]
     assert not (folder / "metrics.json").exists()  # the run did not finish

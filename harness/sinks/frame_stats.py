@@ -49,10 +49,10 @@ def status_legend() -> list[tuple[int, str, tuple[int, int, int]]]:
 class FrameStats:
     """One variant's numbers for one frame."""
 
-    features: int  # live features (persistent + new)
-    persistent: int
-    new: int
-    outliers: int
+    features: int | None  # live features (persistent + new); None without a ``klt`` stage
+    persistent: int | None
+    new: int | None
+    outliers: int | None
     static_ratio: float  # live tracks >= min length still within static_px of their start; nan if none
     denoise_ms: float
     we: float | None = None  # wavelet entropy of the variant's 8-bit frame (None on skipped frames)
@@ -103,13 +103,15 @@ class VariantLogState:
         """Consume this frame's ``TrackFrame`` (or None without a ``klt`` stage) and ``FrameData``."""
         if tf is None:
             we, wd = image_metrics(fd, levels) if metrics else (None, None)
-            return FrameStats(0, 0, 0, 0, math.nan, float(fd.denoise_ms), we, wd)
+            return FrameStats(None, None, None, None, math.nan, float(fd.denoise_ms), we, wd)
         status = np.asarray(tf.status)
         live = status != OUTLIER
         first: dict[int, np.ndarray] = {}
         recent: dict[int, deque] = {}
         n_old = n_static = 0
-        for fid, p, ln, ok in zip(np.asarray(tf.ids).tolist(), np.asarray(tf.pts, dtype=np.float64), tf.track_len, live):
+        # plain Python lists: per-element numpy scalars cost more than the work itself here
+        for fid, p, ln, ok in zip(np.asarray(tf.ids).tolist(), np.asarray(tf.pts, dtype=np.float64).tolist(),
+                                  np.asarray(tf.track_len).tolist(), live.tolist()):  # fmt: skip
             if not ok:
                 continue
             p0 = self._first.get(fid, p)
@@ -117,11 +119,11 @@ class VariantLogState:
             q = self._recent.get(fid)
             if q is None:
                 q = deque(maxlen=self.track_history)
-            q.append(p.copy())
+            q.append(p)
             recent[fid] = q
             if ln >= self.static_min_track_len:
                 n_old += 1
-                n_static += bool(math.hypot(p[0] - p0[0], p[1] - p0[1]) <= self.static_px)
+                n_static += math.hypot(p[0] - p0[0], p[1] - p0[1]) <= self.static_px
         self._first, self._recent = first, recent
         we, wd = image_metrics(fd, levels) if metrics else (None, None)
         return FrameStats(
@@ -132,7 +134,7 @@ class VariantLogState:
 
     def strips(self) -> list[np.ndarray]:
         """Recent positions ``[n <= track_history, 2]`` px of every live track seen at least twice."""
-        return [np.asarray(q) for q in self._recent.values() if len(q) > 1]
+        return [np.asarray(q, dtype=np.float64) for q in self._recent.values() if len(q) > 1]
 
 
 class OnlineAlignment:

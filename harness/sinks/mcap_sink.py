@@ -314,26 +314,29 @@ class McapSink(Sink):
 
     def _write_features(self, topic: str, tf, strips: list[np.ndarray], t: int, seq: int) -> None:
         from foxglove_schemas_protobuf.ImageAnnotations_pb2 import ImageAnnotations
-        from foxglove_schemas_protobuf.Point2_pb2 import Point2
         from foxglove_schemas_protobuf.PointsAnnotation_pb2 import PointsAnnotation
 
         ts = _stamp(t)
         pts = np.asarray(tf.pts, dtype=np.float64)
         status = np.asarray(tf.status)
-        anns = []
+        msg = ImageAnnotations()
+        # repeated-field add() with plain floats: about 2x faster than building Point2 lists
         for k in (PERSISTENT, NEW, OUTLIER):
-            sel = pts[status == k]
             c = _color(STATUS_COLORS[k])
-            anns.append(PointsAnnotation(timestamp=ts, type=PointsAnnotation.Type.POINTS,
-                                         points=[Point2(x=float(x), y=float(y)) for x, y in sel],
-                                         outline_color=c, fill_color=c, thickness=float(self.config.point_size)))  # fmt: skip
-        segs = []
+            ann = msg.points.add(timestamp=ts, type=PointsAnnotation.Type.POINTS, outline_color=c, fill_color=c,
+                                 thickness=float(self.config.point_size))  # fmt: skip
+            for x, y in pts[status == k].tolist():
+                ann.points.add(x=x, y=y)
+        # LINE_LIST: consecutive pairs of points are segments
+        ann = msg.points.add(timestamp=ts, type=PointsAnnotation.Type.LINE_LIST,
+                             outline_color=_color(STATUS_COLORS[PERSISTENT], 0.7), thickness=1.0)  # fmt: skip
+        add = ann.points.add
         for s in strips:
-            for a, b in zip(s[:-1], s[1:]):
-                segs += [Point2(x=float(a[0]), y=float(a[1])), Point2(x=float(b[0]), y=float(b[1]))]
-        anns.append(PointsAnnotation(timestamp=ts, type=PointsAnnotation.Type.LINE_LIST, points=segs,
-                                     outline_color=_color(STATUS_COLORS[PERSISTENT], 0.7), thickness=1.0))  # fmt: skip
-        self._t.write(topic, ImageAnnotations(points=anns), t, seq)
+            q = s.tolist()
+            for a, b in zip(q[:-1], q[1:]):
+                add(x=a[0], y=a[1])
+                add(x=b[0], y=b[1])
+        self._t.write(topic, msg, t, seq)
 
     def _write_pose(self, topic: str, frame_id: str, position, quat_wxyz, t: int, seq: int) -> None:
         from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
@@ -353,8 +356,10 @@ class McapSink(Sink):
         if T is None:
             return
         T = np.asarray(T, dtype=np.float64)
-        if self.ctx.ground_truth is None or frame.gt_pose is None:
+        if self.ctx.ground_truth is None:
             self._write_pose(f"/{tv}/pose", f"{tv}_odom", T[:3, 3], _quat_wxyz(T[:3, :3]), t, seq)
+            return
+        if frame.gt_pose is None:  # no ground truth at this instant: nothing to pair it with
             return
         al = self._align[v]
         al.add(T[:3, 3], frame.gt_pose.position)

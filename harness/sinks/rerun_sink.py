@@ -21,7 +21,8 @@ Entities (``<v>`` is a variant name)::
 The estimate's own monocular frame is arbitrary, so the sink aligns it **online**: each frame it
 fits a Sim(3) (Umeyama) between the positions estimated so far and the ground-truth positions of
 the same frames and logs the whole estimate so far under that transform (the drawn trajectory may
-therefore shift as the fit improves). Without ground truth the raw estimate is logged instead.
+therefore shift as the fit improves; frames without a ground-truth pose are left out). Without
+any ground truth the raw estimate is logged instead.
 
 Timelines: ``frame`` (the frame index) and ``sensor_time`` (the frame's ``t_ns``). The default
 blueprint puts the variants' 2D views side by side in one row, the 3D view and the time series
@@ -239,9 +240,11 @@ class RerunSink(Sink):
             return
         rr = self._rr
         p = np.asarray(T, dtype=np.float64)[:3, 3]
-        if self.ctx.ground_truth is None or frame.gt_pose is None:
+        if self.ctx.ground_truth is None:
             self._raw[v].append(p)
             pts = np.asarray(self._raw[v])
+        elif frame.gt_pose is None:  # no ground truth at this instant: nothing to pair it with
+            return
         else:
             self._align[v].add(p, frame.gt_pose.position)
             pts = self._align[v].aligned()
@@ -274,5 +277,10 @@ class RerunSink(Sink):
                                  rr.LineStrips3D([np.asarray(pts, dtype=np.float32)], colors=[variant_color(i)],
                                                  radii=rr.Radius.ui_points(2.5), labels=[label]), static=True)  # fmt: skip
         finally:
-            self.rec.flush()
+            try:
+                self.rec.flush(timeout_sec=10.0 if self.config.spawn else 1e38)
+            except RuntimeError as exc:  # a live viewer that went away; the file sink is complete anyway
+                import warnings
+
+                warnings.warn(f"rerun sink: live viewer not reachable at the end ({str(exc).splitlines()[0]})", stacklevel=2)
             self.rec.disconnect()  # writes the footer (``RrdReader.store()`` needs it)
