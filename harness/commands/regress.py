@@ -1,0 +1,64 @@
+"""``harness regress [--suite FILE] [--baseline FILE] [--update] [--tolerance-scale X]``.
+
+A thin layer over :func:`harness.regress.regress`: runs the suite, prints the table of baseline,
+new value and delta per metric, and exits 1 listing the offending rows when anything regressed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--suite", default="default",
+                   help="suite name (harness/suites/<name>.yaml) or a path to a suite YAML (default: default)")
+    p.add_argument("--baseline", default=None,
+                   help="baseline JSON (default: the suite's 'baseline', else tests/baselines/<suite>.json)")
+    p.add_argument("--update", action="store_true", help="run the suite and rewrite the baseline with its results")
+    p.add_argument("--tolerance-scale", type=float, default=1.0,
+                   help="multiply every tolerance by this factor (e.g. 2 on a noisier machine)")
+    p.add_argument("--worsen", default=None, metavar="VARIANTS",
+                   help="self-test: run these comma-separated variants with the add_noise denoiser under their "
+                        "own baseline rows; the suite must then report a regression")
+    p.add_argument("--changed-only", action="store_true", help="print only metrics that moved beyond their tolerance")
+    p.add_argument("--quiet", action="store_true", help="no per-run progress lines")
+
+
+def run(args: argparse.Namespace) -> int:
+    from harness.errors import HarnessUsageError
+    from harness.regress import load_suite, regress, worsen
+
+    suite = load_suite(args.suite)
+    if args.worsen:
+        names = [v.strip() for v in args.worsen.split(",") if v.strip()]
+        if not names:
+            raise HarnessUsageError("--worsen is empty")
+        if args.update:
+            raise HarnessUsageError("--worsen with --update would record a worsened baseline")
+        suite = worsen(suite, names)
+    progress = None if args.quiet else (lambda msg: print(f"regress: {msg}", file=sys.stderr, flush=True))
+    report, result = regress(suite, args.baseline, update=args.update, tolerance_scale=args.tolerance_scale,
+                             progress=progress)
+    for note in result.notes:
+        print(f"note: {note}")
+    for where, w in result.warnings.items():
+        print(f"warnings in {where}: " + ", ".join(f"{k}={v}" for k, v in w.items()))
+    if report is None:
+        path = args.baseline or suite.baseline_path()
+        print(f"baseline updated: {path} ({len(result.rows)} rows, {len(result.skipped)} skipped, "
+              f"{result.wall_s:.1f} s)")
+        return 0
+    print(report.table(only_changed=args.changed_only))
+    for note in report.notes:
+        if note not in result.notes:
+            print(f"note: {note}")
+    print(f"suite ran in {result.wall_s:.1f} s")
+    if report.ok:
+        print("regress: OK, no regression")
+        return 0
+    lines = report.regression_lines()
+    print(f"regress: {len(lines)} row(s) regressed:", file=sys.stderr)
+    for line in lines:
+        print(f"  {line}", file=sys.stderr)
+    return 1

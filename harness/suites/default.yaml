@@ -1,0 +1,35 @@
+# The default `harness regress` suite: small synthetic sequences at fixed seeds, sized so the whole
+# suite runs in about a minute on 2 CPU cores (it runs inside `make test` / .ci/run).
+# Baseline: tests/baselines/default.json (rewrite it with `harness regress --update` after a
+# deliberate change of the front-end, and commit it with that change).
+#
+# Keys (harness/regress.py): name, description, baseline, tolerances, runs[]; a run: pipeline,
+# sequences[] (name: <registry name> or synthetic: {SyntheticSequence keywords}, label, max_frames),
+# variants, trials, seed, params {stage: {param: value}}, variant_overrides {variant: {denoiser,
+# params}}, optional (skip when the pipeline is not in this checkout).
+name: default
+description: >
+  tio (KLT + monocular odometry, ATE/RPE, track statistics) on two 320x256 synthetic sequences with
+  indoor_severe noise, and stereo depth (SGBM, AbsRel/delta) on a 320x256 stereo corridor.
+  The tidy variant runs only when the shipped weights tidy/weights/lite.pt are present.
+runs:
+  - pipeline: tio
+    variants: [none, median, destripe, clean, tidy]
+    trials: 2
+    # Pixel thresholds of the 640x512 defaults, halved for 320x256 frames.
+    params: &tio_small
+      klt: {min_distance: 15}
+      odometry: {init_parallax_px: 12, kf_parallax_px: 6, init_min_tracks: 30, init_min_points: 20}
+    sequences:
+      - synthetic: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 0}
+  - pipeline: tio
+    variants: [none, destripe, clean, tidy]
+    trials: 2
+    params: *tio_small
+    sequences:
+      - synthetic: {scene: atrium, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 1}
+  - pipeline: depth
+    optional: true
+    variants: [none, destripe, clean, tidy]
+    sequences:
+      - synthetic: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 30, width: 320, height: 256, seed: 0, stereo: true}
