@@ -39,7 +39,7 @@ class DepthAnythingConfig:
 def _require_transformers() -> None:
     if importlib.util.find_spec("transformers") is None:
         raise HarnessError(
-            "depth-anything needs the 'transformers' package (pip install transformers); it is not installed"
+            "depth-anything needs the 'transformers' package (pip install 'tidy-harness[depth-anything]'); it is not installed"
         )
 
 
