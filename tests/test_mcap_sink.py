@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import json
 import math
-import shutil
 from collections import Counter
 from types import SimpleNamespace
 
@@ -17,7 +15,7 @@ from mcap_protobuf.decoder import DecoderFactory  # noqa: E402
 
 from harness.datasets.base import Trajectory  # noqa: E402
 from harness.errors import HarnessError  # noqa: E402
-from harness.sinks.mcap_sink import McapSink, McapSinkConfig, read_messages  # noqa: E402
+from harness.sinks.mcap_sink import McapSink, McapSinkConfig, json_decoder_factory, read_messages  # noqa: E402
 from sink_fakes import (  # noqa: E402
     corridor,
     EXPECTED_FEATURES, EXPECTED_STATIC, INIT_FRAME, fake_context, fake_estimate, fake_frames, fake_image,
@@ -27,15 +25,10 @@ VARIANTS = ["none", "destripe"]
 N_FRAMES = 8
 
 
-class JsonDecoderFactory:
-    def decoder_for(self, message_encoding, schema):
-        return json.loads if message_encoding == "json" else None
-
-
 def seeking_messages(path):
     """All decoded messages through the summary/index (the normal, seeking reader)."""
     with open(path, "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory(), JsonDecoderFactory()])
+        reader = make_reader(f, decoder_factories=[DecoderFactory(), json_decoder_factory()])
         summary = reader.get_summary()
         msgs = [(c.topic, s.name, m.log_time, d) for s, c, m, d in reader.iter_decoded_messages()]
     return summary, msgs

@@ -229,3 +229,13 @@ def test_depth_maps_get_their_own_views(tmp_path):
     buf = np.frombuffer(bytes(columns(store, "/tidy/depth", "DepthImage:buffer")[0][1][0]), np.uint16)
     assert buf[0] == 0 and set(buf[1:].tolist()) == {3000}
     assert [x[0] for _, x in columns(store, "/metrics/abs_rel/none", "Scalars:scalars")] == [pytest.approx(0.1)] * 3
+
+
+def test_tio_preset_records_rerun_and_mcap():
+    from harness.config import from_dict
+    from harness.pipeline import load_pipeline
+
+    sinks = {s.name: s.params for s in load_pipeline("tio").sinks}
+    assert list(sinks) == ["rerun", "mcap"]
+    cfg = from_dict(RerunSinkConfig, {**sinks["rerun"], "spawn": False, "lossless": True}, "tio")  # what `harness run` adds
+    assert cfg.lossless and not cfg.spawn and cfg.jpeg_quality == 75

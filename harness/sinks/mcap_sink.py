@@ -42,7 +42,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
-from harness.datasets.base import Frame, Pose
+from harness.datasets.base import Frame
 from harness.errors import HarnessError
 from harness.sinks.frame_stats import STATUS_COLORS, OnlineAlignment, VariantLogState
 from harness.stages.base import FrameData, RunContext, Sink
@@ -404,33 +404,30 @@ class McapSink(Sink):
 
 
 # ------------------------------------------------------------------------------------ reading back
-class _JsonDecoderFactory:
-    """Decodes ``message_encoding: json`` channels for ``iter_decoded_messages``."""
+def json_decoder_factory():
+    """A decoder factory for ``message_encoding: json`` channels (mcap ships none)."""
+    from mcap.decoder import DecoderFactory
 
-    def decoder_for(self, message_encoding: str, schema):
-        if message_encoding != "json":
-            return None
-        return lambda data: json.loads(data)
+    class JsonDecoderFactory(DecoderFactory):
+        def decoder_for(self, message_encoding, schema):
+            return json.loads if message_encoding == "json" else None
+
+    return JsonDecoderFactory()
 
 
 def read_messages(path: str | Path, tolerate_truncation: bool = True) -> Iterator[tuple[str, str, int, Any]]:
     """Yield ``(topic, schema name, log_time ns, decoded message)`` in file order.
 
     Reads with mcap's streaming (non-seeking) reader, so it needs no summary and works on a file
-    whose writer died mid-run; with ``tolerate_truncation`` a record cut off at the end is skipped
-    instead of raising.
+    whose writer died mid-run; with ``tolerate_truncation`` a record cut off at the end ends the
+    iteration instead of raising :class:`HarnessError`.
     """
     from mcap.exceptions import McapError
     from mcap.reader import NonSeekingReader
     from mcap_protobuf.decoder import DecoderFactory
 
-    from mcap.decoder import DecoderFactory as _Base
-
-    class _Json(_JsonDecoderFactory, _Base):
-        pass
-
     with open(path, "rb") as f:
-        reader = NonSeekingReader(f, decoder_factories=[DecoderFactory(), _Json()])
+        reader = NonSeekingReader(f, decoder_factories=[DecoderFactory(), json_decoder_factory()])
         it = reader.iter_decoded_messages(log_time_order=False)
         while True:
             try:
