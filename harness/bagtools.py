@@ -254,7 +254,7 @@ def denoise_bag(
         force: overwrite an existing ``dst``.
         progress: True for a tqdm bar, or a callable ``(frames_done, total)``.
     """
-    from harness.datasets.rosbag import decode_image, typestore_for
+    from harness.datasets.rosbag import typestore_for
     from harness.tonemapping import StreamToneMapper
 
     t_start = time.perf_counter()
@@ -294,9 +294,12 @@ def denoise_bag(
         total = sum(max(int(c.msgcount), 0) for c in img_conns)
         if total == 0:
             raise HarnessError(f"{src}: topic {topic} holds no images")
-        den = denoiser if denoiser is not None else _make_denoiser(model, backend)
-
-        try:
+        ts = typestore_for(kind == "ros2")
+        deser = ts.deserialize_ros1 if kind == "ros1" else ts.deserialize_cdr
+        # Check the first image before loading a model or writing anything: a wrong encoding fails fast.
+        _c, _t, raw0 = next(_messages(reader, src, img_conns))
+        _decode(deser, raw0, f"{src}:{topic} frame 0")
+        try:  # where OUT goes is checked before a model is loaded
             dst.parent.mkdir(parents=True, exist_ok=True)
             tmpdir.mkdir(parents=False)
         except FileExistsError:
@@ -304,6 +307,7 @@ def denoise_bag(
             tmpdir.mkdir()
         except OSError as exc:
             raise HarnessError(f"{dst}: cannot write there ({exc.strerror or exc})") from None
+        den = denoiser if denoiser is not None else _make_denoiser(model, backend)
         inner = tmpdir / dst.name
         try:
             out = _Output(kind, inner, reader, src)
@@ -312,8 +316,6 @@ def denoise_bag(
         except Exception as exc:  # noqa: BLE001
             raise HarnessError(f"{dst}: cannot create the output bag: {exc}") from None
 
-        ts = typestore_for(kind == "ros2")
-        deser = ts.deserialize_ros1 if kind == "ros1" else ts.deserialize_cdr
         ser = ts.serialize_ros1 if kind == "ros1" else ts.serialize_cdr
         Image = ts.types[IMAGE_TYPE]
         wmap = {c.id: out.connection_like(c) for c in conns if not (replace and c.topic == topic)}
@@ -336,21 +338,12 @@ def denoise_bag(
             if conn.id not in wimg:
                 continue
             where = f"{src}:{topic} frame {frames}"
-            try:
-                msg = deser(raw, IMAGE_TYPE)
-            except Exception as exc:  # noqa: BLE001
-                raise HarnessError(f"{where}: cannot decode the image message: {exc}") from None
-            img = decode_image(msg, where)
+            msg, img = _decode(deser, raw, where)
             if shape is None:
                 shape = img.shape
             elif img.shape != shape:
                 raise HarnessError(f"{where} is {img.shape[1]}x{img.shape[0]}, earlier frames were {shape[1]}x{shape[0]}")
-            if img.dtype == np.uint16:
-                img8 = mapper(img)
-            elif img.dtype == np.uint8:
-                img8 = img
-            else:
-                raise HarnessError(f"{where}: {msg.encoding} ({img.dtype}) images cannot be denoised; mono8/mono16 only")
+            img8 = mapper(img) if img.dtype == np.uint16 else img
             t0 = time.perf_counter()
             y = den(img8)
             den_s += time.perf_counter() - t0
@@ -398,9 +391,23 @@ def denoise_bag(
                             denoise_s=den_s, tonemap=tonemap.method)
 
 
-def _messages(reader, path: Path):
+def _decode(deser, raw, where: str):
+    """``(message, [H, W] uint8/uint16 image)`` of a serialized ``sensor_msgs/Image``."""
+    from harness.datasets.rosbag import decode_image
+
+    try:
+        msg = deser(raw, IMAGE_TYPE)
+    except Exception as exc:  # noqa: BLE001
+        raise HarnessError(f"{where}: cannot decode the image message: {exc}") from None
+    img = decode_image(msg, where)
+    if img.dtype not in (np.uint8, np.uint16):
+        raise HarnessError(f"{where}: {msg.encoding} ({img.dtype}) images cannot be denoised; mono8/mono16 only")
+    return msg, img
+
+
+def _messages(reader, path: Path, connections=None):
     """``(connection, t_ns, raw bytes)`` in bag-time order; read errors name the file."""
-    it = reader.messages()
+    it = reader.messages(connections=connections) if connections is not None else reader.messages()
     while True:
         try:
             conn, t, raw = next(it)
