@@ -8,9 +8,9 @@ sharing the left's range and denoised by the same variant's denoiser (``oracle_c
 right frame) into ``FrameData.right8``; otherwise right images are never touched. Sinks see all
 variants of each frame. Memory stays constant: nothing keeps frames, only per-frame statistics.
 
-Bad frames: a frame whose size differs from the first frame's is an error naming the frame; a
-frame whose stamp is not after the previous frame's (time going backwards, a repeated stamp) is
-skipped and counted in ``RunResult.warnings["frames_skipped_time_not_increasing"]`` (and so in
+Bad frames: an empty frame, or one whose size differs from the first frame's, is an error naming
+the frame; a frame whose stamp is not after the previous frame's (time going backwards, a repeated
+stamp) is skipped and counted in ``RunResult.warnings["frames_skipped_time_not_increasing"]`` (and so in
 ``metrics.json``), so stages and evo only ever see increasing time.
 
 The library returns a :class:`RunResult`; only the CLI prints. When ``out`` is given the run folder
@@ -263,6 +263,8 @@ def run(
                 warnings["frames_skipped_time_not_increasing"] += 1
                 continue
             last_t = frame.t_ns
+            if frame.image.size == 0:
+                raise HarnessError(f"{sequence.source}: frame {frame.index} is empty ({frame.image.shape})")
             if shape is None:
                 shape = frame.image.shape
             elif frame.image.shape != shape:

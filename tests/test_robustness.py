@@ -183,6 +183,15 @@ def test_frame_of_another_size_mid_sequence_names_the_frame():
         run(_tio(), ListSequence(imgs), variants=["none"], sinks=False)
 
 
+def test_zero_size_frame_is_an_error_naming_it():
+    imgs = panning(4)
+    imgs[2] = np.zeros((0, 64), np.uint16)
+    with pytest.raises(HarnessError, match=r"<memory:bad>: frame 2 is empty \(\(0, 64\)\)"):
+        run(_tio(), ListSequence(imgs), variants=["none"], sinks=False)
+    with pytest.raises(HarnessError, match=r"frame 0 is empty"):
+        run(_tio(), ListSequence([np.zeros((0, 0), np.uint16)]), variants=["none"], sinks=False)
+
+
 def test_float_frames_are_refused_by_the_runner():
     imgs = [i.astype(np.float32) for i in panning(3)]
     with pytest.raises(HarnessError, match="frames must be uint8 or uint16, got float32"):
