@@ -406,7 +406,9 @@ def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None)
             if why is None:
                 runnable.append(v)
                 continue
-            res.notes.append(f"{cfg.name}: variant {v!r} skipped: {why}")
+            note = f"{cfg.name}: variant {v!r} skipped: {why}"
+            if note not in res.notes:
+                res.notes.append(note)
             for s in run.sequences:
                 res.skipped[f"{cfg.name}/{s.key}/{v}"] = why
         if not runnable:

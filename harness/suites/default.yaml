@@ -9,25 +9,22 @@
 # params}}, optional (skip when the pipeline is not in this checkout).
 name: default
 description: >
-  tio (KLT + monocular odometry, ATE/RPE, track statistics) on two 320x256 synthetic sequences with
+  tio (KLT + monocular odometry, ATE/RPE, track statistics) on three 320x256 synthetic sequences with
   indoor_severe noise, and stereo depth (SGBM, AbsRel/delta) on a 320x256 stereo corridor.
   The tidy variant runs only when the shipped weights tidy/weights/lite.pt are present.
 runs:
   - pipeline: tio
     variants: [none, median, destripe, clean, tidy]
-    trials: 2
+    # One trial: the front-end's trials with other RANSAC seeds gave identical numbers (2026-12).
+    trials: 1
     # Pixel thresholds of the 640x512 defaults, halved for 320x256 frames.
-    params: &tio_small
+    params:
       klt: {min_distance: 15}
       odometry: {init_parallax_px: 12, kf_parallax_px: 6, init_min_tracks: 30, init_min_points: 20}
     sequences:
       - synthetic: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 0}
-  - pipeline: tio
-    variants: [none, destripe, clean, tidy]
-    trials: 2
-    params: *tio_small
-    sequences:
       - synthetic: {scene: atrium, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 1}
+      - synthetic: {scene: room, trajectory: eight, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 2}
   - pipeline: depth
     optional: true
     variants: [none, destripe, clean, tidy]
