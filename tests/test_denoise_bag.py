@@ -66,7 +66,7 @@ def _obv(bag, image_topic=TOPIC):
 _TIMING = {"denoise_ms_mean", "denoise_ms_median", "trials"}
 
 
-def test_obv_bag_acceptance(env):
+def test_obv_bag_acceptance(env, monkeypatch):
     """Counts and stamps kept; tio on the new topic == the in-harness tidy variant on IN."""
     src, ckpt = env["bag"], env["ckpt"]
     digest = tree_digest(src.parent)
@@ -91,15 +91,36 @@ def test_obv_bag_acceptance(env):
     assert sorted(p.name for p in dst.parent.iterdir()) == ["corridor_tidy.bag", "corridor_tidy_imu_cam.txt",
                                                             "corridor_tidy_thermal.txt"]
 
+    # In the harness: the tio pipeline's tidy variant (same model) on IN.
     from harness.runner import run
+    from harness.sinks.report import _jsonable
 
     inside = run(_tio({"model": str(ckpt), "backend": "onnx"}), _obv(src), variants=["tidy"], trials=1, sinks=False)
-    outside = run(_tio(), _obv(dst, TOPIC + "_denoised"), variants=["none"], trials=1, sinks=False)
-    a = {k: v for k, v in inside.variants["tidy"].metrics.items() if k not in _TIMING}
-    b = {k: v for k, v in outside.variants["none"].metrics.items() if k not in _TIMING}
-    assert a["frames"] == b["frames"] == 90
-    assert np.isfinite(a["ate_rmse"]) and not a["failed"], a.get("reason")  # the near-identity model tracks
-    # identical frames and seeds: identical numbers (NaN included, hence the JSON text)
+    a = _jsonable({k: v for k, v in inside.variants["tidy"].metrics.items() if k not in _TIMING})
+    assert a["frames"] == 90 and a["ate_rmse"] is not None and not a["failed"], a.get("reason")
+
+    # Outside: `harness run tio` (same stage parameters) on OUT's new topic, registered in a user
+    # datasets.yaml as an OBV sequence whose image topic is the denoised one, variant none.
+    import yaml
+
+    from harness.config import to_dict
+    from harness.datasets import registry
+
+    pipe = env["dir"] / "tio_small.yaml"
+    pipe.write_text(yaml.safe_dump({k: v for k, v in to_dict(_tio()).items() if k != "source"}))
+    user = env["dir"] / "user_datasets.yaml"
+    user.write_text(yaml.safe_dump({"version": 1, "datasets": {"obv": {
+        "roots": [str(dst.parent)],
+        "sequences": {"corridor_tidy": {"file": dst.name, "topics": {"image": TOPIC + "_denoised"}}}}}}))
+    monkeypatch.setenv("TIDY_DATASETS", str(user))
+    registry.clear_caches()
+    rc = main(["run", str(pipe), "--seq", "corridor_tidy", "--dataset", "obv", "--variants", "none", "--trials", "1",
+               "--out", str(env["dir"] / "runs"), "--no-progress", "--no-rerun", "--no-mcap"])
+    assert rc == 0
+    (metrics_file,) = (env["dir"] / "runs").rglob("metrics.json")
+    b = json.loads(metrics_file.read_text())["variants"]["none"]
+    b = {k: v for k, v in b.items() if k not in _TIMING and k != "denoiser"}
+    # identical frames and seeds: identical numbers
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 
