@@ -29,6 +29,7 @@ import numpy as np
 import pytest
 from bag_helpers import ros2_image_bag, synthetic_obv_bag, tiny_checkpoint
 
+from harness.bagtools import denoise_bag
 from harness.cli import main
 from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
 from harness.datasets.rosbag import decode_image
@@ -104,6 +105,29 @@ def test_truncated_bag_cli_and_denoise_bag(tmp_path, capsys):
     db.write_bytes(db.read_bytes()[:1024])
     err = _one_line_cli(["denoise-bag", str(bag), str(tmp_path / "o2"), "--topic", "/cam/thermal"], capsys)
     assert str(bag) in err and not (tmp_path / "o2").exists()
+
+
+def test_corrupt_chunk_in_the_middle_of_a_bag(tmp_path):
+    """The index is intact, a compressed chunk is not: the error comes while streaming, OUT is absent."""
+    good = synthetic_obv_bag(tmp_path / "a.bag", frames=12, width=64, height=48)
+    data = good.read_bytes()
+    hits = 0
+    for frac in (0.5, 0.4, 0.6, 0.7):
+        bad = bytearray(data)
+        off = int(len(data) * frac)
+        bad[off:off + 200] = bytes(b ^ 0x5A for b in bad[off:off + 200])
+        cut = tmp_path / "c.bag"
+        cut.write_bytes(bytes(bad))
+        out = tmp_path / "o.bag"
+        try:
+            denoise_bag(cut, out, denoiser=lambda x: x)
+        except HarnessError as exc:
+            assert "c.bag" in str(exc) and "\n" not in str(exc)
+            assert not out.exists()
+            hits += "while reading" in str(exc)
+        else:
+            out.unlink()  # flipped pixel bytes cannot be noticed: ROS1 bags carry no checksums
+    assert hits >= 1  # at least one of the corruptions lands in a chunk (bags carry no checksums)
 
 
 def test_cli_error_is_one_line_without_traceback_in_a_real_process(tmp_path):
