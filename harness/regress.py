@@ -571,23 +571,29 @@ class RegressReport:
 
     def table(self, only_changed: bool = False) -> str:
         """Old, new and delta of every compared metric, one line each; rows marked by verdict."""
-        lines = [f"{'row':<44} {'metric':<19} {'baseline':>10} {'now':>10} {'delta':>10} {'allowed':>9}  verdict"]
+        kw = max([len("row")] + [len(r.key) for r in self.rows])
+        lines = [f"{'row':<{kw}} {'metric':<19} {'baseline':>10} {'now':>10} {'delta':>10} {'allowed':>9}  verdict"]
         lines.append("-" * len(lines[0]))
+        blank = f"{'-':<19} {'':>10} {'':>10} {'':>10} {'':>9}"
         for r in self.rows:
             if r.status == "skipped":
-                lines.append(f"{r.key:<44} {'-':<19} {'':>10} {'':>10} {'':>10} {'':>9}  skipped: {r.note}")
+                lines.append(f"{r.key:<{kw}} {blank}  skipped: {r.note}")
                 continue
             if r.status in ("new", "missing") and not r.diffs:
-                lines.append(f"{r.key:<44} {'-':<19} {'':>10} {'':>10} {'':>10} {'':>9}  {r.status}: {r.note}")
+                lines.append(f"{r.key:<{kw}} {blank}  {r.status}: {r.note}")
                 continue
+            shown = 0
             for d in r.diffs:
                 if only_changed and d.status == "ok":
                     continue
                 verdict = d.status.upper() if d.status == "regressed" else d.status
                 if d.note:
                     verdict += f" ({d.note})"
-                lines.append(f"{r.key:<44} {d.metric:<19} {_fmt(d.old):>10} {_fmt(d.new):>10} {_fmt(d.delta, True):>10} "
-                             f"{_fmt(d.allowed):>9}  {verdict}")
+                lines.append(f"{r.key:<{kw}} {d.metric:<19} {_fmt(d.old):>10} {_fmt(d.new):>10} "
+                             f"{_fmt(d.delta, True):>10} {_fmt(d.allowed):>9}  {verdict}")
+                shown += 1
+            if not shown:
+                lines.append(f"{r.key:<{kw}} {blank}  {r.status}: {r.note or f'{len(r.diffs)} metrics within tolerance'}")
         c = self.counts()
         lines.append("")
         lines.append(f"suite {self.suite}: {len(self.rows)} rows: " + ", ".join(f"{v} {k}" for k, v in sorted(c.items()))
