@@ -205,10 +205,17 @@ class _Output:
 
 
 def _make_denoiser(model: str, backend: str) -> DenoiseFn:
-    from harness.stages.denoise import make_denoiser
+    """A TIDY model built exactly as the pipelines' ``tidy`` variant builds it (same frames, bit for bit)."""
+    from tidy.errors import TidyError
 
-    # The same construction as the pipelines' `tidy` variant, so the frames match bit for bit.
-    return make_denoiser("tidy", {"model": model, "backend": backend})
+    try:
+        from tidy.denoiser import Denoiser
+
+        return Denoiser.from_pretrained(model, backend=backend, device="cpu")
+    except TidyError as exc:
+        raise HarnessError(f"--model {model}: {exc}") from None
+    except ImportError as exc:
+        raise HarnessError(f"the TIDY denoiser is not available in this build ({exc})") from None
 
 
 def _place(src_inner: Path, dst: Path, force: bool, trash: Path) -> None:

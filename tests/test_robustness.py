@@ -292,7 +292,7 @@ def test_corrupt_shipped_weights_fail_the_sha256_check(shipped_lite, tmp_path, c
     bag = ros2_image_bag(tmp_path / "b", "sqlite3", n=2)
     err = _one_line_cli(["denoise-bag", str(bag), str(tmp_path / "o"), "--topic", "/cam/thermal", "--model", "lite"],
                         capsys)
-    assert "SHA-256 mismatch" in err and not (tmp_path / "o").exists()
+    assert "--model lite: " in err and "SHA-256 mismatch" in err and not (tmp_path / "o").exists()
 
 
 def test_corrupt_checkpoint_path(tmp_path):
