@@ -1,0 +1,229 @@
+"""``harness regress``: suite parsing, comparison rules, determinism, a deliberately worse variant,
+and the default suite against the committed baseline (tests/baselines/default.json)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from harness.cli import main
+from harness.errors import HarnessError
+from harness.regress import (
+    DEFAULT_TOLERANCES,
+    SuiteResult,
+    Tolerance,
+    compare,
+    compare_row,
+    load_baseline,
+    load_suite,
+    parse_suite,
+    run_suite,
+    worsen,
+    write_baseline,
+)
+
+SMALL = {"klt": {"min_distance": 15},
+         "odometry": {"init_parallax_px": 12, "kf_parallax_px": 6, "init_min_tracks": 30, "init_min_points": 20}}
+TINY = {
+    "name": "tiny",
+    "runs": [{
+        "pipeline": "tio", "variants": ["destripe", "clean"], "trials": 1, "params": SMALL,
+        "sequences": [{"synthetic": {"scene": "corridor", "trajectory": "circle", "noise": "indoor_severe",
+                                     "frames": 90, "width": 320, "height": 256, "seed": 0}, "label": "corridor"}],
+    }],
+}
+
+
+# ------------------------------------------------------------------------------------ parsing
+
+def test_default_suite_parses_with_typed_entries():
+    s = load_suite("default")
+    assert s.name == "default" and s.runs[0].pipeline == "tio"
+    assert s.runs[0].sequences[0].synthetic["width"] == 320
+    assert s.runs[0].params["odometry"]["init_parallax_px"] == 12
+    assert s.baseline_path().name == "default.json"
+
+
+@pytest.mark.parametrize("mutate, words", [
+    (lambda d: d.update(bogus=1), ["unknown key 'bogus'", "valid keys", "runs"]),
+    (lambda d: d["runs"][0].update(variant="x"), ["runs[0]", "unknown key 'variant'", "variants"]),
+    (lambda d: d["runs"][0]["sequences"][0].update(frames=3), ["sequences[0]", "'frames'", "synthetic"]),
+    (lambda d: d["runs"][0]["params"].update(tracker={"x": 1}), ["stage 'tracker'", "klt, odometry"]),
+    (lambda d: d["runs"][0]["params"]["klt"].update(max_feat=3), ["klt.params", "max_feat", "max_features"]),
+    (lambda d: d["runs"][0].update(variant_overrides={"nope": {"denoiser": "add_noise"}}), ["unknown variant 'nope'"]),
+    (lambda d: d["runs"][0].update(variant_overrides={"clean": {"denoiser": "magic"}}), ["unknown denoiser 'magic'"]),
+    (lambda d: d["runs"].append(json.loads(json.dumps(d["runs"][0]))), ["rows repeat", "tio/corridor"]),
+    (lambda d: d.update(tolerances={"ate_rmse": {"rel": 0.1, "better": "up"}}), ["better must be one of"]),
+    (lambda d: d["runs"][0]["sequences"][0]["synthetic"].update(colour=1), ["unknown synthetic key", "scene"]),
+])
+def test_suite_errors_name_the_problem(mutate, words):
+    d = json.loads(json.dumps(TINY))
+    mutate(d)
+    with pytest.raises(HarnessError) as ei:
+        s = parse_suite(d, "x.yaml")
+        from harness.regress import _resolve_pipeline
+
+        for r in s.runs:
+            _resolve_pipeline(r, s)
+            for q in r.sequences:
+                q.open()
+    msg = str(ei.value)
+    assert "\n" not in msg
+    for w in words:
+        assert w in msg, msg
+
+
+def test_unknown_suite_lists_suites():
+    with pytest.raises(HarnessError, match="suites: default"):
+        load_suite("nonexistent")
+
+
+# --------------------------------------------------------------------------- comparison rules
+
+TOL = dict(DEFAULT_TOLERANCES)
+
+
+def _row(**kw):
+    base = {"failed": False, "ate_rmse": 0.10, "static_ratio": 0.05, "features_per_frame": 100.0}
+    base.update(kw)
+    return base
+
+
+@pytest.mark.parametrize("new, status", [
+    (_row(), "ok"),
+    (_row(ate_rmse=0.114), "ok"),          # +14 % < 15 %
+    (_row(ate_rmse=0.116), "regressed"),   # +16 %
+    (_row(ate_rmse=0.05), "improved"),     # better beyond the tolerance: not a failure
+    (_row(static_ratio=0.079), "ok"),      # +0.029 absolute
+    (_row(static_ratio=0.081), "regressed"),
+    (_row(features_per_frame=89.0), "regressed"),  # higher is better: -11 %
+    (_row(features_per_frame=150.0), "improved"),
+    (_row(failed=True, ate_rmse=None, reason="no estimate"), "regressed"),
+    (_row(ate_rmse=None), "regressed"),    # a number disappeared without a Fail
+])
+def test_compare_row_rules(new, status):
+    r = compare_row("tio/s/v", _row(), new, TOL)
+    assert r.status == status, [(d.metric, d.status) for d in r.diffs]
+
+
+def test_fail_rules():
+    failed = {"failed": True, "ate_rmse": None, "reason": "never initialised", "static_ratio": 0.3}
+    # Fail -> Fail: nothing else compared, not a regression even if the track stats moved.
+    assert compare_row("k", failed, dict(failed, static_ratio=0.9), TOL).status == "ok"
+    # Fail -> works: an improvement.
+    r = compare_row("k", failed, _row(), TOL)
+    assert r.status == "improved" and r.diffs[0].note == "was Fail, now works"
+    # works -> Fail: a regression naming the reason.
+    r = compare_row("k", _row(), failed, TOL)
+    assert r.status == "regressed" and "never initialised" in r.diffs[0].note
+
+
+def test_tolerance_scale_and_limits():
+    assert compare_row("k", _row(), _row(ate_rmse=0.125), TOL, scale=2.0).status == "ok"
+    assert compare_row("k", _row(), _row(ate_rmse=0.125), TOL, scale=1.0).status == "regressed"
+    # the absolute floor: 0.001 -> 0.0025 is +150 % but within abs 0.002
+    assert compare_row("k", _row(ate_rmse=0.001), _row(ate_rmse=0.0025), TOL).status == "ok"
+    assert Tolerance(rel=0.1, abs=0.0).allowed(-2.0) == pytest.approx(0.2)
+    both = {"x": Tolerance(abs=1.0, better="both")}
+    assert compare_row("k", {"x": 5.0}, {"x": 6.5}, both).status == "regressed"
+    assert compare_row("k", {"x": 5.0}, {"x": 3.5}, both).status == "regressed"
+
+
+def test_compare_rows_missing_new_skipped():
+    base = {"rows": {"a/s/none": _row(), "a/s/gone": _row(), "a/s/tidy": _row()}}
+    res = SuiteResult("t", rows={"a/s/none": _row(), "a/s/fresh": _row()}, skipped={"a/s/tidy": "weights not found"})
+    rep = compare(res, base, TOL)
+    st = {r.key: r.status for r in rep.rows}
+    assert st == {"a/s/none": "ok", "a/s/gone": "missing", "a/s/fresh": "new", "a/s/tidy": "skipped"}
+    assert not rep.ok and [r.key for r in rep.regressions] == ["a/s/gone"]
+    table = rep.table()
+    assert "skipped: weights not found" in table and "missing" in table and "baseline" in table.splitlines()[0]
+    with pytest.raises(HarnessError, match="tolerance-scale"):
+        compare(res, base, TOL, scale=0)
+
+
+def test_baseline_write_is_atomic_and_keeps_skipped_rows(tmp_path):
+    path = tmp_path / "b" / "tiny.json"
+    old = {"rows": {"tio/s/tidy": _row(ate_rmse=0.01), "tio/s/old": _row()}}
+    res = SuiteResult("tiny", rows={"tio/s/none": _row(ate_rmse=float("nan"))}, skipped={"tio/s/tidy": "no weights"})
+    write_baseline(res, path, keep=old)
+    doc = load_baseline(path)
+    assert set(doc["rows"]) == {"tio/s/none", "tio/s/tidy"}  # tidy kept, the stale row dropped
+    assert doc["rows"]["tio/s/none"]["ate_rmse"] is None or math.isnan(doc["rows"]["tio/s/none"]["ate_rmse"])
+    assert doc["kept_from_previous"] == ["tio/s/tidy"]
+    assert sorted(p.name for p in path.parent.iterdir()) == ["tiny.json"]  # no temporary left
+    json.loads(path.read_text())  # plain JSON (no NaN tokens from _row_metrics rows)
+    (tmp_path / "bad.json").write_text("{}")
+    with pytest.raises(HarnessError, match="not a regress baseline"):
+        load_baseline(tmp_path / "bad.json")
+    with pytest.raises(HarnessError, match="--update"):
+        load_baseline(tmp_path / "absent.json")
+
+
+def test_tidy_variant_skipped_with_a_note_without_weights(monkeypatch, tmp_path):
+    from tidy import weights as W
+
+    monkeypatch.setattr(W, "WEIGHTS_DIR", tmp_path)  # no lite.pt there
+    d = json.loads(json.dumps(TINY))
+    d["runs"][0]["variants"] = ["tidy"]
+    res = run_suite(parse_suite(d))
+    assert res.rows == {}
+    assert list(res.skipped) == ["tio/corridor/tidy"] and "not found" in res.skipped["tio/corridor/tidy"]
+    assert any("variant 'tidy' skipped" in n for n in res.notes)
+
+
+# ------------------------------------------------------------ running: determinism, worse variant
+
+@pytest.fixture(scope="module")
+def tiny_baseline(tmp_path_factory):
+    """The tiny suite run once through the CLI with --update (the baseline), as files."""
+    d = tmp_path_factory.mktemp("regress")
+    suite = d / "tiny.yaml"
+    suite.write_text(yaml.safe_dump(TINY))
+    base = d / "tiny.json"
+    assert main(["regress", "--suite", str(suite), "--baseline", str(base), "--update", "--quiet"]) == 0
+    return suite, base
+
+
+def test_suite_is_deterministic(tiny_baseline):
+    suite, base = tiny_baseline
+    rows = load_baseline(base)["rows"]
+    again = run_suite(load_suite(suite)).rows
+    assert json.dumps(again, sort_keys=True) == json.dumps(rows, sort_keys=True)
+    # and the numbers are real: both variants track, the oracle better than destripe
+    assert not rows["tio/corridor/clean"]["failed"] and not rows["tio/corridor/destripe"]["failed"]
+    assert rows["tio/corridor/clean"]["ate_rmse"] < rows["tio/corridor/destripe"]["ate_rmse"]
+
+
+def test_worse_variant_is_caught(tiny_baseline, capsys):
+    suite, base = tiny_baseline
+    rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--worsen", "destripe", "--quiet"])
+    out, err = capsys.readouterr()
+    assert rc == 1
+    assert "regressed" in err and "tio/corridor/destripe" in err
+    assert "tio/corridor/clean" not in err  # the untouched variant still passes
+    assert "REGRESSED" in out and "baseline" in out
+
+
+def test_worsen_needs_a_known_variant():
+    with pytest.raises(HarnessError, match="no run of suite 'tiny' has variant"):
+        worsen(parse_suite(TINY), ["bilateral"])
+
+
+# ---------------------------------------------------------------- the default suite on main
+
+@pytest.mark.slow
+def test_default_suite_passes_against_committed_baseline(capsys):
+    rc = main(["regress", "--quiet"])
+    out, err = capsys.readouterr()
+    print(out)
+    assert rc == 0, err + out
+    assert "regress: OK" in out
+    from tidy import weights as W
+
+    if not W.pretrained_path("lite").is_file():
+        assert "variant 'tidy' skipped" in out  # said, not silent
