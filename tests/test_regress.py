@@ -227,3 +227,19 @@ def test_default_suite_passes_against_committed_baseline(capsys):
 
     if not W.pretrained_path("lite").is_file():
         assert "variant 'tidy' skipped" in out  # said, not silent
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"name": "bad", "runs": [{"pipeline": "tio", "sequence": ["x"]}]}))
+    for argv, words in (
+        (["regress", "--suite", str(bad)], ["bad.yaml: runs[0]", "'sequences' must be a non-empty list"]),
+        (["regress", "--baseline", str(tmp_path / "none.json")], ["none.json: baseline not found", "--update"]),
+        (["regress", "--tolerance-scale", "0", "--baseline", str(tmp_path / "none.json")], ["tolerance-scale"]),
+        (["regress", "--worsen", "clean", "--update"], ["--worsen with --update"]),
+    ):
+        rc = main(argv)
+        out, err = capsys.readouterr()
+        assert rc in (1, 2) and err.count("\n") == 1, (argv, err)
+        for w in words:
+            assert w in err, (argv, err)
