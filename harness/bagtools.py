@@ -304,13 +304,16 @@ def denoise_bag(
         ts = typestore_for(kind == "ros2")
         deser = ts.deserialize_ros1 if kind == "ros1" else ts.deserialize_cdr
         # Check the first image before loading a model or writing anything: a wrong encoding fails fast.
-        _c, _t, raw0 = next(_messages(reader, src, img_conns))
-        _decode(deser, raw0, f"{src}:{topic} frame 0")
+        first = next(_messages(reader, src, img_conns), None)
+        if first is None:
+            raise HarnessError(f"{src}: topic {topic} holds no images")
+        _decode(deser, first[2], f"{src}:{topic} frame 0")
+        if dst.parent.exists() and not dst.parent.is_dir():
+            raise HarnessError(f"{dst}: cannot write there ({dst.parent} is a file, not a folder)")
         try:  # where OUT goes is checked before a model is loaded
             dst.parent.mkdir(parents=True, exist_ok=True)
-            tmpdir.mkdir(parents=False)
-        except FileExistsError:
-            shutil.rmtree(tmpdir)
+            if tmpdir.exists():  # left by a killed run of this same process id
+                shutil.rmtree(tmpdir)
             tmpdir.mkdir()
         except OSError as exc:
             raise HarnessError(f"{dst}: cannot write there ({exc.strerror or exc})") from None
