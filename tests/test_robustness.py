@@ -216,6 +216,25 @@ def test_zero_size_frame_is_an_error_naming_it():
         run(_tio(), ListSequence([np.zeros((0, 0), np.uint16)]), variants=["none"], sinks=False)
 
 
+def test_frame_of_another_size_mid_bag_in_denoise_bag(tmp_path):
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    Image, Header, Time = (ts.types[k] for k in ("sensor_msgs/msg/Image", "std_msgs/msg/Header",
+                                                  "builtin_interfaces/msg/Time"))
+    bag = tmp_path / "sizes"
+    with Writer(bag, version=9) as wr:
+        c = wr.add_connection("/cam", "sensor_msgs/msg/Image", typestore=ts)
+        for i, (h, w) in enumerate([(16, 20), (16, 20), (12, 20), (16, 20)]):
+            msg = Image(header=Header(stamp=Time(sec=1 + i, nanosec=0), frame_id="c"), height=h, width=w,
+                        encoding="mono8", is_bigendian=0, step=w, data=np.full(h * w, 9, np.uint8))
+            wr.write(c, 1 + i, ts.serialize_cdr(msg, "sensor_msgs/msg/Image"))
+    with pytest.raises(HarnessError, match=r"sizes:/cam frame 2 is 20x12, earlier frames were 20x16"):
+        denoise_bag(bag, tmp_path / "o", "/cam", denoiser=lambda x: x)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sizes"]
+
+
 def test_float_frames_are_refused_by_the_runner():
     imgs = [i.astype(np.float32) for i in panning(3)]
     with pytest.raises(HarnessError, match="frames must be uint8 or uint16, got float32"):
