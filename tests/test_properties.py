@@ -141,3 +141,40 @@ def test_fieldscale_video_any_input_gives_u8_without_warnings(frames):
 def test_8bit_frames_pass_through(img):
     for method in ("fixed_sequence", "fieldscale_video"):
         assert StreamToneMapper(TonemapSpec(method=method))(img) is img
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(enc=st.sampled_from(["mono16", "16UC1", "mono8"]), h=st.integers(1, 12), w=st.integers(1, 12),
+       pad=st.integers(0, 5), big=st.booleans(), ros2=st.booleans(), seed=st.integers(0, 2**31 - 1))
+def test_bag_reader_decodes_padded_and_big_endian_frames(tmp_path_factory, enc, h, w, pad, big, ros2, seed):
+    """The same decoding through a real bag file and :class:`BagSequence` (ROS1 file or ROS2 mcap folder)."""
+    from harness.datasets.rosbag import BagSequence
+
+    dtype = np.uint8 if enc == "mono8" else np.uint16
+    rng = np.random.default_rng(seed)
+    imgs = [rng.integers(0, np.iinfo(dtype).max + 1, (h, w), dtype=np.int64).astype(dtype) for _ in range(2)]
+    ts = _STORES[ros2]
+    Image = ts.types["sensor_msgs/msg/Image"]
+    path = tmp_path_factory.mktemp("bag") / ("b" if ros2 else "b.bag")
+    if ros2:
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    else:
+        from rosbags.rosbag1 import Writer
+
+        writer = Writer(path)
+    ser = ts.serialize_cdr if ros2 else ts.serialize_ros1
+    with writer as wr:
+        c = wr.add_connection("/t", "sensor_msgs/msg/Image", typestore=ts)
+        for i, img in enumerate(imgs):
+            rows = img.astype(f"{'>' if big else '<'}{np.dtype(dtype).char}").view(np.uint8).reshape(h, -1)
+            data = np.concatenate([rows, np.full((h, pad), 0xAB, np.uint8)], axis=1).reshape(-1)
+            hdr = image_message(ts, np.zeros((1, 1), np.uint8), 10**9 * (i + 1)).header
+            msg = Image(header=hdr, height=h, width=w, encoding=enc, is_bigendian=int(big), step=rows.shape[1] + pad,
+                        data=data)
+            wr.write(c, 10**9 * (i + 1), ser(msg, "sensor_msgs/msg/Image"))
+    frames = list(BagSequence(path, "/t").frames())
+    assert [f.t_ns for f in frames] == [10**9, 2 * 10**9]
+    for f, img in zip(frames, imgs):
+        np.testing.assert_array_equal(f.image, img)
