@@ -146,17 +146,23 @@ class SequenceSpec:
     def open(self):
         """The :class:`~harness.datasets.base.Sequence` this spec describes."""
         if self.synthetic is not None:
-            from harness.datasets.synthetic import SyntheticConfig, SyntheticSequence
+            from harness.datasets.synthetic import SyntheticSequence
 
-            valid = [f.name for f in dataclasses.fields(SyntheticConfig)]
-            bad = sorted(set(self.synthetic) - set(valid))
-            if bad:
-                raise HarnessError(f"suite sequence {self.key}: unknown synthetic key(s) {', '.join(bad)}; "
-                                   f"valid keys: {', '.join(valid)}")
+            _check_synthetic_keys(self)
             return SyntheticSequence(**self.synthetic)
         from harness.datasets.registry import open_sequence
 
         return open_sequence(self.name, dataset=self.dataset)
+
+
+def _check_synthetic_keys(spec: SequenceSpec) -> None:
+    from harness.datasets.synthetic import SyntheticConfig
+
+    valid = [f.name for f in dataclasses.fields(SyntheticConfig)]
+    bad = sorted(set(spec.synthetic or {}) - set(valid))
+    if bad:
+        raise HarnessError(f"suite sequence {spec.key}: unknown synthetic key(s) {', '.join(bad)}; "
+                           f"valid keys: {', '.join(valid)}")
 
 
 @dataclass
@@ -391,8 +397,16 @@ def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None)
     t0 = time.perf_counter()
     tolerances = suite.all_tolerances()
     res = SuiteResult(suite=suite.name, rows={})
-    for run in suite.runs:
-        cfg = _resolve_pipeline(run, suite)
+    # Resolve and check everything first, so a typo in the last run fails before minutes of work.
+    resolved = [(run, _resolve_pipeline(run, suite)) for run in suite.runs]
+    for run, cfg in resolved:
+        for v in run.variants or (cfg.default_variants if cfg is not None else []):
+            if cfg is not None:
+                cfg.variant(v)
+        for s in run.sequences:
+            if s.synthetic is not None:
+                _check_synthetic_keys(s)
+    for run, cfg in resolved:
         if cfg is None:
             res.notes.append(f"pipeline {run.pipeline!r} not in this checkout: its rows are skipped")
             for s in run.sequences:

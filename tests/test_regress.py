@@ -243,3 +243,16 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
         assert rc in (1, 2) and err.count("\n") == 1, (argv, err)
         for w in words:
             assert w in err, (argv, err)
+
+
+def test_a_bad_last_run_fails_before_anything_runs(monkeypatch):
+    import harness.runner
+
+    monkeypatch.setattr(harness.runner, "run", lambda *a, **k: pytest.fail("ran before checking the suite"))
+    d = json.loads(json.dumps(TINY))
+    d["runs"].append({"pipeline": "tio", "variants": ["nope"], "sequences": [{"name": "synthetic/x", "label": "b"}]})
+    with pytest.raises(HarnessError, match="unknown variant 'nope'"):
+        run_suite(parse_suite(d))
+    d["runs"][1] = {"pipeline": "tio", "sequences": [{"synthetic": {"sceen": "x"}}]}
+    with pytest.raises(HarnessError, match="unknown synthetic key"):
+        run_suite(parse_suite(d))
