@@ -100,7 +100,8 @@ def _git_revision() -> str | None:
 
 
 def combine_trials(summaries: list[dict[str, Any]]) -> dict[str, Any]:
-    """Generic combination: numbers -> median of finite values, bools -> majority, else trial 0."""
+    """Generic combination: numbers -> median of finite values (ints that are None in some trials:
+    median of the others), bools -> majority, else trial 0."""
     if not summaries:
         return {}
     out: dict[str, Any] = {}
@@ -108,6 +109,11 @@ def combine_trials(summaries: list[dict[str, Any]]) -> dict[str, Any]:
         vals = [s.get(key) for s in summaries]
         if all(isinstance(v, bool) for v in vals):
             out[key] = sum(vals) * 2 > len(vals)
+        elif all(v is None or (isinstance(v, int) and not isinstance(v, bool)) for v in vals) and any(
+            v is not None for v in vals
+        ):  # e.g. init_frame: None where a trial never initialised
+            ints = [v for v in vals if v is not None]
+            out[key] = int(round(float(np.median(ints))))
         elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
             finite = [float(v) for v in vals if math.isfinite(float(v))]
             med = float(np.median(finite)) if finite else math.nan

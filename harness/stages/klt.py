@@ -27,6 +27,7 @@ import numpy as np
 
 from harness.datasets.base import CameraModel, ImuBatch
 from harness.errors import HarnessError
+from harness.stages.ransac import fundamental_ransac
 
 PERSISTENT = 0  # tracked from the previous frame and an F-RANSAC inlier
 NEW = 1  # detected in this frame
@@ -239,11 +240,10 @@ class KLTTracker:
             n_tracked = int(len(ids))
             inl = np.ones(len(ids), bool)
             if len(ids) >= 8:
-                cv2.setRNGSeed(int(cfg.seed) * 1_000_003 + self._frame)
-                _F, mask = cv2.findFundamentalMat(prev_und, und, cv2.FM_RANSAC,
-                                                  cfg.ransac_threshold, cfg.ransac_confidence)
+                _F, mask = fundamental_ransac(prev_und, und, cfg.ransac_threshold, cfg.ransac_confidence,
+                                              seed=int(cfg.seed) * 1_000_003 + self._frame)
                 if mask is not None and len(mask) == len(ids):
-                    inl = mask.reshape(-1).astype(bool)
+                    inl = mask
             out = ~inl
             ids_out.append(ids[out]); pts_out.append(pts[out]); und_out.append(und[out])
             st_out.append(np.full(int(out.sum()), OUTLIER, np.int8)); len_out.append(lens[out])

@@ -27,7 +27,9 @@ States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again)
   good pose and its scale is a guess (the previous segment's speed times the new baseline's
   duration), so it is generally wrong: a Sim(3) evaluation of the whole trajectory shows it.
 
-Randomness: ``cv2.setRNGSeed(seed + frame)`` before every RANSAC, so a seed gives one result.
+Randomness: the essential-matrix RANSAC is seeded through ``cv2.UsacParams`` (see
+:mod:`harness.stages.ransac`; ``cv2.setRNGSeed`` does not reach USAC in OpenCV 5), so a seed
+gives one result and trials with other seeds differ. PnP RANSAC stays deterministic.
 Poses are ``T_world_cam`` with the world = the first reference camera.
 """
 
@@ -41,6 +43,7 @@ import numpy as np
 
 from harness.datasets.base import CameraModel, ImuBatch, Trajectory
 from harness.errors import HarnessError
+from harness.stages.ransac import essential_magsac
 
 STATUSES = ("initialising", "tracking", "lost")
 
@@ -313,8 +316,8 @@ class MonoOdometry:
 
         cfg = self.config
         self._seed()
-        E, mask = cv2.findEssentialMat(p0, p1, self.K, method=cv2.USAC_MAGSAC, prob=cfg.ransac_prob,
-                                       threshold=cfg.ransac_threshold_px)
+        E, mask = essential_magsac(p0, p1, self.K, cfg.ransac_threshold_px, cfg.ransac_prob,
+                                   seed=int(cfg.seed) * 1_000_003 + self._frame)
         if E is None or E.shape != (3, 3) or mask is None:
             return None
         n_in, R, t, mask2 = cv2.recoverPose(E, p0, p1, self.K, mask=mask.copy())

@@ -1,0 +1,97 @@
+"""End-to-end speed of the tio pipeline for one variant at 640x512, and the share of each stage.
+
+Stages timed per frame: decode (reading the frame from the sequence's bag, as the runner does),
+tone mapping (16-bit -> 8-bit, fixed sequence range), denoise (the variant's denoiser), track (KLT)
+and odometry (one trial). Medians over frames after ``--warmup`` frames; frames/s is 1000 / the
+median of the per-frame total.
+
+    .venv/bin/python bench/tio_speed.py                       # TIDY-lite (shipped weights), onnxruntime
+    .venv/bin/python bench/tio_speed.py --variant destripe     # any variant of pipelines/tio.yaml
+    .venv/bin/python bench/tio_speed.py --model PATH           # TIDY from a checkpoint
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seq", default="synthetic/corridor_circle")
+    ap.add_argument("--variant", default="tidy")
+    ap.add_argument("--model", default=None, help="TIDY checkpoint path (default: the variant's model)")
+    ap.add_argument("--backend", default=None, help="onnx or torch (TIDY only)")
+    ap.add_argument("--frames", type=int, default=150)
+    ap.add_argument("--warmup", type=int, default=10)
+    args = ap.parse_args()
+
+    from harness.datasets.registry import open_sequence
+    from harness.pipeline import load_pipeline
+    from harness.stages.denoise import make_denoiser
+    from harness.stages.klt import KLTConfig, KLTTracker
+    from harness.stages.odometry import MonoOdometry, OdometryConfig
+    from harness.tonemapping import StreamToneMapper
+
+    cfg = load_pipeline("tio")
+    vs = cfg.variant(args.variant)
+    params = dict(vs.params)
+    if args.model:
+        params["model"] = args.model
+    if args.backend:
+        params["backend"] = args.backend
+    den = make_denoiser(vs.denoiser, params)
+    seq = open_sequence(args.seq)
+    mapper = StreamToneMapper(cfg.tonemap)
+    tracker = KLTTracker(KLTConfig(max_features=150), T_imu_cam=seq.T_imu_cam)
+    odo = MonoOdometry(OdometryConfig(), seq.camera, T_imu_cam=seq.T_imu_cam)
+
+    rows = []
+    it = iter(seq.frames(max_frames=args.frames + args.warmup))
+    while True:
+        t0 = time.perf_counter()
+        try:
+            fr = next(it)
+        except StopIteration:
+            break
+        t1 = time.perf_counter()
+        img8 = mapper(fr.image)
+        t2 = time.perf_counter()
+        out8 = den(img8)
+        t3 = time.perf_counter()
+        tf = tracker.track(out8, seq.camera, fr.t_ns, fr.imu)
+        t4 = time.perf_counter()
+        odo.step(tf, fr.imu)
+        t5 = time.perf_counter()
+        rows.append([t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4])
+    a = np.asarray(rows[args.warmup:]) * 1e3
+    if len(a) == 0:
+        print("no frames timed", file=sys.stderr)
+        return 1
+    names = ["decode", "tonemap", "denoise", "track", "odometry"]
+    total = a.sum(axis=1)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average {load:.1f}")
+    print(f"sequence {seq.dataset}/{seq.name} {seq.camera.width}x{seq.camera.height}, variant {args.variant} "
+          f"({vs.denoiser}), {len(a)} frames after {args.warmup} warm-up")
+    print()
+    print("| stage | median ms | mean ms | share of mean total |")
+    print("|---|---:|---:|---:|")
+    for i, n in enumerate(names):
+        print(f"| {n} | {np.median(a[:, i]):.1f} | {a[:, i].mean():.1f} | {100 * a[:, i].mean() / total.mean():.0f}% |")
+    print(f"| **total** | {np.median(total):.1f} | {total.mean():.1f} | 100% |")
+    print()
+    print(f"end to end: {1000 / np.median(total):.1f} frames/s (median frame), {1000 / total.mean():.1f} frames/s (mean)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
