@@ -27,7 +27,10 @@ stages:
       max_depth: null       # per dataset: 10 m indoor (synthetic, obv, vivid), 80 m outdoor (ms2)
       median_scaling: auto  # only for non-metric (monocular) estimators
       holes: mask           # or fill (row-wise background fill, scores every pixel)
-sinks: []
+sinks:
+  # recording.rrd and recording.mcap: each variant's frame and its depth map per scored frame
+  - name: rerun
+  - name: mcap
 variants:
   none: {denoiser: none, description: "noisy input, tone-mapped only"}
   tidy: {denoiser: tidy, params: {model: lite, backend: onnx}, description: "TIDY-lite (shipped weights)"}
