@@ -1,15 +1,12 @@
 """``harness`` command line: a thin layer over the library.
 
-Each subcommand lives in its own module under ``harness/commands/`` exposing ``add_arguments(parser)``
-and ``run(args) -> int``; modules are imported only when their command runs, so ``--help`` is fast.
+Each subcommand lives in its own module under ``harness/commands/`` (``add_arguments(parser)``,
+``run(args) -> int``), imported only when it runs (:mod:`tidy.cli_common`), so ``--help`` is fast.
 Library errors (:class:`harness.errors.HarnessError`) become one line on stderr and exit code 1.
 """
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import importlib.util
 import sys
 
 # name -> (module, one-line help). Add a command by adding one line here.
@@ -23,46 +20,13 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def _build_parser(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
-    from harness import __version__
-
-    parser = argparse.ArgumentParser(prog="harness", description="Evaluate thermal denoisers on downstream robotics tasks")
-    parser.add_argument("--version", action="version", version=f"harness {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    modules = {}
-    # Only import the module of the command being run (or none for plain --help).
-    wanted = next((a for a in argv if not a.startswith("-")), None)
-    for name, (modname, help_) in COMMANDS.items():
-        if importlib.util.find_spec(modname) is None:  # command not built yet: do not advertise it
-            continue
-        p = sub.add_parser(name, help=help_, description=help_)
-        if name == wanted:
-            mod = importlib.import_module(modname)
-            mod.add_arguments(p)
-            modules[name] = mod
-    return parser, modules
-
-
 def main(argv: list[str] | None = None) -> int:
+    from harness import __version__
     from harness.errors import HarnessError, HarnessUsageError
+    from tidy.cli_common import run_cli
 
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser, modules = _build_parser(argv)
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 2
-    try:
-        return int(modules[args.command].run(args) or 0)
-    except HarnessUsageError as exc:
-        print(f"harness {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except HarnessError as exc:
-        print(f"harness {args.command}: error: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print(f"harness {args.command}: interrupted", file=sys.stderr)
-        return 130
+    return run_cli("harness", "Evaluate thermal denoisers on downstream robotics tasks", __version__, COMMANDS,
+                   HarnessError, HarnessUsageError, argv)
 
 
 if __name__ == "__main__":

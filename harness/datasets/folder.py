@@ -14,7 +14,7 @@ from typing import Iterator
 import numpy as np
 
 from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
-from harness.datasets.rosbag import check_shape, nominal_camera
+from harness.datasets.rosbag import check_shape, read_frame_image, nominal_camera
 from harness.errors import HarnessError
 
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".pgm", ".jpg", ".jpeg", ".bmp")
@@ -92,13 +92,8 @@ class FolderSequence(Sequence):
         return None
 
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
-        import cv2
-
         for i, f in enumerate(self._files):
             if max_frames is not None and i >= max_frames:
                 return
-            img = cv2.imread(str(f), cv2.IMREAD_UNCHANGED)
-            if img is None:
-                raise HarnessError(f"{f}: unreadable image")
-            check_shape(img, self._shape, f, i)
+            img = read_frame_image(f, self._shape, i)
             yield Frame(index=i, t_ns=int(self._t[i]), image=img, bit_depth=self.bit_depth)

@@ -25,7 +25,7 @@ import numpy as np
 
 from harness.datasets.base import CameraModel, Frame, Pose, Sequence, StereoExtrinsics, Trajectory
 from harness.datasets.folder import read_timestamps
-from harness.datasets.rosbag import check_shape
+from harness.datasets.rosbag import check_shape, read_frame_image
 from harness.errors import HarnessError
 
 SPLITS = ("train", "val", "test_day", "test_night", "test_rainy")
@@ -133,10 +133,7 @@ class MS2Sequence(Sequence):
         for i, f in enumerate(self._files):
             if max_frames is not None and i >= max_frames:
                 return
-            img = cv2.imread(str(f), cv2.IMREAD_UNCHANGED)
-            if img is None:
-                raise HarnessError(f"{f}: unreadable image")
-            check_shape(img, self._shape, f, i)
+            img = read_frame_image(f, self._shape, i)
             right = None
             if self.stereo is not None:
                 rp = self.right_dir / f.name

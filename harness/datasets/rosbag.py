@@ -271,3 +271,14 @@ def check_shape(img: np.ndarray, shape: tuple[int, int], source, index: int) -> 
         raise HarnessError(
             f"{source}: frame {index} is {img.shape[1]}x{img.shape[0]}, earlier frames were {shape[1]}x{shape[0]}"
         )
+
+
+def read_frame_image(path, shape: tuple[int, int], index: int) -> np.ndarray:
+    """A frame image file as stored (``cv2.IMREAD_UNCHANGED``), checked readable and of ``shape``."""
+    import cv2
+
+    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise HarnessError(f"{path}: unreadable image")
+    check_shape(img, shape, path, index)
+    return img

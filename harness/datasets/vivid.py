@@ -24,7 +24,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
-from harness.datasets.rosbag import BagSequence, check_shape
+from harness.datasets.rosbag import BagSequence, check_shape, read_frame_image
 from harness.errors import HarnessError
 
 DEFAULT_FPS = 30.0
@@ -167,16 +167,11 @@ class ShinVividSequence(Sequence):
         return self._gt  # type: ignore[return-value]
 
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
-        import cv2
-
         gt = self.ground_truth()
         for i, f in enumerate(self._files):
             if max_frames is not None and i >= max_frames:
                 return
-            img = cv2.imread(str(f), cv2.IMREAD_UNCHANGED)
-            if img is None:
-                raise HarnessError(f"{f}: unreadable image")
-            check_shape(img, self._shape, f, i)
+            img = read_frame_image(f, self._shape, i)
             depth = None
             dp = self.depth_dir / (f.stem + ".npy")
             if self.has_depth and dp.is_file():
