@@ -63,7 +63,7 @@ WEIGHTS_DIR = Path(__file__).resolve().parent
 PRETRAINED: dict[str, dict[str, Any]] = {
     "lite": {
         "file": "lite.pt",
-        "sha256": None,
+        "sha256": "f0ec982cdfc2a50bf7e7e2fd13170fb68cb0648972b73f80a272700317510033",
         "train": "tidy train --config configs/train_lite.yaml",
     },
 }
