@@ -18,6 +18,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
+
+@dataclass
+class FrameStatsConfig:
+    """What both recording sinks compute per frame (shared fields of their configs)."""
+
+    jpeg_quality: int = 75
+    """JPEG quality of the logged frames (1-100); ignored when ``lossless``."""
+    lossless: bool = False
+    """Log frames losslessly (raw 8-bit) instead of JPEG (about 5-10x larger files)."""
+    track_history: int = 10
+    """Positions kept per live feature for the recent-track lines."""
+    metrics_every: int = 1
+    """Compute WE/WDSI every Nth frame (each costs a few ms per variant at 640x512)."""
+    wavelet_levels: int = 3
+    """Haar levels for WE/WDSI (the paper: 3)."""
+    align_every: int = 1
+    """Refit the online Sim(3) alignment every Nth frame (it is O(frames so far))."""
+    static_px: float = 0.5
+    """Per-frame static-feature test radius (px), as the ``klt`` stage's default."""
+    static_min_track_len: int = 5
+    """Tracks shorter than this are not judged static, as the ``klt`` stage's default."""
+
 from harness.stages.klt import NEW, OUTLIER, PERSISTENT, STATUS_NAMES
 
 #: RGB per feature status (paper Fig. 7).

@@ -44,7 +44,7 @@ import numpy as np
 
 from harness.datasets.base import Frame
 from harness.errors import HarnessError
-from harness.sinks.frame_stats import STATUS_COLORS, OnlineAlignment, VariantLogState
+from harness.sinks.frame_stats import FrameStatsConfig, STATUS_COLORS, OnlineAlignment, VariantLogState
 from harness.stages.base import FrameData, RunContext, Sink
 from harness.stages.klt import NEW, OUTLIER, PERSISTENT
 
@@ -72,30 +72,14 @@ METRICS_SCHEMA = {
 
 
 @dataclass
-class McapSinkConfig:
+class McapSinkConfig(FrameStatsConfig):
     """Options of the ``mcap`` sink (``sinks: [{name: mcap, params: {...}}]``)."""
 
-    jpeg_quality: int = 75
-    """JPEG quality of /<v>/image (1-100); ignored when ``lossless``."""
-    lossless: bool = False
-    """foxglove.RawImage (mono8) instead of foxglove.CompressedImage (JPEG)."""
     compression: str = "zstd"
     """Chunk compression: zstd, lz4 or none."""
     chunk_size: int = 1
     """A chunk closes once it holds more than this many bytes; 1 closes one after every message,
     so a crash loses nothing already flushed."""
-    track_history: int = 10
-    """Positions kept per live feature for the track segments."""
-    metrics_every: int = 1
-    """Compute WE/WDSI every Nth frame (null in /metrics on the others)."""
-    wavelet_levels: int = 3
-    """Haar levels for WE/WDSI (the paper: 3)."""
-    align_every: int = 1
-    """Refit the online Sim(3) alignment every Nth frame."""
-    static_px: float = 0.5
-    """Per-frame static-feature test radius (px), as the ``klt`` stage's default."""
-    static_min_track_len: int = 5
-    """Tracks shorter than this are not judged static, as the ``klt`` stage's default."""
     log_timing: bool = True
     """Include the measured denoiser latency in /metrics (off: byte-reproducible files)."""
     log_depth: bool = True

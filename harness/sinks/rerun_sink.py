@@ -44,7 +44,7 @@ import numpy as np
 
 from harness.datasets.base import Frame
 from harness.errors import HarnessError
-from harness.sinks.frame_stats import OnlineAlignment, VariantLogState, status_legend, variant_color
+from harness.sinks.frame_stats import FrameStatsConfig, OnlineAlignment, VariantLogState, status_legend, variant_color
 from harness.stages.base import FrameData, RunContext, Sink
 
 METRIC_SERIES: tuple[tuple[str, str], ...] = (
@@ -58,27 +58,11 @@ DEPTH_SERIES = ("abs_rel", "depth AbsRel")
 
 
 @dataclass
-class RerunSinkConfig:
+class RerunSinkConfig(FrameStatsConfig):
     """Options of the ``rerun`` sink (``sinks: [{name: rerun, params: {...}}]``)."""
 
-    jpeg_quality: int = 75
-    """JPEG quality of the logged frames (1-100); ignored when ``lossless``."""
-    lossless: bool = False
-    """Log frames as raw 8-bit images instead of JPEG (about 5-10x larger files)."""
     spawn: bool = False
     """Also open a Rerun viewer and stream to it live (the file is written either way)."""
-    track_history: int = 10
-    """Positions kept per live feature for the track line strips."""
-    metrics_every: int = 1
-    """Compute and log WE/WDSI every Nth frame (each costs a few ms per variant at 640x512)."""
-    wavelet_levels: int = 3
-    """Haar levels for WE/WDSI (the paper: 3)."""
-    align_every: int = 1
-    """Refit the online Sim(3) alignment every Nth frame (it is O(frames so far))."""
-    static_px: float = 0.5
-    """Per-frame static-feature test: within this radius (px) of the track's start..."""
-    static_min_track_len: int = 5
-    """...after at least this many frames (as the ``klt`` stage's defaults)."""
     log_depth: bool = True
     """Log depth maps of a ``depth`` stage (as u16 millimetres)."""
     depth_every: int = 1
