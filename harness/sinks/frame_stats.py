@@ -39,6 +39,20 @@ class FrameStatsConfig:
     """Per-frame static-feature test radius (px), as the ``klt`` stage's default."""
     static_min_track_len: int = 5
     """Tracks shorter than this are not judged static, as the ``klt`` stage's default."""
+    log_depth: bool = True
+    """Record depth maps of a ``depth`` stage (as u16 millimetres)."""
+    depth_every: int = 1
+    """Record every Nth depth map."""
+
+    # Options that must be >= 1 (subclasses extend the tuple).
+    _POSITIVE = ("track_history", "metrics_every", "align_every", "wavelet_levels", "depth_every")
+
+    def __post_init__(self) -> None:
+        if not 1 <= int(self.jpeg_quality) <= 100:
+            raise ValueError(f"jpeg_quality must be in 1..100, got {self.jpeg_quality}")
+        for name in self._POSITIVE:
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
 from harness.stages.klt import NEW, OUTLIER, PERSISTENT, STATUS_NAMES
 

@@ -82,23 +82,17 @@ class McapSinkConfig(FrameStatsConfig):
     so a crash loses nothing already flushed."""
     log_timing: bool = True
     """Include the measured denoiser latency in /metrics (off: byte-reproducible files)."""
-    log_depth: bool = True
-    """Write depth maps of a ``depth`` stage (16UC1 millimetres)."""
-    depth_every: int = 1
-    """Write every Nth depth map."""
     point_size: float = 5.0
     """Feature marker diameter in px."""
     filename: str = "recording.mcap"
     """File name inside the run folder."""
 
+    _POSITIVE = FrameStatsConfig._POSITIVE + ("chunk_size",)
+
     def __post_init__(self) -> None:
-        if not 1 <= int(self.jpeg_quality) <= 100:
-            raise ValueError(f"jpeg_quality must be in 1..100, got {self.jpeg_quality}")
+        super().__post_init__()
         if self.compression not in COMPRESSIONS:
             raise ValueError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {self.compression!r}")
-        for name in ("chunk_size", "track_history", "metrics_every", "align_every", "wavelet_levels", "depth_every"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
 
 def topic_name(name: str) -> str:

@@ -63,21 +63,10 @@ class RerunSinkConfig(FrameStatsConfig):
 
     spawn: bool = False
     """Also open a Rerun viewer and stream to it live (the file is written either way)."""
-    log_depth: bool = True
-    """Log depth maps of a ``depth`` stage (as u16 millimetres)."""
-    depth_every: int = 1
-    """Log every Nth depth map (each is W x H x 2 bytes, uncompressed)."""
     point_radius: float = 2.5
     """Feature marker radius in pixels."""
     filename: str = "recording.rrd"
     """File name inside the run folder."""
-
-    def __post_init__(self) -> None:
-        if not 1 <= int(self.jpeg_quality) <= 100:
-            raise ValueError(f"jpeg_quality must be in 1..100, got {self.jpeg_quality}")
-        for name in ("track_history", "metrics_every", "align_every", "wavelet_levels", "depth_every"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
 
 def entity_name(name: str) -> str:
