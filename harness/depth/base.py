@@ -22,7 +22,6 @@ onnxruntime, torch, transformers) loads until an estimator is made.
 from __future__ import annotations
 
 import abc
-import importlib
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Any, ClassVar
@@ -89,14 +88,9 @@ def get_estimator_class(name: str, where: str = "depth") -> type[DepthEstimator]
     known = available_estimators()
     if name not in known:
         raise HarnessError(f"{where}: unknown depth estimator {name!r}; valid estimators: {', '.join(sorted(known))}")
-    modname, _, attr = known[name].partition(":")
-    try:
-        module = importlib.import_module(modname)
-    except ModuleNotFoundError as exc:
-        raise HarnessError(f"{where}: depth estimator {name!r} cannot be loaded ({exc})") from None
-    cls = getattr(module, attr, None)
-    if cls is None:
-        raise HarnessError(f"{where}: depth estimator {name!r} points at missing {known[name]}")
+    from harness.plugins import load_object
+
+    cls = load_object(known[name], "depth estimator", name, where)
     if not (isinstance(cls, type) and issubclass(cls, DepthEstimator)):
         raise HarnessError(f"{where}: {known[name]} is not a harness.depth.base.DepthEstimator")
     return cls

@@ -82,11 +82,26 @@ def _top_axes(gt: Trajectory | None) -> tuple[int, int]:
     return int(a), int(b)
 
 
-def plot_trajectories(result, path: Path) -> None:
+def _pyplot():
+    """matplotlib's pyplot on the non-interactive Agg backend (no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save_figure(fig, path: Path) -> None:
+    """Save under a temporary name, close, rename: never half a PNG."""
+    tmp = path.with_name(path.stem + ".part.png")
+    fig.savefig(tmp)
+    _pyplot().close(fig)
+    tmp.replace(path)
+
+
+def plot_trajectories(result, path: Path) -> None:
+    plt = _pyplot()
 
     gt = result.ground_truth
     a, b = _top_axes(gt)
@@ -111,17 +126,11 @@ def plot_trajectories(result, path: Path) -> None:
     ax.legend(fontsize=8)
     ax.set_title(f"{result.sequence}: Sim(3)-aligned estimates (top view)")
     fig.tight_layout()
-    tmp = path.with_name(path.stem + ".part.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(path)
+    _save_figure(fig, path)
 
 
 def plot_features(result, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 5.0), dpi=110, sharex=True)
     for name, v in result.variants.items():
@@ -139,10 +148,7 @@ def plot_features(result, path: Path) -> None:
         ax.legend(fontsize=8)
     fig.suptitle(f"{result.sequence}: tracking per variant")
     fig.tight_layout()
-    tmp = path.with_name(path.stem + ".part.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(path)
+    _save_figure(fig, path)
 
 
 def write_run_folder(result) -> None:

@@ -11,7 +11,6 @@ where ``MyStage`` subclasses :class:`harness.stages.base.Stage` (or ``Sink``) an
 
 from __future__ import annotations
 
-import importlib
 from importlib.metadata import entry_points
 
 from harness.errors import HarnessError
@@ -39,12 +38,6 @@ def get_stage_class(name: str, where: str = "pipeline"):
     stages = available_stages()
     if name not in stages:
         raise HarnessError(f"{where}: unknown stage {name!r}; valid stages: {', '.join(sorted(stages))}")
-    modname, _, attr = stages[name].partition(":")
-    try:
-        module = importlib.import_module(modname)
-    except ModuleNotFoundError as exc:
-        raise HarnessError(f"{where}: stage {name!r} cannot be loaded ({exc})") from None
-    try:
-        return getattr(module, attr)
-    except AttributeError:
-        raise HarnessError(f"{where}: stage {name!r} points at missing {stages[name]}") from None
+    from harness.plugins import load_object
+
+    return load_object(stages[name], "stage", name, where)
