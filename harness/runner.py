@@ -51,7 +51,7 @@ class VariantResult:
     denoiser: str
     metrics: dict[str, Any]
     trials: list[dict[str, Any]]
-    artifacts: dict[str, Any] = field(default_factory=dict)  # trial 0: trajectory, per-frame series
+    artifacts: dict[str, Any] = field(default_factory=dict)  # representative trial: trajectory, per-frame series
 
 
 @dataclass
@@ -332,14 +332,22 @@ def run(
 
     results: dict[str, VariantResult] = {}
     for name in variant_names:
-        summaries, arts = [], {}
-        for trial, stages in enumerate(branches[name]):
+        summaries = []
+        for stages in branches[name]:
             s: dict[str, Any] = {}
             for st in stages:
                 s.update(st.summary())
-                if trial == 0:
-                    arts.update(st.artifacts())
             summaries.append(s)
+        # Files (trajectory, per-frame series) come from one representative trial: the first
+        # stage that names one decides (the odometry: the non-failed trial nearest the median ATE).
+        rep = 0
+        for (spec, cls) in stage_classes:
+            if hasattr(cls, "representative_trial"):
+                rep = int(cls.representative_trial(summaries))
+                break
+        arts: dict[str, Any] = {"representative_trial": rep}
+        for st in branches[name][rep]:
+            arts.update(st.artifacts())
         combined: dict[str, Any] = {}
         # A stage may combine its own keys (e.g. ATE median over non-failed trials).
         for (spec, cls) in stage_classes:
@@ -349,6 +357,7 @@ def run(
         for k, v in generic.items():
             combined.setdefault(k, v)
         ms = np.asarray(denoise_ms[name])
+        combined["representative_trial"] = rep
         combined["denoise_ms_mean"] = float(ms.mean()) if ms.size else math.nan
         combined["denoise_ms_median"] = float(np.median(ms)) if ms.size else math.nan
         results[name] = VariantResult(name=name, denoiser=vspecs[name].denoiser, metrics=combined,

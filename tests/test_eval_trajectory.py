@@ -104,3 +104,16 @@ def test_median_of_trials():
     assert m.failed and "2 of 3" in m.reason and m.label() == "Fail"
     with pytest.raises(HarnessError):
         median_of_trials([])
+
+
+def test_representative_trial_is_the_non_failed_one_nearest_the_median():
+    from harness.stages.tracking import OdometryStage
+
+    def s(ate, failed=False):
+        return {"evaluated": True, "failed": failed, "ate_rmse": math.nan if failed else ate}
+
+    # trial 0 failed: its (empty) trajectory must not stand for the variant
+    assert OdometryStage.representative_trial([s(0, True), s(0.05), s(0.03), s(0.036)]) == 3
+    assert OdometryStage.representative_trial([s(0.09), s(0.02), s(0.04), s(0, True), s(0.05)]) == 2
+    assert OdometryStage.representative_trial([s(0, True), s(0, True)]) == 0
+    assert OdometryStage.representative_trial([{"evaluated": False}]) == 0

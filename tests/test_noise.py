@@ -248,6 +248,24 @@ def test_random_noise_config_is_seeded_and_usable():
     assert out.dtype == np.uint16
 
 
+def test_random_noise_config_draws_dense_defects_for_training():
+    from tidy.noise import DEFECT_TRAIN_DENSITY
+
+    lo, hi = DEFECT_TRAIN_DENSITY
+    dense = [random_noise_config(np.random.default_rng(s), defect_probability=1.0) for s in range(20)]
+    dens = np.array([c.dead_fraction + c.hot_fraction for c in dense])
+    assert np.all((dens >= lo * 0.999) & (dens <= hi * 1.001)) and dens.std() > 0
+    assert all(c.dead_fraction > 0 and c.hot_fraction > 0 for c in dense)
+    plain = [random_noise_config(np.random.default_rng(s), defect_probability=0.0) for s in range(20)]
+    assert max(c.dead_fraction + c.hot_fraction for c in plain) <= 3e-4  # the presets' own densities
+    cam = SimulatedCamera(dense[0], 256, 256, seed=1)
+    n = int((cam.dead_mask | cam.hot_mask).sum())
+    assert 0.5 * dens[0] * 256 * 256 <= n <= 1.5 * dens[0] * 256 * 256
+    mixed = [random_noise_config(np.random.default_rng(s)) for s in range(200)]
+    share = np.mean([c.dead_fraction + c.hot_fraction >= lo * 0.999 for c in mixed])
+    assert 0.4 <= share <= 0.6
+
+
 # ------------------------------------------------------------------------------ 8-bit stripes
 
 

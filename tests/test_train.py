@@ -137,6 +137,24 @@ def test_resume_rejects_other_model(clean_dir, tmp_path):
         load_checkpoint(tmp_path / "junk.pt")
 
 
+def test_init_from_starts_from_the_weights_with_a_fresh_schedule(clean_dir, tmp_path):
+    first = train(tiny_cfg(clean_dir, max_steps=4), tmp_path / "a", progress=False)
+    from tidy.model import build_model
+    from tidy.train import _init_weights
+
+    m = build_model("tiny")
+    _init_weights(m, "tiny", tmp_path / "a" / "weights.pt")
+    a, b = first.model.state_dict(), m.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)  # exactly the stage-1 weights
+    ft = train(tiny_cfg(clean_dir, max_steps=3, model={"init_from": str(tmp_path / "a" / "last.pt")}),
+               tmp_path / "b", progress=False)
+    assert ft.step == 3 and [s for s, _ in ft.losses] == [1, 2, 3]  # steps and schedule start fresh
+    other = tiny_cfg(clean_dir, max_steps=1, model={"overrides": {"film": False},
+                                                     "init_from": str(tmp_path / "a" / "weights.pt")})
+    with pytest.raises(TidyError, match="init_from weights are tiny"):
+        train(other, tmp_path / "c", progress=False)
+
+
 def test_time_budget_stops_and_saves(clean_dir, tmp_path):
     cfg = tiny_cfg(clean_dir, max_steps=100000, max_minutes=0.002, optim={"schedule_clock": "time"})
     res = train(cfg, tmp_path / "tb", progress=False)

@@ -79,6 +79,9 @@ class ModelConfig:
     """Name in :data:`tidy.model.PRESETS` (paper, base, lite, tiny)."""
     overrides: dict[str, Any] = field(default_factory=dict)
     """Keyword overrides of the preset, e.g. ``{dwt_levels: 0}`` or ``{film: false}`` (ablations)."""
+    init_from: str | None = None
+    """Weights or checkpoint file to start from (fine-tuning): only the network weights are taken;
+    the optimizer, schedule and step count start fresh. Relative paths resolve like ``clean_dirs``."""
 
 
 @dataclass
@@ -549,6 +552,17 @@ def _dist_env() -> tuple[int, int, int]:
     return rank, world, local
 
 
+def _init_weights(model: torch.nn.Module, preset: str, path: Path) -> None:
+    """Load the network weights of ``path`` (shipped weights or a checkpoint) into ``model``."""
+    from tidy.weights import load_weights
+
+    w = load_weights(path)
+    if w.preset != preset or dict(w.model_kwargs) != dict(model.config):
+        raise TidyError(f"{path}: init_from weights are {w.preset} {w.model_kwargs}, "
+                        f"the config builds {preset} {model.config}")
+    model.load_state_dict(w.state_dict)
+
+
 def train(cfg: TrainConfig, out_dir: str | Path, resume: str | Path | None = None,
           progress: bool = True) -> TrainResult:
     """Run (or resume) a training run; see the module docstring for what it writes.
@@ -601,6 +615,8 @@ def train(cfg: TrainConfig, out_dir: str | Path, resume: str | Path | None = Non
     # Model, optimizer, loss.
     torch.manual_seed(cfg.seed)
     model = build_model(cfg.model.preset, **cfg.model.overrides).to(device)
+    if cfg.model.init_from and resume is None:
+        _init_weights(model, cfg.model.preset, resolve_path(cfg.model.init_from))
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.optim.lr, betas=tuple(cfg.optim.betas),
                             weight_decay=cfg.optim.weight_decay)
     criterion = TidyLoss(cfg.loss.lambda_we, cfg.loss.lambda_wdsi, cfg.loss.levels, cfg.loss.gamma, cfg.loss.mode)

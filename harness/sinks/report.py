@@ -5,7 +5,7 @@ Layout of ``runs/<pipeline>/<dataset>/<seq>/<time>/``::
     config.yaml          resolved pipeline, sequence, variants, trials, version, git revision
     metrics.json         per variant: ATE, RPE, init frame, lost frames, track statistics, ms/frame
     gt.tum               ground truth (T_world_cam, TUM: t x y z qx qy qz qw)
-    <variant>.tum        each variant's estimate (trial 0), in its own arbitrary monocular frame
+    <variant>.tum        each variant's estimate (the trial nearest the median ATE), in its own monocular frame
     trajectories.png     top view: ground truth and each variant's Sim(3)-aligned estimate
     features.png         features per frame and static-feature ratio per variant
 

@@ -43,7 +43,7 @@ import numpy as np
 
 from harness.datasets.base import CameraModel, ImuBatch, Trajectory
 from harness.errors import HarnessError
-from harness.stages.ransac import essential_magsac
+from harness.stages.ransac import essential_magsac, pnp_ransac
 
 STATUSES = ("initialising", "tracking", "lost")
 
@@ -399,19 +399,13 @@ class MonoOdometry:
             return None
         obj = np.array([self._map[int(ids[k])] for k in sel], np.float64)
         img = uv[sel].astype(np.float64)
-        self._seed()
+        prior = None
         if T_prior is not None:
-            rvec0, tvec0 = _rodrigues(T_prior[:3, :3]).reshape(3, 1), T_prior[:3, 3].reshape(3, 1).copy()
-            ok, rvec, tvec, inl = cv2.solvePnPRansac(obj, img, self.K, None, rvec0, tvec0, True,
-                                                     cfg.pnp_iterations, cfg.pnp_reproj_px, 0.99, None,
-                                                     cv2.SOLVEPNP_ITERATIVE)
-        else:
-            ok, rvec, tvec, inl = cv2.solvePnPRansac(obj, img, self.K, None, iterationsCount=cfg.pnp_iterations,
-                                                     reprojectionError=cfg.pnp_reproj_px, confidence=0.99,
-                                                     flags=cv2.SOLVEPNP_EPNP)
+            prior = (_rodrigues(T_prior[:3, :3]).reshape(3, 1), T_prior[:3, 3].reshape(3, 1).copy())
+        ok, rvec, tvec, inl = pnp_ransac(obj, img, self.K, seed=int(cfg.seed) * 1_000_003 + self._frame,
+                                         iterations=cfg.pnp_iterations, reproj_px=cfg.pnp_reproj_px, prior=prior)
         if not ok or inl is None or len(inl) < cfg.min_pnp_inliers:
             return None
-        inl = inl.reshape(-1)
         rvec, tvec = cv2.solvePnPRefineLM(obj[inl], img[inl], self.K, None, rvec, tvec)
         R = cv2.Rodrigues(rvec)[0]
         T = _rt(R, tvec.reshape(3))

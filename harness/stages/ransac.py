@@ -5,6 +5,11 @@ OpenCV 5.1 routes ``findFundamentalMat(FM_RANSAC)``, ``findEssentialMat(RANSAC/U
 ``cv2.setRNGSeed``: trials with different seeds gave bit-identical results. Passing
 ``cv2.UsacParams`` with ``randomGeneratorState`` set makes a seed select the RANSAC samples, so
 trials differ (and a given seed still reproduces exactly).
+
+The classic ``solvePnPRansac`` (EPnP / iterative minimal solvers) draws its samples from a
+generator with a fixed internal seed that ``cv2.setRNGSeed`` does not reach either.
+:func:`pnp_ransac` feeds it the correspondences in a seed-dependent order, so the same sample
+indices pick different points, and maps the inliers back to the caller's order.
 """
 
 from __future__ import annotations
@@ -59,3 +64,32 @@ def essential_magsac(p0: np.ndarray, p1: np.ndarray, K: np.ndarray, threshold: f
     except cv2.error:
         return None, None
     return E, mask
+
+
+def pnp_ransac(obj: np.ndarray, img: np.ndarray, K: np.ndarray, seed: int, *, iterations: int,
+               reproj_px: float, confidence: float = 0.99, prior: tuple[np.ndarray, np.ndarray] | None = None):
+    """Seeded ``cv2.solvePnPRansac``: ``(ok, rvec, tvec, inlier indices [M] into obj/img or None)``.
+
+    ``prior`` = ``(rvec0, tvec0)`` starts the iterative solver from a guess; without it EPnP is used.
+    """
+    import cv2
+
+    obj = np.ascontiguousarray(obj, np.float64)
+    img = np.ascontiguousarray(img, np.float64)
+    perm = np.random.default_rng(int(seed) % (2**63)).permutation(len(obj))
+    o, i = np.ascontiguousarray(obj[perm]), np.ascontiguousarray(img[perm])
+    K = np.asarray(K, np.float64)
+    try:
+        if prior is not None:
+            rvec0, tvec0 = (np.array(a, np.float64).reshape(3, 1) for a in prior)
+            ok, rvec, tvec, inl = cv2.solvePnPRansac(o, i, K, None, rvec0, tvec0, True, int(iterations),
+                                                     float(reproj_px), float(confidence), None, cv2.SOLVEPNP_ITERATIVE)
+        else:
+            ok, rvec, tvec, inl = cv2.solvePnPRansac(o, i, K, None, iterationsCount=int(iterations),
+                                                     reprojectionError=float(reproj_px), confidence=float(confidence),
+                                                     flags=cv2.SOLVEPNP_EPNP)
+    except cv2.error:
+        return False, None, None, None
+    if not ok or inl is None:
+        return bool(ok), rvec, tvec, None
+    return True, rvec, tvec, perm[np.asarray(inl).reshape(-1)]
