@@ -35,6 +35,7 @@ from harness.config import from_dict, to_dict
 from harness.datasets.base import Frame, Sequence, Trajectory
 from harness.errors import HarnessError
 from harness.pipeline import PipelineConfig, load_pipeline
+from harness.prefetch import Prefetch
 from harness.stages.base import FrameData, RunContext, StageContext
 from harness.stages.denoise import make_denoiser
 from harness.stages.registry import get_stage_class
@@ -162,11 +163,14 @@ def run(
     progress: bool | Callable[[int, int | None], None] = False,
     seed: int | None = None,
     sequence_options: dict[str, Any] | None = None,
+    prefetch: bool = True,
 ) -> RunResult:
     """Run ``pipeline`` on ``seq`` and compare ``variants``; see the module docstring.
 
     ``sinks``: True for the pipeline's sinks, False for none, or a list of sink names.
     ``progress``: True for a tqdm bar, or a callable ``(frames_done, total)``.
+    ``prefetch``: read, tone-map and denoise the next frames in a background thread while the
+    stages work on this one (same results; about 1.25x the frames/s on 2 cores, bench/README.md).
     """
     cfg = pipeline if isinstance(pipeline, PipelineConfig) else load_pipeline(pipeline)
     variant_names = list(variants) if variants else list(cfg.default_variants)
@@ -258,21 +262,23 @@ def run(
 
         bar = tqdm(total=total, unit="frame", desc=f"{cfg.name} {sequence.name}", leave=False)
 
-    n_frames = 0
-    shape = None
-    last_t: int | None = None
-    completed = False
-    try:
+    # Reading, tone mapping and denoising (the producer) run one or two frames ahead of the
+    # stages (the consumer) in a thread when ``prefetch`` is on; the producer works strictly in
+    # frame order, so the results are the same either way.
+    state = {"shape": None, "last_t": None}
+
+    def prepared():
         for frame in sequence.frames(max_frames=max_frames):
-            if last_t is not None and frame.t_ns <= last_t:
+            if state["last_t"] is not None and frame.t_ns <= state["last_t"]:
                 # Time going backwards (or a repeated stamp): skip the frame, count it in metrics.json.
                 warnings["frames_skipped_time_not_increasing"] += 1
                 continue
-            last_t = frame.t_ns
+            state["last_t"] = frame.t_ns
             if frame.image.size == 0:
                 raise HarnessError(f"{sequence.source}: frame {frame.index} is empty ({frame.image.shape})")
+            shape = state["shape"]
             if shape is None:
-                shape = frame.image.shape
+                state["shape"] = frame.image.shape
             elif frame.image.shape != shape:
                 raise HarnessError(
                     f"{sequence.source}: frame {frame.index} is {frame.image.shape[1]}x{frame.image.shape[0]}, "
@@ -294,7 +300,7 @@ def run(
                     if frame.clean_right is None:
                         raise HarnessError(f"variant oracle_clean needs clean right frames; {sequence.name} has none")
                     clean_right8 = mapper_clean_right(frame.clean_right)
-            per_variant: dict[str, FrameData] = {}
+            outputs = {}
             for name in variant_names:
                 t0 = time.perf_counter()
                 img8 = clean8 if denoisers[name] is None else denoisers[name](input8)
@@ -303,6 +309,17 @@ def run(
                 r8 = None
                 if need_right:
                     r8 = clean_right8 if denoisers[name] is None else denoisers[name](right8)
+                outputs[name] = (img8, ms, r8)
+            yield frame, input8, outputs
+
+    n_frames = 0
+    completed = False
+    items = Prefetch(prepared(), depth=2) if prefetch else None
+    try:
+        for frame, input8, outputs in (items if items is not None else prepared()):
+            per_variant: dict[str, FrameData] = {}
+            for name in variant_names:
+                img8, ms, r8 = outputs[name]
                 for trial, stages in enumerate(branches[name]):
                     fd = FrameData(frame=frame, input8=input8, image8=img8, denoise_ms=ms, right8=r8)
                     for st in stages:
@@ -318,6 +335,8 @@ def run(
                 progress(n_frames, total)
         completed = True
     finally:
+        if items is not None:
+            items.close()
         if bar is not None:
             bar.close()
         if not completed:

@@ -25,7 +25,8 @@ sinks:
     params: {jpeg_quality: 75}
 variants:
   none: {denoiser: none, description: "noisy input, tone-mapped only"}
-  tidy: {denoiser: tidy, params: {model: lite, backend: onnx}, description: "TIDY-lite (shipped weights)"}
+  # spin: false: onnxruntime threads sleep between ops, so the tracker (prefetch thread) keeps its core.
+  tidy: {denoiser: tidy, params: {model: lite, backend: onnx, spin: false}, description: "TIDY-lite (shipped weights)"}
   median: {denoiser: median, params: {ksize: 5}}
   bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
   gaussian: {denoiser: gaussian, params: {sigma: 1.5}}

@@ -24,6 +24,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--spawn", action="store_true", help="open the Rerun viewer live")
     p.add_argument("--lossless", action="store_true", help="log images losslessly (default: JPEG)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-prefetch", action="store_true",
+                   help="read and denoise each frame only after the previous one is tracked (no background thread)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     result = run_pipeline(
         cfg, args.seq, dataset=args.dataset, root=args.root, variants=variants, max_frames=args.max_frames,
         trials=args.trials, out=args.out, sinks=sinks, sink_params=sink_params,
-        progress=not args.no_progress and sys.stderr.isatty(), seed=args.seed,
+        progress=not args.no_progress and sys.stderr.isatty(), seed=args.seed, prefetch=not args.no_prefetch,
     )
     print(result.table())
     if result.warnings:
