@@ -20,7 +20,6 @@ trajectory per variant plus ground truth, and plots (see :mod:`harness.sinks.rep
 
 from __future__ import annotations
 
-import dataclasses
 import datetime as _dt
 import math
 import time
@@ -32,7 +31,7 @@ from typing import Any, Callable
 import numpy as np
 
 from harness.config import from_dict, to_dict
-from harness.datasets.base import Frame, Sequence, Trajectory
+from harness.datasets.base import Sequence, Trajectory
 from harness.errors import HarnessError
 from harness.pipeline import PipelineConfig, load_pipeline
 from harness.prefetch import Prefetch

@@ -475,32 +475,16 @@ def export_weights(ckpt: dict | str | Path, path: str | Path, dtype: str = "floa
 
 
 def load_model(path: str | Path, device: str | torch.device = "cpu") -> tuple[torch.nn.Module, dict]:
-    """``(model in eval mode, metadata)`` from a weights file or a full checkpoint."""
-    from tidy.model import TIDY
+    """``(model in eval mode, metadata)`` from a weights file or a full checkpoint.
 
-    p = Path(path)
-    if not p.is_file():
-        raise TidyError(f"{p}: weights file not found")
-    try:
-        obj = torch.load(p, map_location="cpu", weights_only=False)
-    except Exception as exc:  # noqa: BLE001
-        raise TidyError(f"{p}: cannot read weights ({type(exc).__name__}: {exc})") from None
-    fmt = obj.get("format") if isinstance(obj, dict) else None
-    if fmt == WEIGHTS_FORMAT:
-        sd, meta = obj["state_dict"], dict(obj.get("metadata", {}))
-    elif fmt == CHECKPOINT_FORMAT:
-        sd = obj["model"]
-        meta = {"step": obj["step"], "git": obj.get("git"), "val": obj.get("val"), "data": obj.get("data"),
-                "name": obj.get("config", {}).get("name")}
-    else:
-        raise TidyError(f"{p}: not a TIDY weights file or checkpoint (format {fmt!r})")
-    model = TIDY(**obj["model_kwargs"])
-    try:
-        model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in sd.items()})
-    except RuntimeError as exc:
-        raise TidyError(f"{p}: weights do not fit the model ({str(exc).splitlines()[0]})") from None
-    meta.update(preset=obj["preset"], model_kwargs=obj["model_kwargs"], format=fmt)
-    return model.to(device).eval(), meta
+    A thin wrapper of :func:`tidy.weights.load_weights` (the one reader of both formats); the
+    metadata adds ``preset``, ``model_kwargs`` and the file's ``format``.
+    """
+    from tidy.weights import build_from_weights, load_weights
+
+    w = load_weights(path)
+    meta = dict(w.meta, preset=w.preset, model_kwargs=w.model_kwargs)
+    return build_from_weights(w).to(device).eval(), meta
 
 
 # --------------------------------------------------------------------------------------------
