@@ -21,7 +21,9 @@ compare checkpoints, e.g. the ablations, written ``PATH`` or ``LABEL=PATH``).
 
 No-reference part: on ``real_noisy/dls_nuc`` (real stripe-noisy detector images, no clean
 reference) WE and WDSI before and after every method, next to the range (min..max) of the clean
-held-out images at full size: the target is WDSI down into that range without WE far below it.
+held-out images at full size and, like with like (WDSI grows as images get smaller), of all
+held-out clean images resized to the real images' size (with their median): the target is WDSI
+down into that range without WE far below it.
 
 Metrics come from :mod:`tidy.metrics` (``psnr``/``ssim`` with data range 255, ``wavelet_entropy``
 and ``wdsi`` with ``--levels`` Haar levels). BM3D takes about 2-3 s per 256x256 crop on this CPU;
@@ -226,6 +228,28 @@ def main() -> int:
                                       "per_image": rs}
         rows.append([f"clean held-out (full frames, n={len(clean_full)}) min..max",
                      f"{rng['we'][0]:.4f}..{rng['we'][1]:.4f}", "-", f"{rng['wdsi'][0]:.4f}..{rng['wdsi'][1]:.4f}", "-", "-"])
+        # Like with like: WDSI grows as an image gets smaller (fewer rows/columns to average), so
+        # also score every held-out clean image resized to the real images' size.
+        if real_rows:
+            from collections import Counter
+
+            import cv2
+
+            shapes = Counter(load_image(f).shape for f in files)
+            (rh, rw), _ = shapes.most_common(1)[0]
+            same = []
+            for f in held_out_files([data / c for c in CLEAN_FOLDERS]):
+                im = load_image(f)
+                if im.dtype != np.uint8:
+                    im = np.clip(np.rint(im / 257.0), 0, 255).astype(np.uint8)
+                same.append(score(cv2.resize(im, (rw, rh), interpolation=cv2.INTER_AREA), None, args.levels))
+            rs_ = {k: [c[k] for c in same] for k in ("we", "wdsi")}
+            real_doc["clean_same_size"] = {"size": [rw, rh], "n": len(same),
+                                           **{f"{k}_{q}": float(f(v)) for k, v in rs_.items()
+                                              for q, f in (("min", np.min), ("median", np.median), ("max", np.max))}}
+            rows.append([f"clean held-out resized to {rw}x{rh} (n={len(same)}) min..max",
+                         f"{min(rs_['we']):.4f}..{max(rs_['we']):.4f}", f"{np.median(rs_['we']):.4f}",
+                         f"{min(rs_['wdsi']):.4f}..{max(rs_['wdsi']):.4f}", f"{np.median(rs_['wdsi']):.4f}", "-"])
         print(fmt_table(["method", "WE mean", "WE median", "WDSI mean", "WDSI median", "s/img"], rows))
     elif not args.no_real:
         print(f"\n(no {real_dir}: no-reference part skipped)")

@@ -391,3 +391,23 @@ def test_shipped_lite_gain_on_a_held_out_image(shared_thermal, preset, at_least)
 def test_shipped_lite_gains_5db_on_a_held_out_image(shared_thermal):
     name, gain = _held_out_gain(shared_thermal, "gaussian15")
     assert gain >= 5.0, f"{name}: gain {gain:.2f} dB"
+
+
+@pytest.mark.skipif(not LITE.is_file(), reason="tidy/weights/lite.pt not committed yet (training stream)")
+def test_shipped_lite_removes_dead_and_hot_pixels():
+    """Isolated defects are corners a KLT tracker locks onto (static tracks): TIDY must fill them in.
+
+    Pins the shipped weights (trained with dense defects): residual error at the defects
+    DEFECT_PIN of the noisy error, median; the first shipped model (no defect training) left 47 %.
+    """
+    clean = smooth_thermal_image(256, 320)
+    rng = np.random.default_rng(0)
+    ys, xs = rng.integers(6, 250, 40), rng.integers(6, 314, 40)
+    noisy = clean.copy()
+    hot = np.arange(40) % 2 == 0
+    noisy[ys[hot], xs[hot]] = 255  # hot: saturated
+    noisy[ys[~hot], xs[~hot]] = np.clip(clean[ys[~hot], xs[~hot]].astype(int) - 60, 0, 255)  # dead: stuck low
+    out = Denoiser.from_pretrained("lite", backend="torch")(noisy).astype(float)
+    before = np.abs(noisy[ys, xs].astype(float) - clean[ys, xs])
+    after = np.abs(out[ys, xs] - clean[ys, xs])
+    assert np.median(after / before) <= DEFECT_PIN, f"median residual {np.median(after / before):.2f} of the defect"

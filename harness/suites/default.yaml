@@ -15,7 +15,7 @@ description: >
 runs:
   - pipeline: tio
     variants: [none, median, destripe, clean, tidy]
-    # One trial: the front-end's trials with other RANSAC seeds gave identical numbers (2026-12).
+    # One trial (one fixed RANSAC seed) keeps the suite near a minute; trials differ by their seeds.
     trials: 1
     # Pixel thresholds of the 640x512 defaults, halved for 320x256 frames.
     params:
