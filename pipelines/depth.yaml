@@ -33,7 +33,7 @@ sinks:
   - name: mcap
 variants:
   none: {denoiser: none, description: "noisy input, tone-mapped only"}
-  tidy: {denoiser: tidy, params: {model: lite, backend: onnx}, description: "TIDY-lite (shipped weights)"}
+  tidy: {denoiser: tidy, params: {model: lite, backend: onnx, spin: false}, description: "TIDY-lite (shipped weights)"}
   median: {denoiser: median, params: {ksize: 5}}
   bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
   gaussian: {denoiser: gaussian, params: {sigma: 1.5}}

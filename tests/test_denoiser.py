@@ -378,17 +378,17 @@ def _held_out_gain(shared_thermal, preset: str) -> tuple[str, float]:
 
 
 @pytest.mark.skipif(not LITE.is_file(), reason="tidy/weights/lite.pt not committed yet (training stream)")
-@pytest.mark.parametrize("preset, at_least", [("gaussian15", 4.5), ("stripes", 3.8), ("indoor_severe", 1.0)])
+@pytest.mark.parametrize("preset, at_least", [("gaussian15", 6.2), ("stripes", 5.6), ("indoor_severe", 1.0)])
 def test_shipped_lite_gain_on_a_held_out_image(shared_thermal, preset, at_least):
-    """Pins what the shipped weights do (FLIR_00288.png, seeded noise): 4.84 / 4.14 / 1.31 dB."""
+    """Pins what the shipped weights do (FLIR_00288.png, seeded noise): 6.59 / 5.98 / 1.30 dB
+    (the first shipped model, before the fine-tune: 4.84 / 4.14 / 1.31)."""
     name, gain = _held_out_gain(shared_thermal, preset)
     assert gain >= at_least, f"{name} {preset}: gain {gain:.2f} dB"
 
 
 @pytest.mark.skipif(not LITE.is_file(), reason="tidy/weights/lite.pt not committed yet (training stream)")
-@pytest.mark.xfail(strict=True, reason="issue 5 target not met yet: the shipped lite gains 4.84 dB (< 5) on "
-                                       "FLIR_00288.png with gaussian15 noise")
 def test_shipped_lite_gains_5db_on_a_held_out_image(shared_thermal):
+    """The issue's acceptance check: at least 5 dB over the noisy input on one seeded held-out image."""
     name, gain = _held_out_gain(shared_thermal, "gaussian15")
     assert gain >= 5.0, f"{name}: gain {gain:.2f} dB"
 
@@ -397,8 +397,8 @@ def test_shipped_lite_gains_5db_on_a_held_out_image(shared_thermal):
 def test_shipped_lite_removes_dead_and_hot_pixels():
     """Isolated defects are corners a KLT tracker locks onto (static tracks): TIDY must fill them in.
 
-    Pins the shipped weights (trained with dense defects): residual error at the defects
-    DEFECT_PIN of the noisy error, median; the first shipped model (no defect training) left 47 %.
+    Pins the shipped weights (fine-tuned with dense defects): the median residual error at the
+    defects is 34 % of the noisy error; the first shipped model (no defect training) left 47 %.
     """
     clean = smooth_thermal_image(256, 320)
     rng = np.random.default_rng(0)
@@ -410,4 +410,4 @@ def test_shipped_lite_removes_dead_and_hot_pixels():
     out = Denoiser.from_pretrained("lite", backend="torch")(noisy).astype(float)
     before = np.abs(noisy[ys, xs].astype(float) - clean[ys, xs])
     after = np.abs(out[ys, xs] - clean[ys, xs])
-    assert np.median(after / before) <= DEFECT_PIN, f"median residual {np.median(after / before):.2f} of the defect"
+    assert np.median(after / before) <= 0.40, f"median residual {np.median(after / before):.2f} of the defect"

@@ -63,8 +63,8 @@ WEIGHTS_DIR = Path(__file__).resolve().parent
 PRETRAINED: dict[str, dict[str, Any]] = {
     "lite": {
         "file": "lite.pt",
-        "sha256": "f0ec982cdfc2a50bf7e7e2fd13170fb68cb0648972b73f80a272700317510033",
-        "train": "tidy train --config configs/train_lite.yaml",
+        "sha256": "38a0714c6cc40774d4aa2de03346e63866761e95d40614b4889edca0f3a15445",
+        "train": "tidy train --config configs/train_lite.yaml --out runs/train/lite, then tidy train --config configs/train_lite_ft.yaml --out runs/train/lite_ft",
     },
 }
 TRAIN_HINT = "tidy train --config configs/train_{name}.yaml"
