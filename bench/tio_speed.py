@@ -10,8 +10,8 @@ median of the per-frame total.
     .venv/bin/python bench/tio_speed.py --model PATH           # TIDY from a checkpoint
     .venv/bin/python bench/tio_speed.py --prefetch             # as `harness run` does by default
 
-``--prefetch`` runs decode + tone map + denoise in a background thread one or two frames ahead
-of tracking + odometry (:mod:`harness.prefetch`, what the runner does unless ``--no-prefetch``);
+``--prefetch`` denoises on a worker thread one frame ahead while the main thread decodes, tone-maps,
+tracks and runs the odometry (:mod:`harness.prefetch`, what the runner does unless ``--no-prefetch``);
 frames/s is then the frames over the wall time of the timed frames, and the per-stage times are
 measured inside each thread (the two threads share the cores, so the shares no longer add up).
 Without it every stage runs in turn and frames/s is 1000 / the median per-frame total.
@@ -39,14 +39,14 @@ def main() -> int:
     ap.add_argument("--backend", default=None, help="onnx or torch (TIDY only)")
     ap.add_argument("--frames", type=int, default=150)
     ap.add_argument("--warmup", type=int, default=10)
-    ap.add_argument("--prefetch", action="store_true", help="decode/tone map/denoise in a background thread")
+    ap.add_argument("--prefetch", action="store_true", help="denoise on a worker thread one frame ahead")
     ap.add_argument("--spin", choices=["on", "off"], default=None,
                     help="onnxruntime thread spinning (default: the variant's setting)")
     args = ap.parse_args()
 
     from harness.datasets.registry import open_sequence
     from harness.pipeline import load_pipeline
-    from harness.prefetch import Prefetch
+    from harness.prefetch import lookahead_map
     from harness.stages.denoise import make_denoiser
     from harness.stages.klt import KLTConfig, KLTTracker
     from harness.stages.odometry import MonoOdometry, OdometryConfig
@@ -67,7 +67,7 @@ def main() -> int:
     tracker = KLTTracker(KLTConfig(max_features=150), T_imu_cam=seq.T_imu_cam)
     odo = MonoOdometry(OdometryConfig(), seq.camera, T_imu_cam=seq.T_imu_cam)
 
-    def produce():
+    def read():
         it = iter(seq.frames(max_frames=args.frames + args.warmup))
         while True:
             t0 = time.perf_counter()
@@ -77,16 +77,21 @@ def main() -> int:
                 return
             t1 = time.perf_counter()
             img8 = mapper(fr.image)
-            t2 = time.perf_counter()
-            out8 = den(img8)
-            t3 = time.perf_counter()
-            yield fr, out8, [t1 - t0, t2 - t1, t3 - t2]
+            yield fr, img8, [t1 - t0, time.perf_counter() - t1]
+
+    def denoise(item):
+        t = time.perf_counter()
+        out8 = den(item[1])
+        return out8, time.perf_counter() - t
 
     rows = []
     wall_start = None
-    source = Prefetch(produce(), depth=2) if args.prefetch else produce()
+    if args.prefetch:
+        source = lookahead_map(denoise, read(), depth=1)
+    else:
+        source = ((item, denoise(item)) for item in read())
     try:
-        for k, (fr, out8, times) in enumerate(source):
+        for k, ((fr, _, times), (out8, t_den)) in enumerate(source):
             if k == args.warmup:
                 wall_start = time.perf_counter()
             t3 = time.perf_counter()
@@ -94,10 +99,9 @@ def main() -> int:
             t4 = time.perf_counter()
             odo.step(tf, fr.imu)
             t5 = time.perf_counter()
-            rows.append(times + [t4 - t3, t5 - t4])
+            rows.append(times + [t_den, t4 - t3, t5 - t4])
     finally:
-        if args.prefetch:
-            source.close()
+        source.close()
     wall = time.perf_counter() - wall_start if wall_start is not None else float("nan")
     a = np.asarray(rows[args.warmup:]) * 1e3
     if len(a) == 0:
@@ -109,7 +113,7 @@ def main() -> int:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average {load:.1f}")
     print(f"sequence {seq.dataset}/{seq.name} {seq.camera.width}x{seq.camera.height}, variant {args.variant} "
           f"({vs.denoiser}), {len(a)} frames after {args.warmup} warm-up, "
-          f"{'prefetch thread' if args.prefetch else 'stages in turn'}, onnxruntime spin {params.get('spin', True)}")
+          f"{'denoise on a worker thread' if args.prefetch else 'stages in turn'}, onnxruntime spin {params.get('spin', True)}")
     print()
     print("| stage | median ms | mean ms | share of mean total |")
     print("|---|---:|---:|---:|")
@@ -118,7 +122,7 @@ def main() -> int:
     print(f"| **total** | {np.median(total):.1f} | {total.mean():.1f} | 100% |")
     print()
     if args.prefetch:
-        print(f"end to end: {len(a) / wall:.1f} frames/s ({len(a)} frames in {wall:.2f} s wall, prefetch thread)")
+        print(f"end to end: {len(a) / wall:.1f} frames/s ({len(a)} frames in {wall:.2f} s wall, denoise on a worker thread)")
     else:
         print(f"end to end: {1000 / np.median(total):.1f} frames/s (median frame), {1000 / total.mean():.1f} frames/s (mean), "
               f"{len(a) / wall:.1f} frames/s over the wall time")

@@ -34,7 +34,7 @@ from harness.config import from_dict, to_dict
 from harness.datasets.base import Sequence, Trajectory
 from harness.errors import HarnessError
 from harness.pipeline import PipelineConfig, load_pipeline
-from harness.prefetch import Prefetch
+from harness.prefetch import lookahead_map
 from harness.stages.base import FrameData, RunContext, StageContext
 from harness.stages.denoise import make_denoiser
 from harness.stages.registry import get_stage_class
@@ -168,8 +168,8 @@ def run(
 
     ``sinks``: True for the pipeline's sinks, False for none, or a list of sink names.
     ``progress``: True for a tqdm bar, or a callable ``(frames_done, total)``.
-    ``prefetch``: read, tone-map and denoise the next frames in a background thread while the
-    stages work on this one (same results; about 1.25x the frames/s on 2 cores, bench/README.md).
+    ``prefetch``: denoise the next frame on a worker thread while the stages work on this one
+    (same results; about 1.3x the frames/s on 2 cores, bench/README.md).
     """
     cfg = pipeline if isinstance(pipeline, PipelineConfig) else load_pipeline(pipeline)
     variant_names = list(variants) if variants else list(cfg.default_variants)
@@ -261,12 +261,12 @@ def run(
 
         bar = tqdm(total=total, unit="frame", desc=f"{cfg.name} {sequence.name}", leave=False)
 
-    # Reading, tone mapping and denoising (the producer) run one or two frames ahead of the
-    # stages (the consumer) in a thread when ``prefetch`` is on; the producer works strictly in
-    # frame order, so the results are the same either way.
+    # Reading and tone mapping run here; the variants' denoisers run on a worker thread one frame
+    # ahead when ``prefetch`` is on (the stages track frame k while frame k+1 is denoised). Both
+    # sides keep frame order, so the results are the same either way.
     state = {"shape": None, "last_t": None}
 
-    def prepared():
+    def read():
         for frame in sequence.frames(max_frames=max_frames):
             if state["last_t"] is not None and frame.t_ns <= state["last_t"]:
                 # Time going backwards (or a repeated stamp): skip the frame, count it in metrics.json.
@@ -299,23 +299,27 @@ def run(
                     if frame.clean_right is None:
                         raise HarnessError(f"variant oracle_clean needs clean right frames; {sequence.name} has none")
                     clean_right8 = mapper_clean_right(frame.clean_right)
-            outputs = {}
-            for name in variant_names:
-                t0 = time.perf_counter()
-                img8 = clean8 if denoisers[name] is None else denoisers[name](input8)
-                ms = (time.perf_counter() - t0) * 1e3
-                denoise_ms[name].append(ms)
-                r8 = None
-                if need_right:
-                    r8 = clean_right8 if denoisers[name] is None else denoisers[name](right8)
-                outputs[name] = (img8, ms, r8)
-            yield frame, input8, outputs
+            yield frame, input8, clean8, right8, clean_right8
+
+    def denoise_all(item):
+        _, input8, clean8, right8, clean_right8 = item
+        outputs = {}
+        for name in variant_names:
+            t0 = time.perf_counter()
+            img8 = clean8 if denoisers[name] is None else denoisers[name](input8)
+            ms = (time.perf_counter() - t0) * 1e3
+            denoise_ms[name].append(ms)
+            r8 = None
+            if need_right:
+                r8 = clean_right8 if denoisers[name] is None else denoisers[name](right8)
+            outputs[name] = (img8, ms, r8)
+        return outputs
 
     n_frames = 0
     completed = False
-    items = Prefetch(prepared(), depth=2) if prefetch else None
+    items = lookahead_map(denoise_all, read(), depth=1) if prefetch else ((it, denoise_all(it)) for it in read())
     try:
-        for frame, input8, outputs in (items if items is not None else prepared()):
+        for (frame, input8, *_), outputs in items:
             per_variant: dict[str, FrameData] = {}
             for name in variant_names:
                 img8, ms, r8 = outputs[name]
@@ -334,8 +338,7 @@ def run(
                 progress(n_frames, total)
         completed = True
     finally:
-        if items is not None:
-            items.close()
+        items.close()
         if bar is not None:
             bar.close()
         if not completed:

@@ -1,5 +1,5 @@
-"""Prefetch: order kept, producer errors reach the consumer, early exit stops the producer; the
-runner gives the same numbers with and without it."""
+"""lookahead_map: order kept, fn runs ahead on one worker thread, errors reach the consumer, an
+early close stops the work; the runner gives the same numbers with and without it."""
 
 from __future__ import annotations
 
@@ -8,61 +8,83 @@ import time
 
 import pytest
 
-from harness.prefetch import Prefetch
+from harness.prefetch import lookahead_map
 
 
-def test_items_arrive_in_order_and_ahead():
-    made = []
+def test_results_in_order_fn_in_one_worker_thread_running_ahead():
+    threads, started = set(), []
 
-    def gen():
-        for i in range(20):
-            made.append(i)
+    def fn(x):
+        threads.add(threading.get_ident())
+        started.append(x)
+        time.sleep(0.01)
+        return x * x
+
+    out = []
+    for item, res in lookahead_map(fn, range(12), depth=2):
+        if item == 0:
+            time.sleep(0.1)  # the consumer is slow: the worker has the next items under way
+            assert len(started) >= 2
+        out.append((item, res))
+    assert out == [(i, i * i) for i in range(12)]
+    assert started == list(range(12)) and len(threads) == 1 and threading.get_ident() not in threads
+
+
+def test_items_are_produced_in_the_callers_thread():
+    seen = []
+
+    def items():
+        for i in range(5):
+            seen.append(threading.get_ident())
             yield i
 
-    with Prefetch(gen(), depth=3) as it:
-        first = next(it)
-        time.sleep(0.2)  # the producer runs ahead while the consumer is busy, at most depth + 1 items
-        assert 3 <= len(made) <= 5
-        rest = list(it)
-    assert [first] + rest == list(range(20))
-    assert list(it) == []  # exhausted stays exhausted
+    assert [r for _, r in lookahead_map(lambda x: -x, items())] == [0, -1, -2, -3, -4]
+    assert set(seen) == {threading.get_ident()}
 
 
-def test_producer_error_is_raised_in_the_consumer_after_earlier_items():
-    def gen():
-        yield 1
-        yield 2
-        raise ValueError("frame 3 is corrupt")
+def test_fn_error_is_raised_in_the_consumer_after_earlier_results():
+    def fn(x):
+        if x == 3:
+            raise ValueError("frame 3 is corrupt")
+        return x
 
     got = []
     with pytest.raises(ValueError, match="frame 3 is corrupt"):
-        with Prefetch(gen()) as it:
-            for x in it:
-                got.append(x)
-    assert got == [1, 2]
+        for _, r in lookahead_map(fn, range(10)):
+            got.append(r)
+    assert got == [0, 1, 2]
 
 
-def test_leaving_early_stops_and_closes_the_producer():
-    closed = threading.Event()
-    made = []
+def test_source_error_comes_after_the_items_read_before_it():
+    def items():
+        yield from range(3)
+        raise KeyError("bag chunk 4 is truncated")
 
-    def gen():
-        try:
-            for i in range(10_000):
-                made.append(i)
-                yield i
-        finally:
-            closed.set()
+    got = []
+    with pytest.raises(KeyError, match="truncated"):
+        for item, r in lookahead_map(lambda x: x + 10, items(), depth=2):
+            got.append((item, r))
+    assert got == [(0, 10), (1, 11), (2, 12)]
 
-    p = Prefetch(gen(), depth=2)
-    with p as it:
-        for x in it:
-            if x == 3:
-                break
-    assert closed.wait(2.0) and not p._thread.is_alive()
-    assert len(made) < 10  # it did not run on to the end
+
+def test_closing_early_stops_the_work():
+    done = []
+
+    def fn(x):
+        time.sleep(0.01)
+        done.append(x)
+        return x
+
+    gen = lookahead_map(fn, range(1000), depth=3)
+    for _, r in gen:
+        if r == 2:
+            break
+    gen.close()
+    n = len(done)
+    time.sleep(0.05)
+    assert len(done) == n <= 7  # nothing runs after close; at most depth + 1 ahead of the consumer
     with pytest.raises(ValueError):
-        Prefetch(iter([]), depth=0)
+        list(lookahead_map(fn, [], depth=0))
 
 
 def test_runner_same_results_with_and_without_prefetch():
