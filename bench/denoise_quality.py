@@ -243,13 +243,13 @@ def main() -> int:
                 if im.dtype != np.uint8:
                     im = np.clip(np.rint(im / 257.0), 0, 255).astype(np.uint8)
                 same.append(score(cv2.resize(im, (rw, rh), interpolation=cv2.INTER_AREA), None, args.levels))
-            rs_ = {k: [c[k] for c in same] for k in ("we", "wdsi")}
+            q = {k: np.percentile([c[k] for c in same], [0, 50, 100]) for k in ("we", "wdsi")}
             real_doc["clean_same_size"] = {"size": [rw, rh], "n": len(same),
-                                           **{f"{k}_{q}": float(f(v)) for k, v in rs_.items()
-                                              for q, f in (("min", np.min), ("median", np.median), ("max", np.max))}}
+                                           **{f"{k}_{n}": float(v) for k, qs in q.items()
+                                              for n, v in zip(("min", "median", "max"), qs)}}
             rows.append([f"clean held-out resized to {rw}x{rh} (n={len(same)}) min..max",
-                         f"{min(rs_['we']):.4f}..{max(rs_['we']):.4f}", f"{np.median(rs_['we']):.4f}",
-                         f"{min(rs_['wdsi']):.4f}..{max(rs_['wdsi']):.4f}", f"{np.median(rs_['wdsi']):.4f}", "-"])
+                         f"{q['we'][0]:.4f}..{q['we'][2]:.4f}", f"{q['we'][1]:.4f}",
+                         f"{q['wdsi'][0]:.4f}..{q['wdsi'][2]:.4f}", f"{q['wdsi'][1]:.4f}", "-"])
         print(fmt_table(["method", "WE mean", "WE median", "WDSI mean", "WDSI median", "s/img"], rows))
     elif not args.no_real:
         print(f"\n(no {real_dir}: no-reference part skipped)")

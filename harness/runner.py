@@ -264,20 +264,18 @@ def run(
     # Reading and tone mapping run here; the variants' denoisers run on a worker thread one frame
     # ahead when ``prefetch`` is on (the stages track frame k while frame k+1 is denoised). Both
     # sides keep frame order, so the results are the same either way.
-    state = {"shape": None, "last_t": None}
-
     def read():
+        shape = last_t = None
         for frame in sequence.frames(max_frames=max_frames):
-            if state["last_t"] is not None and frame.t_ns <= state["last_t"]:
+            if last_t is not None and frame.t_ns <= last_t:
                 # Time going backwards (or a repeated stamp): skip the frame, count it in metrics.json.
                 warnings["frames_skipped_time_not_increasing"] += 1
                 continue
-            state["last_t"] = frame.t_ns
+            last_t = frame.t_ns
             if frame.image.size == 0:
                 raise HarnessError(f"{sequence.source}: frame {frame.index} is empty ({frame.image.shape})")
-            shape = state["shape"]
             if shape is None:
-                state["shape"] = frame.image.shape
+                shape = frame.image.shape
             elif frame.image.shape != shape:
                 raise HarnessError(
                     f"{sequence.source}: frame {frame.index} is {frame.image.shape[1]}x{frame.image.shape[0]}, "

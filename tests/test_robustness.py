@@ -160,19 +160,26 @@ def test_bad_image_messages(h, w, step, enc, nbytes, words):
         assert word in msg, msg
 
 
-def test_wrong_encoding_in_a_bag_is_one_line(tmp_path, capsys):
+def _image_bag(path, images):
+    """A ROS2 bag with one ``sensor_msgs/Image`` per ``(encoding, h, w, step, data)`` on ``/cam``,
+    header stamps 1, 2, ... s."""
     from rosbags.rosbag2 import Writer
     from rosbags.typesys import Stores, get_typestore
 
     ts = get_typestore(Stores.ROS2_HUMBLE)
     Image, Header, Time = (ts.types[k] for k in ("sensor_msgs/msg/Image", "std_msgs/msg/Header",
                                                   "builtin_interfaces/msg/Time"))
-    bag = tmp_path / "rgb"
-    with Writer(bag, version=9) as wr:
+    with Writer(path, version=9) as wr:
         c = wr.add_connection("/cam", "sensor_msgs/msg/Image", typestore=ts)
-        msg = Image(header=Header(stamp=Time(sec=1, nanosec=0), frame_id="c"), height=8, width=8, encoding="rgb8",
-                    is_bigendian=0, step=24, data=np.zeros(8 * 24, np.uint8))
-        wr.write(c, 1, ts.serialize_cdr(msg, "sensor_msgs/msg/Image"))
+        for i, (encoding, h, w, step, data) in enumerate(images):
+            msg = Image(header=Header(stamp=Time(sec=1 + i, nanosec=0), frame_id="c"), height=h, width=w,
+                        encoding=encoding, is_bigendian=0, step=step, data=data)
+            wr.write(c, 1 + i, ts.serialize_cdr(msg, "sensor_msgs/msg/Image"))
+    return path
+
+
+def test_wrong_encoding_in_a_bag_is_one_line(tmp_path, capsys):
+    bag = _image_bag(tmp_path / "rgb", [("rgb8", 8, 8, 24, np.zeros(8 * 24, np.uint8))])
     err = _one_line_cli(["denoise-bag", str(bag), str(tmp_path / "o"), "--topic", "/cam"], capsys)
     assert "unexpected image encoding 'rgb8'" in err
     err = _one_line_cli(["run", "tio", "--seq", str(bag), "--out", str(tmp_path / "runs"), "--no-progress"], capsys)
@@ -217,19 +224,8 @@ def test_zero_size_frame_is_an_error_naming_it():
 
 
 def test_frame_of_another_size_mid_bag_in_denoise_bag(tmp_path):
-    from rosbags.rosbag2 import Writer
-    from rosbags.typesys import Stores, get_typestore
-
-    ts = get_typestore(Stores.ROS2_HUMBLE)
-    Image, Header, Time = (ts.types[k] for k in ("sensor_msgs/msg/Image", "std_msgs/msg/Header",
-                                                  "builtin_interfaces/msg/Time"))
-    bag = tmp_path / "sizes"
-    with Writer(bag, version=9) as wr:
-        c = wr.add_connection("/cam", "sensor_msgs/msg/Image", typestore=ts)
-        for i, (h, w) in enumerate([(16, 20), (16, 20), (12, 20), (16, 20)]):
-            msg = Image(header=Header(stamp=Time(sec=1 + i, nanosec=0), frame_id="c"), height=h, width=w,
-                        encoding="mono8", is_bigendian=0, step=w, data=np.full(h * w, 9, np.uint8))
-            wr.write(c, 1 + i, ts.serialize_cdr(msg, "sensor_msgs/msg/Image"))
+    bag = _image_bag(tmp_path / "sizes", [("mono8", h, w, w, np.full(h * w, 9, np.uint8))
+                                          for h, w in [(16, 20), (16, 20), (12, 20), (16, 20)]])
     with pytest.raises(HarnessError, match=r"sizes:/cam frame 2 is 20x12, earlier frames were 20x16"):
         denoise_bag(bag, tmp_path / "o", "/cam", denoiser=lambda x: x)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sizes"]

@@ -365,17 +365,10 @@ class McapSink(Sink):
     def _write_aligned_paths(self, result) -> None:
         from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 
-        from harness.sinks.report import aligned
+        from harness.sinks.report import aligned_paths
 
         t = int(self._last_t)
-        for v in self.ctx.variants:
-            vr = result.variants.get(v)
-            est = None if vr is None else vr.artifacts.get("trajectory")
-            if est is None or len(est) < 3:
-                continue
-            pts = aligned(result.ground_truth, est)
-            if pts is None:
-                continue
+        for v, pts in aligned_paths(result, self.ctx.variants).items():
             ident = np.array([1.0, 0.0, 0.0, 0.0])
             msg = PosesInFrame(timestamp=_stamp(t), frame_id="world", poses=[_pose_msg(p, ident) for p in pts])
             self._t.write(f"/{self._topics_of[v]}/path_aligned", msg, t)

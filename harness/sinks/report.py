@@ -73,6 +73,27 @@ def aligned(gt: Trajectory, est: Trajectory, max_diff_s: float = 0.01) -> np.nda
     return est_a.positions_xyz
 
 
+def aligned_paths(result, variants=None) -> dict[str, np.ndarray]:
+    """Each variant's estimated positions after :func:`aligned` to the run's ground truth.
+
+    Variants without ground truth, with fewer than 3 poses or whose alignment fails are left out;
+    ``variants`` (default: all of the result's) gives the names and their order.
+    """
+    gt = result.ground_truth
+    if gt is None or len(gt) < 2:
+        return {}
+    out = {}
+    for name in result.variants if variants is None else variants:
+        vr = result.variants.get(name)
+        est = None if vr is None else vr.artifacts.get("trajectory")
+        if est is None or len(est) < 3:
+            continue
+        pts = aligned(gt, est)
+        if pts is not None:
+            out[name] = pts
+    return out
+
+
 def _top_axes(gt: Trajectory | None) -> tuple[int, int]:
     """The two world axes with the largest spread (the 'top view' of the motion)."""
     if gt is None or len(gt) < 2:

@@ -234,15 +234,12 @@ class RerunSink(Sink):
         self._closed = True
         rr = self._rr
         try:
-            if result is not None and result.ground_truth is not None:
-                from harness.sinks.report import aligned
+            if result is not None:
+                from harness.sinks.report import aligned_paths
 
+                paths = aligned_paths(result, self.ctx.variants)
                 for i, v in enumerate(self.ctx.variants):
-                    vr = result.variants.get(v)
-                    est = None if vr is None else vr.artifacts.get("trajectory")
-                    if est is None or len(est) < 3:
-                        continue
-                    pts = aligned(result.ground_truth, est)
+                    pts = paths.get(v)
                     if pts is None:
                         continue
                     label = f"{v} (Sim(3)-aligned)"

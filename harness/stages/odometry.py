@@ -27,9 +27,9 @@ States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again)
   good pose and its scale is a guess (the previous segment's speed times the new baseline's
   duration), so it is generally wrong: a Sim(3) evaluation of the whole trajectory shows it.
 
-Randomness: the essential-matrix RANSAC is seeded through ``cv2.UsacParams`` (see
-:mod:`harness.stages.ransac`; ``cv2.setRNGSeed`` does not reach USAC in OpenCV 5), so a seed
-gives one result and trials with other seeds differ. PnP RANSAC stays deterministic.
+Randomness: the essential-matrix RANSAC is seeded through ``cv2.UsacParams`` and the PnP RANSAC
+through the order of its correspondences (see :mod:`harness.stages.ransac`; ``cv2.setRNGSeed``
+reaches neither in OpenCV 5), so a seed gives one result and trials with other seeds differ.
 Poses are ``T_world_cam`` with the world = the first reference camera.
 """
 
@@ -171,10 +171,9 @@ class MonoOdometry:
         self._R_since: np.ndarray | None = np.eye(3)  # gyro R_last_cur since the last posed frame
         self._lost_run = 0
 
-    def _seed(self) -> None:
-        import cv2
-
-        cv2.setRNGSeed(int(self.config.seed) * 1_000_003 + self._frame)
+    def _seed(self) -> int:
+        """The RANSAC seed of this frame (from the trial's seed)."""
+        return int(self.config.seed) * 1_000_003 + self._frame
 
     # ---------------------------------------------------------------- public API
     def step(self, tf, imu: ImuBatch | None = None) -> np.ndarray | None:
@@ -315,9 +314,7 @@ class MonoOdometry:
         import cv2
 
         cfg = self.config
-        self._seed()
-        E, mask = essential_magsac(p0, p1, self.K, cfg.ransac_threshold_px, cfg.ransac_prob,
-                                   seed=int(cfg.seed) * 1_000_003 + self._frame)
+        E, mask = essential_magsac(p0, p1, self.K, cfg.ransac_threshold_px, cfg.ransac_prob, seed=self._seed())
         if E is None or E.shape != (3, 3) or mask is None:
             return None
         n_in, R, t, mask2 = cv2.recoverPose(E, p0, p1, self.K, mask=mask.copy())
@@ -402,7 +399,7 @@ class MonoOdometry:
         prior = None
         if T_prior is not None:
             prior = (_rodrigues(T_prior[:3, :3]).reshape(3, 1), T_prior[:3, 3].reshape(3, 1).copy())
-        ok, rvec, tvec, inl = pnp_ransac(obj, img, self.K, seed=int(cfg.seed) * 1_000_003 + self._frame,
+        ok, rvec, tvec, inl = pnp_ransac(obj, img, self.K, seed=self._seed(),
                                          iterations=cfg.pnp_iterations, reproj_px=cfg.pnp_reproj_px, prior=prior)
         if not ok or inl is None or len(inl) < cfg.min_pnp_inliers:
             return None
