@@ -2,7 +2,8 @@
 
 Each subcommand lives in its own module under ``harness/commands/`` (``add_arguments(parser)``,
 ``run(args) -> int``), imported only when it runs (:mod:`tidy.cli_common`), so ``--help`` is fast.
-Library errors (:class:`harness.errors.HarnessError`) become one line on stderr and exit code 1.
+Library errors (:class:`harness.errors.HarnessError`, and :class:`tidy.errors.TidyError` from the
+denoiser and the synthetic world underneath) become one line on stderr and exit code 1.
 """
 
 from __future__ import annotations
@@ -24,9 +25,10 @@ def main(argv: list[str] | None = None) -> int:
     from harness import __version__
     from harness.errors import HarnessError, HarnessUsageError
     from tidy.cli_common import run_cli
+    from tidy.errors import TidyError
 
     return run_cli("harness", "Evaluate thermal denoisers on downstream robotics tasks", __version__, COMMANDS,
-                   HarnessError, HarnessUsageError, argv)
+                   (HarnessError, TidyError), HarnessUsageError, argv)
 
 
 if __name__ == "__main__":

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from harness.datasets.base import Trajectory
+from harness.core.sequence import Trajectory
 from harness.datasets.synthetic import SyntheticConfig, SyntheticSequence, synthetic_camera
-from harness.datasets.trajectories import GRAVITY_W, TRAJECTORIES, make_path
+from tidy.sim.trajectories import GRAVITY_W, TRAJECTORIES, make_path
 from harness.errors import HarnessError
 
 W, H = 160, 128
@@ -238,13 +238,9 @@ def test_enough_texture_for_klt_on_a_clean_corridor_frame():
     seq = SyntheticSequence("corridor", "circle", frames=1, noise="clean")
     fr = next(seq.frames())
     assert fr.image.shape == (512, 640) and fr.image.dtype == np.uint16
-    try:
-        from tidy.tonemap import percentile
+    from tidy.tonemap import percentile
 
-        img8 = percentile(fr.clean, 1.0, 99.0)
-    except ImportError:  # tone mapping not there yet: plain percentile stretch
-        lo, hi = np.percentile(fr.clean, [1, 99])
-        img8 = np.clip((fr.clean - lo) / (hi - lo) * 255, 0, 255).astype(np.uint8)
+    img8 = percentile(fr.clean, 1.0, 99.0)
     pts = cv2.goodFeaturesToTrack(img8, maxCorners=500, qualityLevel=0.01, minDistance=10)
     assert pts is not None and len(pts) > 100, 0 if pts is None else len(pts)
     # Indoor contrast: the walls span a few degrees (1st-90th percentile under ~6 C).
@@ -299,7 +295,6 @@ def test_angular_velocity_matches_finite_differences():
 
 
 def test_synth_command_writes_a_sequence(tmp_path):
-    pytest.importorskip("harness.datasets.vivid")
     from harness.cli import main
 
     rc = main(["synth", "--scene", "room", "--trajectory", "linear", "--frames", "4", "--width", "64", "--height", "48",

@@ -15,7 +15,7 @@ import sys
 
 
 def run_cli(prog: str, description: str, version: str, commands: dict[str, tuple[str, str]],
-            error: type[Exception], usage_error: type[Exception], argv: list[str] | None = None) -> int:
+            error: type[Exception] | tuple[type[Exception], ...], usage_error: type[Exception], argv: list[str] | None = None) -> int:
     """Parse ``argv`` (default ``sys.argv[1:]``), run the chosen command and return its exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(prog=prog, description=description)

@@ -489,24 +489,22 @@ class TrainingPairs(Dataset):
 
 def render_synthetic_clean(frames: int, scenes: Sequence[str], seed: int = 0,
                            width: int = 640, height: int = 512) -> list[np.ndarray]:
-    """Clean raw uint16 frames from the synthetic thermal world (``harness.datasets.synthetic``).
+    """Clean raw uint16 frames from the synthetic thermal world (:mod:`tidy.sim`).
 
-    ``frames`` frames in total, spread over ``scenes`` (every 10th frame of a circle trajectory).
+    ``frames`` frames in total, spread over ``scenes`` (every 10th frame at 30 frames/s of a
+    circle path; scene ``k`` painted with ``seed + k``).
     """
     if frames <= 0:
         return []
-    from harness.datasets.synthetic import SyntheticSequence
+    from tidy.sim.world import SimWorld
 
     out: list[np.ndarray] = []
     per = -(-frames // max(1, len(scenes)))
     for k, scene in enumerate(scenes):
-        seq = SyntheticSequence(scene=scene, trajectory="circle", frames=per * 10, noise="clean",
-                                seed=seed + k, width=width, height=height)
-        for j, fr in enumerate(seq.frames()):
-            if j % 10 == 0:
-                out.append(np.asarray(fr.clean if fr.clean is not None else fr.image, dtype=np.uint16))
-            if len(out) >= frames:
-                return out
+        world = SimWorld(scene=scene, trajectory="circle", seed=seed + k, width=width, height=height)
+        out += world.clean_frames(min(per, frames - len(out)), fps=30.0, every=10)
+        if len(out) >= frames:
+            break
     return out
 
 

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 FORMATS = ("obv", "ms2", "vivid", "pairs")
-SCENES = ("corridor", "atrium", "room")  # harness.datasets.scene.SCENES (not imported for --help speed)
+SCENES = ("corridor", "atrium", "room")  # tidy.sim.scene.SCENES (not imported for --help speed)
 TRAJECTORIES = ("circle", "linear", "eight", "static")
 
 

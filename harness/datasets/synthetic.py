@@ -1,7 +1,7 @@
 """A synthetic thermal sequence with exact ground truth: scene x trajectory x camera noise.
 
 ``SyntheticSequence("corridor", "circle", frames=300, noise="indoor_severe")`` streams
-:class:`~harness.datasets.base.Frame` objects rendered on the fly (never holding more than one
+:class:`~harness.core.sequence.Frame` objects rendered on the fly (never holding more than one
 frame): ``image`` is the noisy raw uint16 frame from a :class:`tidy.noise.SimulatedCamera`
 (one camera per sequence, so its fixed pattern is constant across frames), ``clean`` the
 noise-free raw frame of the same instant, ``gt_depth`` the z-depth in metres from the same ray
@@ -10,8 +10,9 @@ cast, ``gt_pose`` ``T_world_cam``, ``imu`` the IMU samples in ``(previous frame 
 ``clean_right`` for the optional rectified right camera (its own simulated camera and noise).
 
 Everything is deterministic in ``seed`` (scene textures, camera fixed pattern and temporal noise,
-IMU noise and bias). Geometry and IMU conventions: :mod:`harness.datasets.trajectories`;
-scenes and rendering: :mod:`harness.datasets.scene`.
+IMU noise and bias). The world itself (scenes, camera paths, rendering) is :mod:`tidy.sim`, which
+training renders from too; this module adds the noisy camera's stream, the IMU
+(:mod:`harness.datasets.imu_sim`), stereo and the ground truth.
 """
 
 from __future__ import annotations
@@ -21,23 +22,12 @@ from typing import Iterator
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, Frame, ImuBatch, Pose, Sequence, SequenceInfo, StereoExtrinsics, Trajectory
-from harness.datasets.scene import SCENES, Renderer, build_scene
-from harness.datasets.trajectories import (
-    IMU_NOISE_OFF,
-    T_IMU_CAM,
-    TRAJECTORIES,
-    ImuModel,
-    ImuNoiseConfig,
-    make_path,
-)
+from harness.core.sequence import CameraModel, Frame, ImuBatch, Pose, Sequence, SequenceInfo, StereoExtrinsics, Trajectory
+from harness.datasets.imu_sim import IMU_NOISE_OFF, T_IMU_CAM, ImuModel, ImuNoiseConfig
 from harness.errors import HarnessError
-
-# Milder than the OdomBeyondVision calibration (k1 -0.448, k2 0.280, k3 -0.106): that polynomial
-# folds over (stops increasing with radius) before the corners of a 640x512 image with fx 418, so
-# it cannot be inverted there. This one is strongly barrel (corners pulled in by ~25 %) and
-# monotonic over the whole frame.
-OBV_LIKE_DISTORTION = np.array([-0.30, 0.10, 0.0, 0.0, -0.01])
+from tidy.sim.scene import SCENES, Renderer
+from tidy.sim.trajectories import TRAJECTORIES
+from tidy.sim.world import OBV_LIKE_DISTORTION, SimWorld, WorldConfig, pinhole_K
 
 START_TIME_NS = 1_000_000_000  # frame 0 at t = 1 s on the camera clock (writers dislike t = 0)
 
@@ -99,9 +89,7 @@ class SyntheticConfig:
 def synthetic_camera(width: int = 640, height: int = 512, distortion: bool = False) -> CameraModel:
     """Pinhole intrinsics of the synthetic camera: fx = fy = 420 at 640x512, principal point
     at (320, 256), all scaled with the width (square pixels)."""
-    s = width / 640.0
-    K = np.array([[420.0 * s, 0.0, 320.0 * s], [0.0, 420.0 * s, height / 2.0], [0.0, 0.0, 1.0]])
-    return CameraModel(width, height, K, OBV_LIKE_DISTORTION.copy() if distortion else np.zeros(5))
+    return CameraModel(width, height, pinhole_K(width, height), OBV_LIKE_DISTORTION.copy() if distortion else np.zeros(5))
 
 
 def _rot_to_quat_wxyz(R: np.ndarray) -> np.ndarray:
@@ -138,10 +126,11 @@ class SyntheticSequence(Sequence):
             StereoExtrinsics(np.eye(3), np.array([-c.baseline_m, 0.0, 0.0]), right_camera=self.camera) if c.stereo else None
         )
         self.T_imu_cam = T_IMU_CAM.copy()
-        self.scene = build_scene(c.scene, c.seed)
-        self.path = make_path(c.trajectory, self.scene.region, speed=c.speed_mps)
+        self.world = SimWorld(WorldConfig(scene=c.scene, trajectory=c.trajectory, seed=c.seed, width=c.width,
+                                          height=c.height, distortion=c.distortion, speed_mps=c.speed_mps,
+                                          supersample=c.supersample, psf_sigma_px=c.psf_sigma_px))  # fmt: skip
+        self.scene, self.path = self.world.scene, self.world.path
         self.imu_model = ImuModel(self.path, self.T_imu_cam, ImuNoiseConfig() if c.imu_noise else IMU_NOISE_OFF, seed=c.seed)
-        self._renderer: Renderer | None = None
         ss = np.random.SeedSequence([c.seed, 5150])
         self._cam_seeds = [int(x) for x in ss.generate_state(2)]
 
@@ -167,8 +156,7 @@ class SyntheticSequence(Sequence):
     # -- geometry ---------------------------------------------------------------------------------
     def poses_at(self, t_ns) -> tuple[np.ndarray, np.ndarray]:
         """``R_world_cam`` [N, 3, 3] and camera position [N, 3] at timestamps ``t_ns``."""
-        s = self.path.state(self.path_time(t_ns))
-        return s.R, s.p
+        return self.world.poses(self.path_time(t_ns))
 
     def ground_truth(self) -> Trajectory:
         t = self.frame_times_ns()
@@ -185,20 +173,11 @@ class SyntheticSequence(Sequence):
 
     @property
     def renderer(self) -> Renderer:
-        if self._renderer is None:
-            c = self.config
-            self._renderer = Renderer(self.scene, self.camera.K, c.width, c.height,
-                                      dist=self.camera.dist if c.distortion else None,
-                                      supersample=c.supersample, psf_sigma_px=c.psf_sigma_px)  # fmt: skip
-        return self._renderer
+        return self.world.renderer
 
     def render_clean(self, R: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Clean raw uint16 [H, W] and z-depth float32 [H, W] for camera pose ``(R_world_cam, p)``."""
-        from tidy.radiometry import celsius_to_raw
-
-        res = self.renderer.render(R, p)
-        raw = np.clip(np.rint(celsius_to_raw(res.celsius)), 0, 65535).astype(np.uint16)
-        return raw, res.depth
+        return self.world.render_clean(R, p)
 
     # -- streaming --------------------------------------------------------------------------------
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:

@@ -1,4 +1,6 @@
-"""Smooth camera paths through a synthetic scene, and the IMU readings they imply.
+"""Smooth camera paths through a synthetic scene (the camera half of the synthetic world).
+
+Their IMU readings are simulated in the harness (``harness.datasets.imu_sim``).
 
 Conventions:
 
@@ -10,13 +12,6 @@ Conventions:
   ground truth; nothing is differentiated numerically.
 * Orientation: ``R_world_cam = Rz(yaw) @ Ry(pitch) @ Rx(roll) @ R_BODY_CAM`` where the body frame
   is x forward, y left, z up, and ``R_BODY_CAM`` makes the camera look along body +x.
-* IMU frame: the camera frame rotated as on the OdomBeyondVision handheld rig
-  (``T_IMU_CAM`` below, with a lever arm of ~12 cm); gyro = angular velocity of the IMU body in
-  the IMU frame (rad/s); accel = specific force ``R_world_imu^T (a_imu_world - g_w)`` (m/s^2), so
-  a resting IMU reads +9.81 along its world-up axis.
-* IMU noise: white noise with a density (per sqrt(Hz)) plus a slowly varying bias: a constant
-  drawn per seed plus three low-frequency sinusoids (periods 60-600 s). A sinusoidal bias rather
-  than a random walk lets any sample be computed independently, which keeps streaming simple.
 
 Named paths (``circle``, ``linear``, ``eight``) scale to the scene's walkable region and are
 periodic, so any number of frames stays inside the scene.
@@ -24,27 +19,16 @@ periodic, so any number of frames stays inside the scene.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from harness.errors import HarnessError
+from tidy.errors import TidyError
 
 GRAVITY_W = np.array([0.0, 0.0, -9.81])
 
 # Columns are the camera axes (x right, y down, z forward) in the body frame (x fwd, y left, z up).
 R_BODY_CAM = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-
-# Camera -> IMU, shaped like the OdomBeyondVision handheld Kalibr result (rotation rounded to an
-# exact axis permutation; translation in metres).
-T_IMU_CAM = np.array(
-    [
-        [-1.0, 0.0, 0.0, 0.02803435],
-        [0.0, 0.0, -1.0, -0.06177305],
-        [0.0, -1.0, 0.0, -0.09881003],
-        [0.0, 0.0, 0.0, 1.0],
-    ]
-)
 
 TRAJECTORIES: tuple[str, ...] = ("circle", "linear", "eight", "static")
 
@@ -193,7 +177,7 @@ def make_path(name: str, region: WalkRegion, speed: float = 0.75, seed: int = 0)
     gives the same path for every sequence seed unless asked otherwise.
     """
     if name not in TRAJECTORIES:
-        raise HarnessError(f"synthetic: unknown trajectory {name!r}; choose one of {list(TRAJECTORIES)}")
+        raise TidyError(f"synthetic: unknown trajectory {name!r}; choose one of {list(TRAJECTORIES)}")
     if name == "static":
         c = Sinusoids
         return CameraPath(name, c(region.cx), c(region.cy), c(region.z), c(region.yaw0), c(np.deg2rad(2.0)), c(0.0))
@@ -224,86 +208,3 @@ def make_path(name: str, region: WalkRegion, speed: float = 0.75, seed: int = 0)
     pitch = Sinusoids(np.deg2rad(2.0), ((np.deg2rad(3.0), 0.41, 0.2),) + _wobble(rng, np.deg2rad(1.5)))
     roll = Sinusoids(0.0, ((np.deg2rad(2.0), 0.53, 1.1),) + _wobble(rng, np.deg2rad(1.0)))
     return CameraPath(name, x, y, z, yaw, pitch, roll)
-
-
-# ------------------------------------------------------------------------------------------------
-# IMU
-
-
-@dataclass(frozen=True)
-class ImuNoiseConfig:
-    """IMU noise (defaults: OdomBeyondVision's Kalibr densities, a consumer MEMS IMU)."""
-
-    gyro_noise_density: float = 0.001
-    """Gyro white noise, rad/s/sqrt(Hz)."""
-    accel_noise_density: float = 0.01
-    """Accelerometer white noise, m/s^2/sqrt(Hz)."""
-    gyro_bias_sigma: float = 0.003
-    """Std of the constant gyro bias per axis, rad/s."""
-    accel_bias_sigma: float = 0.03
-    """Std of the constant accelerometer bias per axis, m/s^2."""
-    gyro_bias_wander: float = 0.001
-    """Amplitude of the slow gyro bias variation, rad/s."""
-    accel_bias_wander: float = 0.01
-    """Amplitude of the slow accelerometer bias variation, m/s^2."""
-
-
-IMU_NOISE_OFF = ImuNoiseConfig(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-
-
-@dataclass
-class ImuModel:
-    """Ideal IMU readings of a :class:`CameraPath` plus seeded noise and bias."""
-
-    path: CameraPath
-    T_imu_cam: np.ndarray = field(default_factory=lambda: T_IMU_CAM.copy())
-    noise: ImuNoiseConfig = field(default_factory=ImuNoiseConfig)
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        self.R_ic = self.T_imu_cam[:3, :3]
-        # IMU origin in camera coordinates: R_ic X + t_ic = 0.
-        self.lever_cam = -self.R_ic.T @ self.T_imu_cam[:3, 3]
-        r = np.random.default_rng([self.seed, 4242])
-        n = self.noise
-        self._bias = {}
-        for key, sigma, wander in (
-            ("gyro", n.gyro_bias_sigma, n.gyro_bias_wander),
-            ("accel", n.accel_bias_sigma, n.accel_bias_wander),
-        ):
-            b0 = sigma * r.standard_normal(3)
-            amps = wander * r.uniform(0.3, 1.0, (3, 3)) / np.sqrt(3)
-            freqs = 1.0 / r.uniform(60.0, 600.0, (3, 3))
-            ph = r.uniform(0, 2 * np.pi, (3, 3))
-            self._bias[key] = (b0, amps, freqs, ph)
-
-    def bias(self, key: str, t: np.ndarray) -> np.ndarray:
-        """Bias of ``"gyro"`` or ``"accel"`` at times ``t`` [N] -> [N, 3]."""
-        b0, amps, freqs, ph = self._bias[key]
-        t = np.asarray(t, dtype=np.float64).reshape(-1, 1, 1)
-        return b0[None, :] + np.sum(amps[None] * np.sin(2 * np.pi * freqs[None] * t + ph[None]), axis=2)
-
-    def imu_state(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """True IMU body state at ``t``: position [N, 3], velocity [N, 3], ``R_world_imu`` [N, 3, 3]."""
-        s = self.path.state(t)
-        p = s.p + s.R @ self.lever_cam
-        v = s.v + s.Rd @ self.lever_cam
-        return p, v, s.R @ self.R_ic.T
-
-    def ideal(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """Noise-free gyro [N, 3] rad/s and accel [N, 3] m/s^2 in the IMU frame."""
-        s = self.path.state(t)
-        gyro = s.omega_cam @ self.R_ic.T
-        a_imu = s.a + s.Rdd @ self.lever_cam
-        R_wi = s.R @ self.R_ic.T
-        accel = np.einsum("nji,nj->ni", R_wi, a_imu - GRAVITY_W[None, :])
-        return gyro, accel
-
-    def sample(self, t, rate_hz: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """Noisy gyro and accel at times ``t`` [N] for a sensor sampled at ``rate_hz``."""
-        gyro, accel = self.ideal(t)
-        n = self.noise
-        sq = np.sqrt(rate_hz)
-        gyro = gyro + self.bias("gyro", t) + n.gyro_noise_density * sq * rng.standard_normal(gyro.shape)
-        accel = accel + self.bias("accel", t) + n.accel_noise_density * sq * rng.standard_normal(accel.shape)
-        return gyro, accel

@@ -28,7 +28,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from harness.errors import HarnessError
+from tidy.errors import TidyError
 
 SCENES: tuple[str, ...] = ("corridor", "atrium", "room")
 
@@ -330,7 +330,7 @@ def _paint_solid(material: str, axis: int, side: int, u, v, rng, opts) -> np.nda
         tex = np.full((nv, nu), 19.5, np.float32) + _octaves(nv, nu, rng, amps=(0.05, 0.05, 0.0, 0.0))
         _rect(tex, u, v, u[0] - 1, u[-1] + 1, v[0] + 0.15, v[0] + 0.3, 0.6)
         return tex
-    raise HarnessError(f"synthetic: no painter for material {material!r}")
+    raise TidyError(f"synthetic: no painter for material {material!r}")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -409,7 +409,7 @@ class Scene:
                         total += level.size
         self.atlas = np.concatenate(chunks).astype(np.float32)
         if self.atlas.size >= 2**31:
-            raise HarnessError(f"synthetic: scene {spec.name!r} texture atlas too large ({self.atlas.size} texels)")
+            raise TidyError(f"synthetic: scene {spec.name!r} texture atlas too large ({self.atlas.size} texels)")
         self.offset_flat = self.offset.reshape(-1).astype(np.int32)  # [level * n_faces + face]
         self.level_scale = (1.0 / (TEXEL_M * 2.0 ** np.arange(L))).astype(np.float32)  # texels per metre
         self.temp_range = (float(self.atlas.min()), float(self.atlas.max()))
@@ -444,7 +444,7 @@ class Scene:
 
 
 def _corridor():
-    from harness.datasets.trajectories import WalkRegion
+    from tidy.sim.trajectories import WalkRegion
 
     L, W, H = 26.0, 2.6, 2.8
     y0, y1 = -W / 2, W / 2
@@ -476,7 +476,7 @@ def _corridor():
 
 
 def _atrium():
-    from harness.datasets.trajectories import WalkRegion
+    from tidy.sim.trajectories import WalkRegion
 
     S, H = 7.0, 9.0
     shell = Box((-S, -S, 0.0), (S, S, H), "shell", inside=True,
@@ -511,7 +511,7 @@ def _atrium():
 
 
 def _room():
-    from harness.datasets.trajectories import WalkRegion
+    from tidy.sim.trajectories import WalkRegion
 
     X, Y, H = 3.8, 2.6, 2.9
     shell = Box((-X, -Y, 0.0), (X, Y, H), "shell", inside=True,
@@ -542,7 +542,7 @@ _BUILDERS = {"corridor": _corridor, "atrium": _atrium, "room": _room}
 def build_scene(name: str, seed: int = 0) -> Scene:
     """The named scene painted with ``seed`` (cached: painting takes a second or so)."""
     if name not in _BUILDERS:
-        raise HarnessError(f"synthetic: unknown scene {name!r}; choose one of {list(SCENES)}")
+        raise TidyError(f"synthetic: unknown scene {name!r}; choose one of {list(SCENES)}")
     return Scene(_BUILDERS[name](), seed=seed)
 
 
@@ -579,7 +579,7 @@ class Renderer:
     def __init__(self, scene: Scene, K: np.ndarray, width: int, height: int, dist=None,
                  supersample: int = 1, psf_sigma_px: float = 0.5, trilinear: bool = True):  # fmt: skip
         if supersample not in (1, 2):
-            raise HarnessError(f"synthetic: supersample must be 1 or 2, got {supersample}")
+            raise TidyError(f"synthetic: supersample must be 1 or 2, got {supersample}")
         self.scene = scene
         self.K = np.asarray(K, np.float64)
         self.width, self.height = int(width), int(height)
@@ -654,7 +654,7 @@ class Renderer:
         # Shell (box 0): the far hit, per axis the wall the ray points at.
         lo, hi = sc.lo[0], sc.hi[0]
         if np.any(o <= lo) or np.any(o >= hi):
-            raise HarnessError(f"synthetic: camera at {np.round(o, 3).tolist()} is outside the {sc.name} scene")
+            raise TidyError(f"synthetic: camera at {np.round(o, 3).tolist()} is outside the {sc.name} scene")
         # Arithmetic selects throughout: np.where costs ~10x a multiply on noisy masks.
         ts, poss = [], []
         for i in range(3):
