@@ -27,7 +27,7 @@ def main() -> int:
     ap.add_argument("--height", type=int, default=512)
     args = ap.parse_args()
 
-    from harness.datasets.base import Sequence
+    from harness.core.sequence import Sequence
     from harness.datasets.obv import write_obv_bag
     from harness.datasets.synthetic import SyntheticSequence
 

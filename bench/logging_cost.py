@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from harness.sinks.frame_stats import _METRICS_KEY
-from harness.stages.base import RunContext, Sink
+from harness.core.run_types import RunContext
+from harness.sinks.base import Sink
 
 CAPTURED: list = []
 

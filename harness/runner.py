@@ -13,6 +13,11 @@ the frame; a frame whose stamp is not after the previous frame's (time going bac
 stamp) is skipped and counted in ``RunResult.warnings["frames_skipped_time_not_increasing"]`` (and so in
 ``metrics.json``), so stages and evo only ever see increasing time.
 
+``run`` reads as five phases: :func:`plan_run` (load and validate: no model, file or frame yet),
+:func:`build_denoisers` and :func:`build_branches` (a denoiser per variant, stage instances per
+variant and trial), :func:`build_sinks`, :class:`FrameStream` (read, tone-map, denoise, feed) and
+:func:`summarise` (trials combined per variant).
+
 The library returns a :class:`RunResult`; only the CLI prints. When ``out`` is given the run folder
 ``<out>/<pipeline>/<dataset>/<seq>/<time>/`` receives the resolved config, ``metrics.json``, one TUM
 trajectory per variant plus ground truth, and plots (see :mod:`harness.sinks.report`).
@@ -31,11 +36,13 @@ from typing import Any, Callable
 import numpy as np
 
 from harness.config import from_dict, to_dict
-from harness.datasets.base import Sequence, Trajectory
+from harness.core.run_types import FrameData, RunContext
+from harness.core.sequence import Sequence, Trajectory
 from harness.errors import HarnessError
-from harness.pipeline import PipelineConfig, load_pipeline
+from harness.pipeline import PipelineConfig, VariantSpec, load_pipeline
 from harness.prefetch import lookahead_map
-from harness.stages.base import FrameData, RunContext, StageContext
+from harness.sinks.base import Sink
+from harness.stages.base import StageContext
 from harness.stages.denoise import make_denoiser
 from harness.stages.registry import get_stage_class
 from harness.tonemapping import StreamToneMapper
@@ -147,6 +154,63 @@ def _run_dir(out: Path, cfg: PipelineConfig, sequence: Sequence) -> Path:
     return d
 
 
+@dataclass
+class RunPlan:
+    """Phase 1, what will run: the validated pipeline, variants, trials, sequence and stage configs.
+
+    Made by :func:`plan_run` before any model is loaded, any file is written or any frame is read.
+    """
+
+    cfg: PipelineConfig
+    variants: list[str]
+    vspecs: dict[str, VariantSpec]
+    trials: int
+    max_frames: int | None
+    base_seed: int
+    sequence: Sequence
+    ground_truth: Trajectory | None
+    stage_classes: list[tuple[Any, type]]  # (StageSpec, Stage class) in pipeline order
+    stage_cfgs: list[Any]  # each stage's validated Config
+
+    @property
+    def where(self) -> str:
+        return self.cfg.source or self.cfg.name
+
+    def resolved(self) -> dict[str, Any]:
+        """The resolved configuration, as saved in ``config.yaml``."""
+        return {
+            "pipeline": to_dict(self.cfg),
+            "sequence": {"name": self.sequence.name, "dataset": self.sequence.dataset, "source": str(self.sequence.source)},
+            "variants": self.variants,
+            "trials": self.trials,
+            "max_frames": self.max_frames,
+            "seed": self.base_seed,
+            "version": __import__("harness").__version__,
+            "git_revision": _git_revision(),
+        }
+
+
+@dataclass
+class Branches:
+    """Phase 2, per variant: its denoiser (``None`` = the oracle's clean frames) and, per trial, its
+    stage instances."""
+
+    denoisers: dict[str, Any]
+    stages: dict[str, list[list]]  # variant -> trial -> [Stage]
+    need_right: bool
+    """A stage asks for the right stereo image (``needs_right``: a class attribute, or a property when
+    it depends on the stage's config, e.g. stereo vs monocular depth)."""
+
+
+@dataclass
+class Streamed:
+    """Phase 4's outcome: how many frames went through, what was skipped, denoise times."""
+
+    n_frames: int
+    warnings: dict[str, int]
+    denoise_ms: dict[str, list[float]]
+
+
 def run(
     pipeline: str | Path | PipelineConfig = "tio",
     seq: str | Sequence | None = None,
@@ -171,6 +235,35 @@ def run(
     ``prefetch``: denoise the next frame on a worker thread while the stages work on this one
     (same results; about 1.3x the frames/s on 2 cores, bench/README.md).
     """
+    plan = plan_run(pipeline, seq, dataset=dataset, root=root, variants=variants, max_frames=max_frames,
+                    trials=trials, seed=seed, sequence_options=sequence_options)  # fmt: skip
+    t_start = time.perf_counter()
+    denoisers = build_denoisers(plan)
+    out_dir = _run_dir(Path(out), plan.cfg, plan.sequence) if out is not None else None
+    branches = build_branches(plan, denoisers, out_dir)
+    sink_objs = build_sinks(plan, out_dir, sinks, sink_params) if sinks and out_dir is not None else []
+    resolved = plan.resolved()
+    if out_dir is not None:
+        from harness.sinks.report import write_config
+
+        write_config(out_dir, resolved)
+    streamed = FrameStream(plan, branches).run(sink_objs, progress=progress, prefetch=prefetch)
+    result = summarise(plan, branches, streamed, out_dir, resolved, wall_s=time.perf_counter() - t_start)
+    for s in sink_objs:
+        s.close(result)
+    if out_dir is not None:
+        from harness.sinks.report import write_run_folder
+
+        write_run_folder(result)
+    return result
+
+
+# -- phase 1: plan and validate ----------------------------------------------------------------------
+def plan_run(pipeline: str | Path | PipelineConfig, seq: str | Sequence | None, *, dataset: str | None = None,
+             root: str | Path | None = None, variants: list[str] | None = None, max_frames: int | None = None,
+             trials: int | None = None, seed: int | None = None,
+             sequence_options: dict[str, Any] | None = None) -> RunPlan:  # fmt: skip
+    """Load and check everything a run needs; raises :class:`HarnessError` on the first problem."""
     cfg = pipeline if isinstance(pipeline, PipelineConfig) else load_pipeline(pipeline)
     variant_names = list(variants) if variants else list(cfg.default_variants)
     if not variant_names:
@@ -183,217 +276,245 @@ def run(
         raise HarnessError(f"trials must be >= 1, got {n_trials}")
     if max_frames is not None and max_frames < 1:
         raise HarnessError(f"--max-frames must be >= 1, got {max_frames}")
-    base_seed = cfg.seed if seed is None else int(seed)
-
     sequence = _open_sequence(seq, dataset, root, **(sequence_options or {}))
     gt = sequence.ground_truth()
-    t_start = time.perf_counter()
-
-    # Stage classes and configs, validated before any frame is read.
-    stage_classes = [(spec, get_stage_class(spec.name, cfg.source or cfg.name)) for spec in cfg.stages]
+    where = cfg.source or cfg.name
+    stage_classes = [(spec, get_stage_class(spec.name, where)) for spec in cfg.stages]
     stage_cfgs = [from_dict(cls.Config, spec.params, f"{cfg.name}: stages.{spec.name}.params") for spec, cls in stage_classes]
+    return RunPlan(cfg=cfg, variants=variant_names, vspecs=vspecs, trials=n_trials, max_frames=max_frames,
+                   base_seed=cfg.seed if seed is None else int(seed), sequence=sequence, ground_truth=gt,
+                   stage_classes=stage_classes, stage_cfgs=stage_cfgs)  # fmt: skip
 
-    # Denoisers (one per variant, shared by its trials).
-    denoisers = {}
-    for name, vs in vspecs.items():
-        denoisers[name] = None if vs.denoiser == "oracle_clean" else make_denoiser(vs.denoiser, vs.params)
 
-    out_dir = None
-    if out is not None:
-        out_dir = _run_dir(Path(out), cfg, sequence)
+# -- phase 2: build branches -------------------------------------------------------------------------
+def build_denoisers(plan: RunPlan) -> dict[str, Any]:
+    """One denoiser per variant, shared by its trials (``None`` for ``oracle_clean``)."""
+    return {name: None if vs.denoiser == "oracle_clean" else make_denoiser(vs.denoiser, vs.params)
+            for name, vs in plan.vspecs.items()}  # fmt: skip
 
-    # Branches: variant -> trial -> [stage instances]
-    branches: dict[str, list[list]] = {}
-    for name in variant_names:
-        branches[name] = []
-        for trial in range(n_trials):
-            ctx = StageContext(sequence=sequence, variant=name, trial=trial, seed=base_seed + 1000 * trial,
-                               ground_truth=gt, out_dir=out_dir)
-            branches[name].append([cls(c, ctx) for (spec, cls), c in zip(stage_classes, stage_cfgs)])
-    # A stage asks for the right stereo image with ``needs_right`` (a class attribute, or a property
-    # when it depends on the stage's config, e.g. stereo vs monocular depth).
-    need_right = any(bool(getattr(st, "needs_right", False)) for br in branches.values() for sts in br for st in sts)
 
-    # Sinks.
-    sink_objs = []
-    if sinks and out_dir is not None:
-        wanted = [s.name for s in cfg.sinks] if sinks is True else list(sinks)
-        specs = {s.name: s for s in cfg.sinks}
-        rctx = RunContext(sequence=sequence, pipeline=cfg.name, variants=variant_names, out_dir=out_dir,
-                          ground_truth=gt, options={})
-        for sname in wanted:
-            spec = specs.get(sname)
-            params = dict(spec.params) if spec else {}
-            params.update((sink_params or {}).get(sname, {}))
-            cls = get_stage_class(sname, cfg.source or cfg.name)
-            sink_objs.append(cls(from_dict(cls.Config, params, f"{cfg.name}: sinks.{sname}.params"), rctx))
+def build_branches(plan: RunPlan, denoisers: dict[str, Any], out_dir: Path | None) -> Branches:
+    """Fresh stage instances for every variant and trial; trial ``k`` is seeded ``seed + 1000 k``."""
+    stages: dict[str, list[list]] = {}
+    for name in plan.variants:
+        stages[name] = []
+        for trial in range(plan.trials):
+            ctx = StageContext(sequence=plan.sequence, variant=name, trial=trial, seed=plan.base_seed + 1000 * trial,
+                               ground_truth=plan.ground_truth, out_dir=out_dir)  # fmt: skip
+            stages[name].append([cls(c, ctx) for (_, cls), c in zip(plan.stage_classes, plan.stage_cfgs)])
+    need_right = any(bool(getattr(st, "needs_right", False)) for br in stages.values() for sts in br for st in sts)
+    return Branches(denoisers=denoisers, stages=stages, need_right=need_right)
 
-    resolved = {
-        "pipeline": to_dict(cfg),
-        "sequence": {"name": sequence.name, "dataset": sequence.dataset, "source": str(sequence.source)},
-        "variants": variant_names,
-        "trials": n_trials,
-        "max_frames": max_frames,
-        "seed": base_seed,
-        "version": __import__("harness").__version__,
-        "git_revision": _git_revision(),
-    }
-    if out_dir is not None:
-        from harness.sinks.report import write_config
 
-        write_config(out_dir, resolved)
+# -- phase 3: build sinks ----------------------------------------------------------------------------
+def build_sinks(plan: RunPlan, out_dir: Path, sinks: bool | list[str] = True,
+                sink_params: dict[str, dict[str, Any]] | None = None) -> list[Sink]:
+    """The pipeline's sinks (``sinks=True``) or the named ones, with ``sink_params`` over their YAML params."""
+    cfg = plan.cfg
+    wanted = [s.name for s in cfg.sinks] if sinks is True else list(sinks)
+    specs = {s.name: s for s in cfg.sinks}
+    rctx = RunContext(sequence=plan.sequence, pipeline=cfg.name, variants=plan.variants, out_dir=out_dir,
+                      ground_truth=plan.ground_truth, options={})  # fmt: skip
+    objs = []
+    for sname in wanted:
+        spec = specs.get(sname)
+        params = dict(spec.params) if spec else {}
+        params.update((sink_params or {}).get(sname, {}))
+        cls = get_stage_class(sname, plan.where)
+        objs.append(cls(from_dict(cls.Config, params, f"{cfg.name}: sinks.{sname}.params"), rctx))
+    return objs
 
-    mapper_noisy = StreamToneMapper(cfg.tonemap)
-    mapper_clean = StreamToneMapper(cfg.tonemap, share_range_from=mapper_noisy)
-    need_clean = any(vs.denoiser == "oracle_clean" for vs in vspecs.values())
-    # Right stereo images: own mapper state, the left's fixed range (same 8-bit scale for matching).
-    mapper_right = StreamToneMapper(cfg.tonemap, share_range_from=mapper_noisy)
-    mapper_clean_right = StreamToneMapper(cfg.tonemap, share_range_from=mapper_noisy)
-    warnings: Counter = Counter()
-    denoise_ms: dict[str, list[float]] = {n: [] for n in variant_names}
 
-    total = len(sequence) if _has_len(sequence) else None
-    if total is not None and max_frames is not None:
-        total = min(total, max_frames)
-    bar = None
-    if progress is True:
-        from tqdm import tqdm
+# -- phase 4: stream frames --------------------------------------------------------------------------
+class FrameStream:
+    """Reads the sequence once, tone-maps each frame, denoises it per variant and feeds the branches
+    and sinks.
 
-        bar = tqdm(total=total, unit="frame", desc=f"{cfg.name} {sequence.name}", leave=False)
+    Reading and tone mapping run in the calling thread; the variants' denoisers run on a worker
+    thread one frame ahead when ``prefetch`` is on (the stages track frame k while frame k+1 is
+    denoised). Both sides keep frame order, so the results are the same either way.
+    """
 
-    # Reading and tone mapping run here; the variants' denoisers run on a worker thread one frame
-    # ahead when ``prefetch`` is on (the stages track frame k while frame k+1 is denoised). Both
-    # sides keep frame order, so the results are the same either way.
-    def read():
+    def __init__(self, plan: RunPlan, branches: Branches) -> None:
+        self.plan, self.branches = plan, branches
+        tm = plan.cfg.tonemap
+        self.mapper_noisy = StreamToneMapper(tm)
+        self.mapper_clean = StreamToneMapper(tm, share_range_from=self.mapper_noisy)
+        # Right stereo images: own mapper state, the left's fixed range (same 8-bit scale for matching).
+        self.mapper_right = StreamToneMapper(tm, share_range_from=self.mapper_noisy)
+        self.mapper_clean_right = StreamToneMapper(tm, share_range_from=self.mapper_noisy)
+        self.need_clean = any(vs.denoiser == "oracle_clean" for vs in plan.vspecs.values())
+        self.warnings: Counter = Counter()
+        self.denoise_ms: dict[str, list[float]] = {n: [] for n in plan.variants}
+
+    def read(self):
+        """Frames in increasing time, checked, with their 8-bit input (and clean / right) images."""
+        seq, need_right = self.plan.sequence, self.branches.need_right
         shape = last_t = None
-        for frame in sequence.frames(max_frames=max_frames):
+        for frame in seq.frames(max_frames=self.plan.max_frames):
             if last_t is not None and frame.t_ns <= last_t:
                 # Time going backwards (or a repeated stamp): skip the frame, count it in metrics.json.
-                warnings["frames_skipped_time_not_increasing"] += 1
+                self.warnings["frames_skipped_time_not_increasing"] += 1
                 continue
             last_t = frame.t_ns
-            if frame.image.size == 0:
-                raise HarnessError(f"{sequence.source}: frame {frame.index} is empty ({frame.image.shape})")
-            if shape is None:
-                shape = frame.image.shape
-            elif frame.image.shape != shape:
-                raise HarnessError(
-                    f"{sequence.source}: frame {frame.index} is {frame.image.shape[1]}x{frame.image.shape[0]}, "
-                    f"earlier frames were {shape[1]}x{shape[0]}"
-                )
-            input8 = mapper_noisy(frame.image)
+            shape = _check_frame(seq, frame, shape)
+            input8 = self.mapper_noisy(frame.image)
             clean8 = None
-            if need_clean:
+            if self.need_clean:
                 if frame.clean is None:
-                    raise HarnessError(f"variant oracle_clean needs clean frames; {sequence.name} has none")
-                clean8 = mapper_clean(frame.clean)
+                    raise HarnessError(f"variant oracle_clean needs clean frames; {seq.name} has none")
+                clean8 = self.mapper_clean(frame.clean)
             right8 = clean_right8 = None
             if need_right:
                 if frame.right is None:
-                    raise HarnessError(f"{sequence.source or sequence.name}: frame {frame.index} has no right stereo image "
-                                       f"(a stage of pipeline {cfg.name!r} needs stereo)")
-                right8 = mapper_right(frame.right)
-                if need_clean:
+                    raise HarnessError(f"{seq.source or seq.name}: frame {frame.index} has no right stereo image "
+                                       f"(a stage of pipeline {self.plan.cfg.name!r} needs stereo)")
+                right8 = self.mapper_right(frame.right)
+                if self.need_clean:
                     if frame.clean_right is None:
-                        raise HarnessError(f"variant oracle_clean needs clean right frames; {sequence.name} has none")
-                    clean_right8 = mapper_clean_right(frame.clean_right)
+                        raise HarnessError(f"variant oracle_clean needs clean right frames; {seq.name} has none")
+                    clean_right8 = self.mapper_clean_right(frame.clean_right)
             yield frame, input8, clean8, right8, clean_right8
 
-    def denoise_all(item):
+    def denoise_all(self, item) -> dict[str, tuple]:
+        """Variant -> (denoised 8-bit image, its milliseconds, denoised right image or None)."""
         _, input8, clean8, right8, clean_right8 = item
         outputs = {}
-        for name in variant_names:
+        for name in self.plan.variants:
+            den = self.branches.denoisers[name]
             t0 = time.perf_counter()
-            img8 = clean8 if denoisers[name] is None else denoisers[name](input8)
+            img8 = clean8 if den is None else den(input8)
             ms = (time.perf_counter() - t0) * 1e3
-            denoise_ms[name].append(ms)
+            self.denoise_ms[name].append(ms)
             r8 = None
-            if need_right:
-                r8 = clean_right8 if denoisers[name] is None else denoisers[name](right8)
+            if self.branches.need_right:
+                r8 = clean_right8 if den is None else den(right8)
             outputs[name] = (img8, ms, r8)
         return outputs
 
-    n_frames = 0
-    completed = False
-    items = lookahead_map(denoise_all, read(), depth=1) if prefetch else ((it, denoise_all(it)) for it in read())
-    try:
-        for (frame, input8, *_), outputs in items:
-            per_variant: dict[str, FrameData] = {}
-            for name in variant_names:
-                img8, ms, r8 = outputs[name]
-                for trial, stages in enumerate(branches[name]):
-                    fd = FrameData(frame=frame, input8=input8, image8=img8, denoise_ms=ms, right8=r8)
-                    for st in stages:
-                        st.process(fd)
-                    if trial == 0:
-                        per_variant[name] = fd
-            for s in sink_objs:
-                s.observe(frame, per_variant)
-            n_frames += 1
+    def feed(self, frame, input8: np.ndarray, outputs: dict[str, tuple], sinks: list[Sink]) -> None:
+        """One frame through every variant's trials, then to the sinks (which see trial 0)."""
+        per_variant: dict[str, FrameData] = {}
+        for name in self.plan.variants:
+            img8, ms, r8 = outputs[name]
+            for trial, stages in enumerate(self.branches.stages[name]):
+                fd = FrameData(frame=frame, input8=input8, image8=img8, denoise_ms=ms, right8=r8)
+                for st in stages:
+                    st.process(fd)
+                if trial == 0:
+                    per_variant[name] = fd
+        for s in sinks:
+            s.observe(frame, per_variant)
+
+    def run(self, sinks: list[Sink], progress: bool | Callable[[int, int | None], None] = False,
+            prefetch: bool = True) -> Streamed:
+        """Stream the whole sequence; on an error the sinks are closed without a result (no
+        half-written recording is left looking complete) and the error propagates."""
+        total = _frame_total(self.plan.sequence, self.plan.max_frames)
+        bar = _progress_bar(progress, total, f"{self.plan.cfg.name} {self.plan.sequence.name}")
+        items = (lookahead_map(self.denoise_all, self.read(), depth=1) if prefetch
+                 else ((it, self.denoise_all(it)) for it in self.read()))  # fmt: skip
+        n_frames = 0
+        completed = False
+        try:
+            for (frame, input8, *_), outputs in items:
+                self.feed(frame, input8, outputs, sinks)
+                n_frames += 1
+                if bar is not None:
+                    bar.update(1)
+                elif callable(progress):
+                    progress(n_frames, total)
+            completed = True
+        finally:
+            items.close()
             if bar is not None:
-                bar.update(1)
-            elif callable(progress):
-                progress(n_frames, total)
-        completed = True
-    finally:
-        items.close()
-        if bar is not None:
-            bar.close()
-        if not completed:
-            for s in sink_objs:
-                try:
-                    s.close(None)
-                except Exception:  # noqa: BLE001 - keep the original error
-                    pass
+                bar.close()
+            if not completed:
+                _close_quietly(sinks)
+        if n_frames == 0:
+            seq = self.plan.sequence
+            raise HarnessError(f"{seq.source or seq.name}: no frames to process")
+        return Streamed(n_frames=n_frames, warnings=dict(self.warnings), denoise_ms=self.denoise_ms)
 
-    if n_frames == 0:
-        raise HarnessError(f"{sequence.source or sequence.name}: no frames to process")
 
-    results: dict[str, VariantResult] = {}
-    for name in variant_names:
-        summaries = []
-        for stages in branches[name]:
-            s: dict[str, Any] = {}
-            for st in stages:
-                s.update(st.summary())
-            summaries.append(s)
-        # Files (trajectory, per-frame series) come from one representative trial: the first
-        # stage that names one decides (the odometry: the non-failed trial nearest the median ATE).
-        rep = 0
-        for (spec, cls) in stage_classes:
-            if hasattr(cls, "representative_trial"):
-                rep = int(cls.representative_trial(summaries))
-                break
-        arts: dict[str, Any] = {"representative_trial": rep}
-        for st in branches[name][rep]:
-            arts.update(st.artifacts())
-        combined: dict[str, Any] = {}
-        # A stage may combine its own keys (e.g. ATE median over non-failed trials).
-        for (spec, cls) in stage_classes:
-            if hasattr(cls, "combine"):
-                combined.update(cls.combine(summaries))
-        generic = combine_trials(summaries)
-        for k, v in generic.items():
-            combined.setdefault(k, v)
-        ms = np.asarray(denoise_ms[name])
-        combined["representative_trial"] = rep
-        combined["denoise_ms_mean"] = float(ms.mean()) if ms.size else math.nan
-        combined["denoise_ms_median"] = float(np.median(ms)) if ms.size else math.nan
-        results[name] = VariantResult(name=name, denoiser=vspecs[name].denoiser, metrics=combined,
-                                      trials=summaries, artifacts=arts)
+def _check_frame(seq: Sequence, frame, shape: tuple | None) -> tuple:
+    """The frame's shape; an empty frame or one whose size changed is an error naming the frame."""
+    if frame.image.size == 0:
+        raise HarnessError(f"{seq.source}: frame {frame.index} is empty ({frame.image.shape})")
+    if shape is not None and frame.image.shape != shape:
+        raise HarnessError(
+            f"{seq.source}: frame {frame.index} is {frame.image.shape[1]}x{frame.image.shape[0]}, "
+            f"earlier frames were {shape[1]}x{shape[0]}"
+        )
+    return frame.image.shape
 
-    result = RunResult(
-        pipeline=cfg.name, dataset=sequence.dataset, sequence=sequence.name, n_frames=n_frames,
-        variants=results, ground_truth=gt, out_dir=out_dir, warnings=dict(warnings), config=resolved,
-        wall_s=time.perf_counter() - t_start,
-    )
-    for s in sink_objs:
-        s.close(result)
-    if out_dir is not None:
-        from harness.sinks.report import write_run_folder
 
-        write_run_folder(result)
-    return result
+def _frame_total(seq: Sequence, max_frames: int | None) -> int | None:
+    total = len(seq) if _has_len(seq) else None
+    if total is not None and max_frames is not None:
+        total = min(total, max_frames)
+    return total
+
+
+def _progress_bar(progress, total: int | None, desc: str):
+    if progress is not True:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="frame", desc=desc, leave=False)
+
+
+def _close_quietly(sinks: list[Sink]) -> None:
+    for s in sinks:
+        try:
+            s.close(None)
+        except Exception:  # noqa: BLE001 - keep the original error
+            pass
+
+
+# -- phase 5: summarise ------------------------------------------------------------------------------
+def summarise(plan: RunPlan, branches: Branches, streamed: Streamed, out_dir: Path | None,
+              resolved: dict[str, Any], wall_s: float = 0.0) -> RunResult:
+    """Every variant's trials combined into one :class:`RunResult`."""
+    results = {name: summarise_variant(plan, name, branches.stages[name], streamed.denoise_ms[name])
+               for name in plan.variants}  # fmt: skip
+    return RunResult(
+        pipeline=plan.cfg.name, dataset=plan.sequence.dataset, sequence=plan.sequence.name,
+        n_frames=streamed.n_frames, variants=results, ground_truth=plan.ground_truth, out_dir=out_dir,
+        warnings=dict(streamed.warnings), config=resolved, wall_s=wall_s,
+    )  # fmt: skip
+
+
+def summarise_variant(plan: RunPlan, name: str, trials: list[list], denoise_ms: list[float]) -> VariantResult:
+    """One variant: each trial's stage summaries, their combination, and the files of one trial.
+
+    Files (trajectory, per-frame series) come from one representative trial: the first stage that
+    names one decides (the odometry: the non-failed trial nearest the median ATE). A stage may
+    combine its own keys (e.g. ATE median over non-failed trials); the rest are combined generically.
+    """
+    summaries = []
+    for stages in trials:
+        s: dict[str, Any] = {}
+        for st in stages:
+            s.update(st.summary())
+        summaries.append(s)
+    classes = [cls for _, cls in plan.stage_classes]
+    rep = next((int(cls.representative_trial(summaries)) for cls in classes if hasattr(cls, "representative_trial")), 0)
+    arts: dict[str, Any] = {"representative_trial": rep}
+    for st in trials[rep]:
+        arts.update(st.artifacts())
+    combined: dict[str, Any] = {}
+    for cls in classes:
+        if hasattr(cls, "combine"):
+            combined.update(cls.combine(summaries))
+    for k, v in combine_trials(summaries).items():
+        combined.setdefault(k, v)
+    ms = np.asarray(denoise_ms)
+    combined["representative_trial"] = rep
+    combined["denoise_ms_mean"] = float(ms.mean()) if ms.size else math.nan
+    combined["denoise_ms_median"] = float(np.median(ms)) if ms.size else math.nan
+    return VariantResult(name=name, denoiser=plan.vspecs[name].denoiser, metrics=combined, trials=summaries,
+                         artifacts=arts)
 
 
 def _has_len(seq: Sequence) -> bool:

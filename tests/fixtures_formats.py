@@ -11,7 +11,7 @@ from typing import Iterator
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, Frame, ImuBatch, Pose, Sequence, StereoExtrinsics, Trajectory
+from harness.core.sequence import CameraModel, Frame, ImuBatch, Pose, Sequence, StereoExtrinsics, Trajectory
 
 W, H = 64, 48
 K_HANDHELD = np.array([[418.36655225, 0, 314.46372441], [0, 418.24870226, 249.93661988], [0, 0, 1]])

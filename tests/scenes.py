@@ -14,7 +14,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter
 from scipy.spatial.transform import Rotation
 
-from harness.datasets.base import CameraModel, ImuBatch, Trajectory
+from harness.core.sequence import CameraModel, ImuBatch, Trajectory
 
 W, H = 320, 256
 BOX_LO = np.array([-2.0, -1.2, -3.0])

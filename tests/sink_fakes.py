@@ -21,9 +21,9 @@ from typing import Iterator
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
-from harness.stages.base import FrameData, RunContext
-from harness.stages.klt import NEW, OUTLIER, PERSISTENT, TrackFrame
+from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
+from harness.core.run_types import FrameData, RunContext
+from harness.core.tracks import NEW, OUTLIER, PERSISTENT, TrackFrame
 
 W, H = 96, 64
 K = np.array([[80.0, 0.0, W / 2], [0.0, 80.0, H / 2], [0.0, 0.0, 1.0]])

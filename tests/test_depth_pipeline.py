@@ -15,7 +15,8 @@ from harness.pipeline import load_pipeline
 from harness.runner import run
 from harness.sinks.report import DEPTH_COLUMNS
 from harness.stages import registry
-from harness.stages.base import FrameData, Stage
+from harness.core.run_types import FrameData
+from harness.stages.base import Stage
 from harness.stages.depth_stage import DepthFrame
 
 

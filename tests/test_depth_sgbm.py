@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from harness.datasets.base import CameraModel, StereoExtrinsics
+from harness.core.sequence import CameraModel, StereoExtrinsics
 from harness.depth.base import make_estimator
 from harness.depth.stereo_sgbm import (
     StereoSGBM,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from harness.datasets.base import Trajectory
+from harness.core.sequence import Trajectory
 from harness.errors import HarnessError
 from harness.eval.trajectory import TrajectoryMetrics, evaluate_trajectory, median_of_trials
 

@@ -9,10 +9,12 @@ import numpy as np
 import pytest
 
 import scenes
-from harness.datasets.base import CameraModel, ImuBatch, Pose
+from harness.core.sequence import CameraModel, ImuBatch, Pose
 from harness.errors import HarnessError
 from harness.eval.track_stats import TrackStatsAccumulator, TrackStatsConfig
-from harness.stages.klt import NEW, OUTLIER, PERSISTENT, KLTConfig, KLTTracker, gyro_rotation
+from harness.core.so3 import gyro_rotation
+from harness.core.tracks import NEW, OUTLIER, PERSISTENT
+from harness.stages.klt import KLTConfig, KLTTracker
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 import yaml
 
-from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
+from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.errors import HarnessError
 from harness.pipeline import available_pipelines, load_pipeline
 from harness.runner import combine_trials, run
 from harness.stages import registry
-from harness.stages.base import FrameData, Stage
+from harness.core.run_types import FrameData
+from harness.stages.base import Stage
 
 
 def _write(tmp_path, data) -> str:

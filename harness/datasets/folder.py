@@ -13,7 +13,7 @@ from typing import Iterator
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
+from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.datasets.rosbag import check_shape, read_frame_image, nominal_camera
 from harness.errors import HarnessError
 

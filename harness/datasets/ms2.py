@@ -23,7 +23,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, Frame, Pose, Sequence, StereoExtrinsics, Trajectory
+from harness.core.sequence import CameraModel, Frame, Pose, Sequence, StereoExtrinsics, Trajectory
 from harness.datasets.folder import read_timestamps
 from harness.datasets.rosbag import check_shape, read_frame_image
 from harness.errors import HarnessError

@@ -35,7 +35,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from harness.datasets import rosbag as rb
-from harness.datasets.base import (
+from harness.core.sequence import (
     CameraModel, Frame, ImuBatch, Pose, Sequence, SequenceInfo, StereoExtrinsics, Trajectory,
 )
 from harness.datasets.calib import ThermalCalibration, format_kalibr_report, format_thermal_txt, parse_thermal_txt

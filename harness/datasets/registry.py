@@ -32,7 +32,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, Sequence
+from harness.core.sequence import CameraModel, Sequence
 from harness.errors import HarnessError
 
 PACKAGE_FILE = Path(__file__).resolve().parents[1] / "datasets.yaml"

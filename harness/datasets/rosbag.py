@@ -10,7 +10,7 @@ Shared by the OdomBeyondVision and ViViD++ readers and by the bag writers:
   ``step / width`` bytes per pixel when the encoding string is unknown; ``is_bigendian`` and row
   padding (``step > width * bytes``) are honoured.
 * :func:`image_message` / :func:`imu_message` / :func:`odometry_message` build messages for writers.
-* :class:`BagSequence` streams a named image topic of any bag as :class:`~harness.datasets.base.Frame`.
+* :class:`BagSequence` streams a named image topic of any bag as :class:`~harness.core.sequence.Frame`.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
+from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.errors import HarnessError
 
 # encoding -> (numpy dtype char, bytes per pixel)

@@ -15,7 +15,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from harness.datasets.base import Sequence
+from harness.core.sequence import Sequence
 from harness.datasets.folder import FolderSequence, list_images
 from harness.errors import HarnessError
 

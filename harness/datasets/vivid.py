@@ -23,7 +23,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
+from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.datasets.rosbag import BagSequence, check_shape, read_frame_image
 from harness.errors import HarnessError
 

@@ -28,7 +28,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, StereoExtrinsics
+from harness.core.sequence import CameraModel, StereoExtrinsics
 from harness.errors import HarnessError
 
 ENTRY_POINT_GROUP = "harness.depth"

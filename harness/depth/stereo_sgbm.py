@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, StereoExtrinsics
+from harness.core.sequence import CameraModel, StereoExtrinsics
 from harness.depth.base import DepthEstimator, check_image
 from harness.errors import HarnessError
 

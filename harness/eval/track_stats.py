@@ -1,4 +1,4 @@
-"""Track statistics of a KLT run, fed one :class:`~harness.stages.klt.TrackFrame` at a time.
+"""Track statistics of a KLT run, fed one :class:`~harness.core.tracks.TrackFrame` at a time.
 
 * ``features_per_frame``: mean number of live features (``PERSISTENT`` + ``NEW``) per frame.
 * ``mean_track_length``: mean length in frames of all tracks, finished and still alive.
@@ -31,7 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from harness.datasets.base import ImuBatch, Pose
+from harness.core.sequence import ImuBatch, Pose
+from harness.core.so3 import gyro_rotation
+from harness.core.tracks import OUTLIER, PERSISTENT
 
 
 @dataclass
@@ -91,7 +93,6 @@ class TrackStatsAccumulator:
     def update(self, tf, gt_pose: Pose | None = None, imu: ImuBatch | None = None,
                T_imu_cam: np.ndarray | None = None) -> None:
         """Add one :class:`TrackFrame`; optional GT pose of the frame and IMU samples since the last."""
-        from harness.stages.klt import OUTLIER, PERSISTENT, gyro_rotation
 
         k = self._frame
         self._gt.append(None if gt_pose is None else gt_pose.matrix())

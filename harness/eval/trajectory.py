@@ -30,7 +30,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from harness.datasets.base import Trajectory
+from harness.core.sequence import Trajectory
 from harness.errors import HarnessError
 
 ALIGNMENTS = ("sim3", "se3", "none")

@@ -1,7 +1,7 @@
 """Per-frame numbers both recording sinks log (Rerun and MCAP), computed from plain stage data.
 
 For each variant and frame :class:`VariantLogState` turns the ``klt`` stage's
-:class:`~harness.stages.klt.TrackFrame` and the denoised image into a :class:`FrameStats`
+:class:`~harness.core.tracks.TrackFrame` and the denoised image into a :class:`FrameStats`
 (features, static-feature ratio, WE, WDSI, denoiser latency) and keeps the last few positions of
 every live feature id for track line strips. :class:`OnlineAlignment` fits the monocular
 estimate so far to the ground truth so far (Sim(3), Umeyama) so a viewer can draw it beside the
@@ -54,7 +54,7 @@ class FrameStatsConfig:
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
-from harness.stages.klt import NEW, OUTLIER, PERSISTENT, STATUS_NAMES
+from harness.core.tracks import NEW, OUTLIER, PERSISTENT, STATUS_NAMES
 
 #: RGB per feature status (paper Fig. 7).
 STATUS_COLORS: dict[int, tuple[int, int, int]] = {

@@ -42,11 +42,12 @@ from typing import Any, Iterator
 
 import numpy as np
 
-from harness.datasets.base import Frame
+from harness.core.sequence import Frame
 from harness.errors import HarnessError
 from harness.sinks.frame_stats import FrameStatsConfig, STATUS_COLORS, OnlineAlignment, VariantLogState
-from harness.stages.base import FrameData, RunContext, Sink
-from harness.stages.klt import NEW, OUTLIER, PERSISTENT
+from harness.core.run_types import FrameData, RunContext
+from harness.sinks.base import Sink
+from harness.core.tracks import NEW, OUTLIER, PERSISTENT
 
 COMPRESSIONS = ("zstd", "lz4", "none")
 

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from harness.datasets.base import Trajectory
+from harness.core.sequence import Trajectory
 
 
 def _atomic_write_text(path: Path, text: str) -> None:

@@ -42,10 +42,11 @@ from typing import Any
 
 import numpy as np
 
-from harness.datasets.base import Frame
+from harness.core.sequence import Frame
 from harness.errors import HarnessError
 from harness.sinks.frame_stats import FrameStatsConfig, OnlineAlignment, VariantLogState, status_legend, variant_color
-from harness.stages.base import FrameData, RunContext, Sink
+from harness.core.run_types import FrameData, RunContext
+from harness.sinks.base import Sink
 
 METRIC_SERIES: tuple[tuple[str, str], ...] = (
     ("features", "features per frame"),

@@ -1,12 +1,10 @@
 """What a pipeline stage is: plain data in, plain data out.
 
-Two kinds of stage:
-
-* :class:`Stage` - runs inside one variant's branch (after that variant's denoiser), once per
-  trial: it reads and writes :class:`FrameData` (``klt`` writes ``outputs["klt"]``, ``odometry``
-  reads it). ``summary()`` returns the plain metrics the stage contributes to ``metrics.json``.
-* :class:`Sink` - sees every variant's data of one frame at once (Rerun, MCAP, reports). Sinks
-  own file formats; the runner never does.
+A :class:`Stage` runs inside one variant's branch (after that variant's denoiser), once per
+trial: it reads and writes :class:`~harness.core.run_types.FrameData` (``klt`` writes
+``outputs["klt"]``, ``odometry`` reads it). ``summary()`` returns the plain metrics the stage
+contributes to ``metrics.json``. The other kind of component, which sees every variant of a frame
+at once, is a sink (:mod:`harness.sinks.base`).
 
 Each stage class declares a ``Config`` dataclass; its YAML ``params`` are validated against it.
 """
@@ -14,13 +12,12 @@ Each stage class declares a ``Config`` dataclass; its YAML ``params`` are valida
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
-import numpy as np
-
-from harness.datasets.base import Frame, Sequence, Trajectory
+from harness.core.run_types import FrameData
+from harness.core.sequence import Sequence, Trajectory
 
 
 @dataclass
@@ -33,31 +30,6 @@ class StageContext:
     seed: int
     ground_truth: Trajectory | None
     out_dir: Path | None = None
-
-
-@dataclass
-class FrameData:
-    """One frame as seen by one variant's branch."""
-
-    frame: Frame
-    input8: np.ndarray  # tone-mapped 8-bit input (noisy), [H, W] uint8
-    image8: np.ndarray  # this variant's denoised 8-bit image, [H, W] uint8
-    denoise_ms: float = 0.0  # time to denoise the left image (image8) only
-    right8: np.ndarray | None = None  # right stereo image, tone-mapped and denoised like image8; set only
-    # when a stage of the pipeline declares ``needs_right`` (else None), [H, W] uint8
-    outputs: dict[str, Any] = field(default_factory=dict)  # stage name -> its per-frame output
-
-
-@dataclass
-class RunContext:
-    """What a sink knows: the sequence, the variants, where the run writes."""
-
-    sequence: Sequence
-    pipeline: str
-    variants: list[str]
-    out_dir: Path
-    ground_truth: Trajectory | None
-    options: dict[str, Any] = field(default_factory=dict)
 
 
 class Stage(abc.ABC):
@@ -85,21 +57,3 @@ class Stage(abc.ABC):
     def artifacts(self) -> dict[str, Any]:
         """Non-metric results the runner may save (e.g. ``{"trajectory": Trajectory}``)."""
         return {}
-
-
-class Sink(abc.ABC):
-    """A stage that observes all variants of each frame (logging, recording)."""
-
-    name: ClassVar[str]
-    Config: ClassVar[type]
-
-    def __init__(self, config: Any, ctx: RunContext) -> None:
-        self.config = config
-        self.ctx = ctx
-
-    @abc.abstractmethod
-    def observe(self, frame: Frame, per_variant: dict[str, FrameData]) -> None:
-        """Record one frame (trial 0 of each variant)."""
-
-    def close(self, result: Any | None = None) -> None:
-        """Flush and close; ``result`` is the RunResult when the run completed, else None."""

@@ -24,7 +24,8 @@ import numpy as np
 from harness.depth.base import make_estimator
 from harness.errors import HarnessError
 from harness.eval.depth import HOLE_MODES, MIN_DEPTH, DepthAccumulator, DepthMetrics, default_max_depth, depth_metrics
-from harness.stages.base import FrameData, Stage, StageContext
+from harness.core.run_types import FrameData
+from harness.stages.base import Stage, StageContext
 
 
 @dataclass

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from harness.datasets.base import CameraModel, ImuBatch, Trajectory
+from harness.core.sequence import CameraModel, ImuBatch, Trajectory
 from harness.errors import HarnessError
 from harness.stages.ransac import essential_magsac, pnp_ransac
 
@@ -177,8 +177,9 @@ class MonoOdometry:
 
     # ---------------------------------------------------------------- public API
     def step(self, tf, imu: ImuBatch | None = None) -> np.ndarray | None:
-        """Process one :class:`~harness.stages.klt.TrackFrame`; returns its ``T_world_cam`` or ``None``."""
-        from harness.stages.klt import OUTLIER, gyro_rotation
+        """Process one :class:`~harness.core.tracks.TrackFrame`; returns its ``T_world_cam`` or ``None``."""
+        from harness.core.so3 import gyro_rotation
+        from harness.core.tracks import OUTLIER
 
         self._frame += 1
         live = tf.status != OUTLIER

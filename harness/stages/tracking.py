@@ -1,7 +1,7 @@
 """Pipeline stages around the KLT tracker and the monocular odometry (the ``tio`` pipeline).
 
 * ``klt`` (:class:`KLTStage`): tracks each frame of its variant, writes the
-  :class:`~harness.stages.klt.TrackFrame` into ``fd.outputs["klt"]`` and accumulates the track
+  :class:`~harness.core.tracks.TrackFrame` into ``fd.outputs["klt"]`` and accumulates the track
   statistics (features per frame, track length, inlier ratio, static-feature ratio).
 * ``odometry`` (:class:`OdometryStage`): feeds the track frames to
   :class:`~harness.stages.odometry.MonoOdometry` (never ground truth), and at the end evaluates the
@@ -21,8 +21,10 @@ import numpy as np
 
 from harness.eval.track_stats import TrackStatsAccumulator, TrackStatsConfig
 from harness.eval.trajectory import TrajectoryMetrics, evaluate_trajectory, median_of_trials
-from harness.stages.base import FrameData, Stage, StageContext
-from harness.stages.klt import KLTConfig, KLTTracker, OUTLIER
+from harness.core.run_types import FrameData
+from harness.stages.base import Stage, StageContext
+from harness.core.tracks import OUTLIER
+from harness.stages.klt import KLTConfig, KLTTracker
 from harness.stages.odometry import MonoOdometry, OdometryConfig
 
 

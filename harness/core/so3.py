@@ -1,0 +1,46 @@
+"""Rotations from a gyro: the SO(3) exponential and the camera rotation between two frames."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from harness.core.sequence import ImuBatch
+
+
+def so3_exp(w: np.ndarray) -> np.ndarray:
+    """Rodrigues: rotation vector ``[3]`` (rad) -> ``[3, 3]``."""
+    th = float(np.linalg.norm(w))
+    if th < 1e-12:
+        return np.eye(3)
+    k = w / th
+    Kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(th) * Kx + (1 - np.cos(th)) * Kx @ Kx
+
+
+def gyro_rotation(imu: ImuBatch | None, t0_ns: int, t1_ns: int, T_imu_cam: np.ndarray | None = None) -> np.ndarray | None:
+    """Rotation of the camera from ``t0`` to ``t1`` integrated from the gyro.
+
+    Returns ``R_c0_c1`` ``[3, 3]`` (maps points in the camera frame at ``t1`` into the frame at
+    ``t0``; a point seen at ``x0`` moves to ``x1 ~ K R_c0_c1^T K^-1 x0`` under pure rotation), or
+    ``None`` without samples. Each sample's rate holds over the interval ending at its stamp (the
+    batch holds samples in ``(t0, t1]``); the last sample's rate is held up to ``t1``.
+    ``T_imu_cam`` (camera -> IMU) defaults to identity.
+    """
+    if imu is None or len(imu) == 0 or t1_ns <= t0_ns:
+        return None
+    t = np.asarray(imu.t_ns, dtype=np.int64)
+    g = np.asarray(imu.gyro, dtype=np.float64).reshape(-1, 3)
+    keep = (t > t0_ns) & (t <= t1_ns)
+    t, g = t[keep], g[keep]
+    if len(t) == 0:
+        return None
+    edges = np.concatenate([[t0_ns], t, [t1_ns]]).astype(np.float64) * 1e-9
+    rates = np.vstack([g, g[-1:]])
+    R = np.eye(3)
+    for w, dt in zip(rates, np.diff(edges)):
+        if dt > 0:
+            R = R @ so3_exp(w * dt)  # R_i0_i(k+1) = R_i0_ik exp(w dt)
+    if T_imu_cam is not None:
+        R_ic = np.asarray(T_imu_cam, dtype=np.float64)[:3, :3]
+        R = R_ic.T @ R @ R_ic
+    return R
