@@ -3,7 +3,7 @@
 # Baseline: tests/baselines/default.json (rewrite it with `harness regress --update` after a
 # deliberate change of the front-end, and commit it with that change).
 #
-# Keys (harness/regress.py): name, description, baseline, tolerances, runs[]; a run: pipeline,
+# Keys (harness/regress/suite.py): name, description, baseline, tolerances, runs[]; a run: pipeline,
 # sequences[] (name: <registry name> or synthetic: {SyntheticSequence keywords}, label, max_frames),
 # variants, trials, seed, params {stage: {param: value}}, variant_overrides {variant: {denoiser,
 # params}}, optional (skip when the pipeline is not in this checkout).

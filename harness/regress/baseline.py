@@ -1,0 +1,95 @@
+"""Baseline files of ``harness regress``: reading them and (``--update``) writing them.
+
+A baseline is JSON: ``{"format", "suite", "created", "git_revision", "machine",
+"kept_from_previous", "rows": {row key: {metric: value}}}``; by default it lives at
+``tests/baselines/<suite>.json``.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from harness.errors import HarnessError
+from harness.regress.execute import SuiteResult
+
+BASELINE_FORMAT = "tidy-harness-regress-baseline-v1"
+
+
+def load_baseline(path: str | Path) -> dict[str, Any]:
+    """A baseline file: ``{"format", "suite", "rows": {key: {metric: value}}, ...}``."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise HarnessError(f"{path}: baseline not found; create it with `harness regress --update`") from None
+    except (OSError, ValueError) as exc:
+        raise HarnessError(f"{path}: cannot read baseline ({exc})") from None
+    if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT or not isinstance(data.get("rows"), dict):
+        raise HarnessError(f"{path}: not a regress baseline (expected format {BASELINE_FORMAT!r} with 'rows')")
+    return data
+
+
+def _git_revision() -> str | None:
+    from harness.runner import _git_revision as g
+
+    return g()
+
+
+def write_baseline(result: SuiteResult, path: str | Path, keep: dict[str, Any] | None = None) -> Path:
+    """Write ``result`` as the baseline at ``path`` (temporary file + rename: never half a file).
+
+    Rows the run skipped on purpose (``result.skipped``) keep their old values from ``keep``
+    (the previous baseline), so updating without the TIDY weights does not drop TIDY's rows.
+    """
+    path = Path(path)
+    rows, kept = _baseline_rows(result, keep)
+    doc = _baseline_doc(result, rows, kept)
+    _write_json_atomically(path, doc)
+    return path
+
+
+def _baseline_rows(result: SuiteResult, keep: dict[str, Any] | None) -> tuple[dict[str, Any], list[str]]:
+    """The rows to write: the run's, plus the previous values of rows it skipped on purpose."""
+    rows = dict(sorted(result.rows.items()))
+    kept = []
+    if keep:
+        for k, v in keep.get("rows", {}).items():
+            if k in result.skipped and k not in rows:
+                rows[k] = v
+                kept.append(k)
+    return rows, kept
+
+
+def _baseline_doc(result: SuiteResult, rows: dict[str, Any], kept: list[str]) -> dict[str, Any]:
+    """The baseline document, with where and when it was recorded."""
+    return {
+        "format": BASELINE_FORMAT,
+        "suite": result.suite,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "git_revision": _git_revision(),
+        "machine": f"{platform.machine()} {platform.system()} python {platform.python_version()}",
+        "kept_from_previous": sorted(kept),
+        "rows": dict(sorted(rows.items())),
+    }
+
+
+def _write_json_atomically(path: Path, doc: dict[str, Any]) -> None:
+    """Write ``doc`` as JSON to a temporary file beside ``path``, then rename it over ``path``."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    except OSError as exc:
+        raise HarnessError(f"{path}: cannot write the baseline ({exc.strerror or exc})") from None
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(json.dumps(doc, indent=1, sort_keys=False) + "\n")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)

@@ -1,0 +1,173 @@
+"""Running a regression suite: resolve each run's pipeline, skip what cannot run here, run the rest.
+
+:func:`run_suite` runs each pipeline x sequence of a suite once (all its variants in one pass of
+the reader, see :func:`harness.runner.run`) and keeps, per row, the compared subset of the
+metrics (:func:`_row_metrics`) in a :class:`SuiteResult`.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from harness.errors import HarnessError
+from harness.regress.suite import FAIL_KEY, REPO_ROOT, RunSpec, SuiteConfig, Tolerance, _check_synthetic_keys
+
+
+@dataclass
+class SuiteResult:
+    """What a suite run produced: row key -> compared metrics, and rows skipped on purpose."""
+
+    suite: str
+    rows: dict[str, dict[str, Any]]
+    skipped: dict[str, str] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+    warnings: dict[str, dict[str, int]] = field(default_factory=dict)  # "<pipeline>/<seq>" -> runner warnings
+    wall_s: float = 0.0
+
+
+def _resolve_pipeline(run: RunSpec, suite: SuiteConfig):
+    from harness.pipeline import PIPELINE_DIR, load_pipeline, validate
+
+    p = run.pipeline
+    if p.endswith((".yaml", ".yml")) and not Path(p).is_absolute() and suite.source:
+        cand = Path(suite.source).parent / p
+        if cand.exists():
+            p = str(cand)
+    if run.optional and not p.endswith((".yaml", ".yml")) and not (PIPELINE_DIR / f"{p}.yaml").exists():
+        return None
+    cfg = copy.deepcopy(load_pipeline(p))
+    names = [s.name for s in cfg.stages]
+    for stage, params in run.params.items():
+        if stage not in names:
+            raise HarnessError(f"{suite.source or suite.name}: params for stage {stage!r}, which pipeline "
+                               f"{cfg.name!r} does not have; its stages: {', '.join(names)}")
+        for s in cfg.stages:
+            if s.name == stage:
+                s.params = {**s.params, **params}
+    for vname, ov in run.variant_overrides.items():
+        vs = cfg.variant(vname)
+        vs.denoiser, vs.params = ov.denoiser, dict(ov.params)
+        vs.description = f"override: {ov.denoiser}"
+    validate(cfg)  # overrides are checked like the pipeline file itself
+    return cfg
+
+
+def _skip_reason(cfg, variant: str) -> str | None:
+    """Why a variant cannot run in this checkout (shipped TIDY weights missing), else None."""
+    vs = cfg.variant(variant)
+    if vs.denoiser != "tidy":
+        return None
+    model = str(vs.params.get("model", "lite"))
+    try:
+        from tidy import weights as W
+    except ImportError as exc:
+        return f"tidy is not importable ({exc})"
+    if model in W.PRETRAINED:
+        path = W.pretrained_path(model)
+        if not path.is_file():
+            return f"shipped weights {path.relative_to(REPO_ROOT) if path.is_relative_to(REPO_ROOT) else path} not found"
+    return None
+
+
+def _clean_number(x: Any) -> Any:
+    if isinstance(x, bool) or x is None:
+        return x
+    if isinstance(x, (int, float)) or hasattr(x, "__float__"):
+        f = float(x)
+        return f if math.isfinite(f) else None
+    return x
+
+
+def _row_metrics(metrics: dict[str, Any], tolerances: dict[str, Tolerance]) -> dict[str, Any]:
+    """The compared subset of one variant's metrics (NaN -> None), plus ``failed`` and ``reason``."""
+    out: dict[str, Any] = {}
+    if FAIL_KEY in metrics:
+        out[FAIL_KEY] = bool(metrics[FAIL_KEY])
+        if metrics.get("reason"):
+            out["reason"] = str(metrics["reason"])
+    for k in tolerances:
+        if k in metrics:
+            out[k] = _clean_number(metrics[k])
+    return out
+
+
+def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None) -> SuiteResult:
+    """Run every pipeline x sequence of ``suite`` once; returns the compared metrics per row.
+
+    ``progress``: called with a one-line message before each run (the CLI prints it).
+    """
+    from harness.runner import run as run_pipeline
+
+    t0 = time.perf_counter()
+    tolerances = suite.all_tolerances()
+    res = SuiteResult(suite=suite.name, rows={})
+    resolved = _resolve_and_check(suite)
+    for run, cfg in resolved:
+        if cfg is None:
+            _skip_missing_pipeline(res, run)
+            continue
+        runnable = _runnable_variants(res, run, cfg)
+        if runnable:
+            _run_sequences(res, run, cfg, runnable, tolerances, run_pipeline, progress)
+    res.wall_s = time.perf_counter() - t0
+    return res
+
+
+def _resolve_and_check(suite: SuiteConfig) -> list[tuple[RunSpec, Any]]:
+    """Every run with its resolved pipeline (None: an optional pipeline this checkout lacks).
+
+    Everything is resolved and checked first, so a typo in the last run fails before minutes of work.
+    """
+    resolved = [(run, _resolve_pipeline(run, suite)) for run in suite.runs]
+    for run, cfg in resolved:
+        for v in run.variants or (cfg.default_variants if cfg is not None else []):
+            if cfg is not None:
+                cfg.variant(v)
+        for s in run.sequences:
+            if s.synthetic is not None:
+                _check_synthetic_keys(s)
+    return resolved
+
+
+def _skip_missing_pipeline(res: SuiteResult, run: RunSpec) -> None:
+    """Record the rows of an optional run whose pipeline is not in this checkout as skipped."""
+    res.notes.append(f"pipeline {run.pipeline!r} not in this checkout: its rows are skipped")
+    for s in run.sequences:
+        for v in run.variants or []:
+            res.skipped[f"{run.pipeline}/{s.key}/{v}"] = f"pipeline {run.pipeline!r} not found"
+
+
+def _runnable_variants(res: SuiteResult, run: RunSpec, cfg) -> list[str]:
+    """The run's variants that can run here; the others' rows are recorded as skipped, with a note."""
+    runnable = []
+    for v in list(run.variants or cfg.default_variants):
+        why = _skip_reason(cfg, v)
+        if why is None:
+            runnable.append(v)
+            continue
+        note = f"{cfg.name}: variant {v!r} skipped: {why}"
+        if note not in res.notes:
+            res.notes.append(note)
+        for s in run.sequences:
+            res.skipped[f"{cfg.name}/{s.key}/{v}"] = why
+    return runnable
+
+
+def _run_sequences(res: SuiteResult, run: RunSpec, cfg, runnable: list[str], tolerances: dict[str, Tolerance],
+                   run_pipeline: Callable[..., Any], progress: Callable[[str], None] | None) -> None:
+    """Run ``cfg`` on each sequence of ``run`` (all ``runnable`` variants in one pass) into ``res``."""
+    for s in run.sequences:
+        if progress is not None:
+            progress(f"{cfg.name} on {s.key}: {', '.join(runnable)}")
+        seq = s.open()
+        rr = run_pipeline(cfg, seq, variants=runnable, max_frames=s.max_frames, trials=run.trials,
+                          seed=run.seed, sinks=False, out=None)
+        if rr.warnings:
+            res.warnings[f"{cfg.name}/{s.key}"] = dict(rr.warnings)
+        for v in runnable:
+            res.rows[f"{cfg.name}/{s.key}/{v}"] = _row_metrics(rr.variants[v].metrics, tolerances)
