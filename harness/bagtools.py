@@ -265,6 +265,45 @@ def denoise_bag(
     from harness.tonemapping import StreamToneMapper
 
     t_start = time.perf_counter()
+    src, dst, kind, out_topic, tonemap = _check_request(src, dst, topic, out_topic, replace, force, pipeline, tonemap)
+    reader = _open_reader(src, kind)
+    tmpdir = dst.parent / f".{dst.name}.part{os.getpid()}"
+    out = None
+    bar = None
+    try:  # everything from here on is undone by the finally clause when it fails
+        conns, img_conns, total = _image_connections(reader, src, topic, out_topic, replace)
+        ts = typestore_for(kind == "ros2")
+        deser = ts.deserialize_ros1 if kind == "ros1" else ts.deserialize_cdr
+        # Check the first image before loading a model or writing anything: a wrong encoding fails fast.
+        _check_first_image(reader, src, topic, img_conns, deser)
+        _make_tmpdir(dst, tmpdir)  # where OUT goes is checked before a model is loaded
+        den = denoiser if denoiser is not None else _make_denoiser(model, backend)
+        inner = tmpdir / dst.name
+        out = _create_output(kind, inner, reader, src, dst)
+        wmap, wimg = _connection_maps(out, conns, img_conns, topic, out_topic, replace)
+        denoise_frame = _FrameDenoiser(ts, kind, deser, den, StreamToneMapper(tonemap))
+        bar, tick = _progress(progress, total, topic)
+        tally = _copy_and_denoise(reader, src, out, wmap, wimg, denoise_frame, f"{src}:{topic}", out_topic, tick)
+        out.close()
+        out = None
+        _finish(kind, src, dst, inner, tmpdir, force)
+    except OSError as exc:
+        raise HarnessError(f"{dst}: cannot write ({exc.strerror or exc})") from None
+    finally:
+        _release(bar, out, reader, tmpdir)
+    return DenoiseBagResult(src=src, dst=dst, topic=topic, out_topic=out_topic, replaced=replace,
+                            frames=tally.frames, copied=tally.copied, counts=dict(sorted(tally.counts.items())),
+                            wall_s=time.perf_counter() - t_start, denoise_s=denoise_frame.seconds,
+                            tonemap=tonemap.method)
+
+
+def _check_request(src: str | Path, dst: str | Path, topic: str, out_topic: str | None, replace: bool,
+                   force: bool, pipeline: str, tonemap) -> tuple[Path, Path, str, str, Any]:
+    """Checks of :func:`denoise_bag`'s arguments that need no bag contents.
+
+    Returns ``(src, dst, kind, out_topic, tonemap)``: the expanded paths, ``ros1``/``ros2``, the
+    topic the denoised images go to, and the tone mapping (the pipeline's unless given).
+    """
     src, dst = Path(src).expanduser(), Path(dst).expanduser()
     kind = bag_kind(src)
     if dst.resolve() == src.resolve():
@@ -282,123 +321,176 @@ def denoise_bag(
         from harness.pipeline import load_pipeline
 
         tonemap = load_pipeline(pipeline).tonemap
+    return src, dst, kind, out_topic, tonemap
 
-    reader = _open_reader(src, kind)
-    tmpdir = dst.parent / f".{dst.name}.part{os.getpid()}"
-    out = None
-    bar = None
+
+def _image_connections(reader, src: Path, topic: str, out_topic: str, replace: bool) -> tuple[list, list, int]:
+    """``(all connections, those of the image topic, image count)``; HarnessError when the topic is
+    missing, holds something other than raw images or nothing, or ``out_topic`` would clash."""
+    conns = list(reader.connections)
+    img_conns = [c for c in conns if c.topic == topic]
+    if not img_conns:
+        topics = sorted({c.topic for c in conns})
+        raise HarnessError(f"{src}: topic {topic!r} not in bag; topics there: {', '.join(topics) or 'none'}")
+    bad = sorted({c.msgtype for c in img_conns if c.msgtype != IMAGE_TYPE})
+    if bad:
+        raise HarnessError(f"{src}: topic {topic} holds {', '.join(bad)}, not {IMAGE_TYPE} (raw images only)")
+    if not replace and any(c.topic == out_topic for c in conns):
+        raise HarnessError(f"{src}: output topic {out_topic} already exists in the bag; choose --out-topic or --replace")
+    total = sum(max(int(c.msgcount), 0) for c in img_conns)
+    if total == 0:
+        raise HarnessError(f"{src}: topic {topic} holds no images")
+    return conns, img_conns, total
+
+
+def _check_first_image(reader, src: Path, topic: str, img_conns: list, deser) -> None:
+    """Decode the topic's first image (HarnessError when there is none or it cannot be denoised)."""
+    first = next(_messages(reader, src, img_conns), None)
+    if first is None:
+        raise HarnessError(f"{src}: topic {topic} holds no images")
+    _decode(deser, first[2], f"{src}:{topic} frame 0")
+
+
+def _make_tmpdir(dst: Path, tmpdir: Path) -> None:
+    """Create the (empty) temporary folder beside OUT that the bag is written into."""
+    if dst.parent.exists() and not dst.parent.is_dir():
+        raise HarnessError(f"{dst}: cannot write there ({dst.parent} is a file, not a folder)")
     try:
-        conns = list(reader.connections)
-        img_conns = [c for c in conns if c.topic == topic]
-        if not img_conns:
-            topics = sorted({c.topic for c in conns})
-            raise HarnessError(f"{src}: topic {topic!r} not in bag; topics there: {', '.join(topics) or 'none'}")
-        bad = sorted({c.msgtype for c in img_conns if c.msgtype != IMAGE_TYPE})
-        if bad:
-            raise HarnessError(f"{src}: topic {topic} holds {', '.join(bad)}, not {IMAGE_TYPE} (raw images only)")
-        if not replace and any(c.topic == out_topic for c in conns):
-            raise HarnessError(f"{src}: output topic {out_topic} already exists in the bag; choose --out-topic or --replace")
-        total = sum(max(int(c.msgcount), 0) for c in img_conns)
-        if total == 0:
-            raise HarnessError(f"{src}: topic {topic} holds no images")
-        ts = typestore_for(kind == "ros2")
-        deser = ts.deserialize_ros1 if kind == "ros1" else ts.deserialize_cdr
-        # Check the first image before loading a model or writing anything: a wrong encoding fails fast.
-        first = next(_messages(reader, src, img_conns), None)
-        if first is None:
-            raise HarnessError(f"{src}: topic {topic} holds no images")
-        _decode(deser, first[2], f"{src}:{topic} frame 0")
-        if dst.parent.exists() and not dst.parent.is_dir():
-            raise HarnessError(f"{dst}: cannot write there ({dst.parent} is a file, not a folder)")
-        try:  # where OUT goes is checked before a model is loaded
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            if tmpdir.exists():  # left by a killed run of this same process id
-                shutil.rmtree(tmpdir)
-            tmpdir.mkdir()
-        except OSError as exc:
-            raise HarnessError(f"{dst}: cannot write there ({exc.strerror or exc})") from None
-        den = denoiser if denoiser is not None else _make_denoiser(model, backend)
-        inner = tmpdir / dst.name
-        try:
-            out = _Output(kind, inner, reader, src)
-        except HarnessError:
-            raise
-        except Exception as exc:  # noqa: BLE001
-            raise HarnessError(f"{dst}: cannot create the output bag: {exc}") from None
-
-        ser = ts.serialize_ros1 if kind == "ros1" else ts.serialize_cdr
-        Image = ts.types[IMAGE_TYPE]
-        wmap = {c.id: out.connection_like(c) for c in conns if not (replace and c.topic == topic)}
-        wimg = {c.id: out.connection_like(c, out_topic) for c in img_conns}
-        mapper = StreamToneMapper(tonemap)
-
-        if progress is True:
-            from tqdm import tqdm
-
-            bar = tqdm(total=total, unit="frame", desc=f"denoise-bag {topic}", leave=False)
-        counts: dict[str, int] = {}
-        frames = copied = 0
-        shape = None
-        den_s = 0.0
-        for conn, t, raw in _messages(reader, src):
-            if conn.id in wmap:
-                out.write(wmap[conn.id], t, raw)
-                counts[conn.topic] = counts.get(conn.topic, 0) + 1
-                copied += 1
-            if conn.id not in wimg:
-                continue
-            where = f"{src}:{topic} frame {frames}"
-            msg, img = _decode(deser, raw, where)
-            if shape is None:
-                shape = img.shape
-            elif img.shape != shape:
-                raise HarnessError(f"{where} is {img.shape[1]}x{img.shape[0]}, earlier frames were {shape[1]}x{shape[0]}")
-            img8 = mapper(img) if img.dtype == np.uint16 else img
-            t0 = time.perf_counter()
-            y = den(img8)
-            den_s += time.perf_counter() - t0
-            y = np.asarray(y)
-            if y.dtype != np.uint8 or y.shape != img8.shape:
-                raise HarnessError(f"{where}: the denoiser returned {y.dtype} {y.shape}, expected uint8 {img8.shape}")
-            h, w = y.shape
-            new = Image(header=msg.header, height=h, width=w, encoding="mono8", is_bigendian=0, step=w,
-                        data=np.ascontiguousarray(y).reshape(-1))
-            out.write(wimg[conn.id], t, ser(new, IMAGE_TYPE))
-            counts[out_topic] = counts.get(out_topic, 0) + 1
-            frames += 1
-            if bar is not None:
-                bar.update(1)
-            elif callable(progress):
-                progress(frames, total)
-        out.close()
-        out = None
-        if kind == "ros1":
-            from harness.datasets.obv import calibration_beside
-
-            for side_src, side_dst in zip(calibration_beside(src), calibration_beside(dst)):
-                if side_src.is_file():
-                    tmp_side = tmpdir / side_dst.name
-                    shutil.copyfile(side_src, tmp_side)
-                    os.replace(tmp_side, side_dst)
-        _place(inner, dst, force, tmpdir / ".previous")
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        if tmpdir.exists():  # left by a killed run of this same process id
+            shutil.rmtree(tmpdir)
+        tmpdir.mkdir()
     except OSError as exc:
-        raise HarnessError(f"{dst}: cannot write ({exc.strerror or exc})") from None
-    finally:
+        raise HarnessError(f"{dst}: cannot write there ({exc.strerror or exc})") from None
+
+
+def _create_output(kind: str, inner: Path, reader, src: Path, dst: Path) -> _Output:
+    """The writer of the bag at ``inner`` with ``src``'s container settings; failures name OUT."""
+    try:
+        return _Output(kind, inner, reader, src)
+    except HarnessError:
+        raise
+    except Exception as exc:  # noqa: BLE001
+        raise HarnessError(f"{dst}: cannot create the output bag: {exc}") from None
+
+
+def _connection_maps(out: _Output, conns: list, img_conns: list, topic: str, out_topic: str,
+                     replace: bool) -> tuple[dict, dict]:
+    """Reader connection id -> writer connection: ``(copied unchanged, denoised images under out_topic)``."""
+    wmap = {c.id: out.connection_like(c) for c in conns if not (replace and c.topic == topic)}
+    wimg = {c.id: out.connection_like(c, out_topic) for c in img_conns}
+    return wmap, wimg
+
+
+def _progress(progress: bool | Callable[[int, int], None], total: int, topic: str):
+    """``(tqdm bar or None, tick)``; ``tick(frames_done)`` after each frame advances the bar or calls ``progress``."""
+    bar = None
+    if progress is True:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, unit="frame", desc=f"denoise-bag {topic}", leave=False)
+
+    def tick(frames: int) -> None:
         if bar is not None:
-            bar.close()
-        if out is not None:
-            try:
-                out.close()
-            except Exception:  # noqa: BLE001 - keep the original error
-                pass
+            bar.update(1)
+        elif callable(progress):
+            progress(frames, total)
+
+    return bar, tick
+
+
+class _FrameDenoiser:
+    """One serialized ``sensor_msgs/Image`` in, the serialized ``mono8`` denoised image out.
+
+    The original header is kept; 16-bit frames go through the stream's tone mapper first. Frames
+    must all have the first frame's size. ``seconds`` adds up the time spent in the denoiser.
+    """
+
+    def __init__(self, ts, kind: str, deser, den: DenoiseFn, mapper) -> None:
+        self.deser, self.den, self.mapper = deser, den, mapper
+        self.ser = ts.serialize_ros1 if kind == "ros1" else ts.serialize_cdr
+        self.Image = ts.types[IMAGE_TYPE]
+        self.shape: tuple[int, ...] | None = None
+        self.seconds = 0.0
+
+    def __call__(self, raw, where: str):
+        msg, img = _decode(self.deser, raw, where)
+        if self.shape is None:
+            self.shape = img.shape
+        elif img.shape != self.shape:
+            shape = self.shape
+            raise HarnessError(f"{where} is {img.shape[1]}x{img.shape[0]}, earlier frames were {shape[1]}x{shape[0]}")
+        img8 = self.mapper(img) if img.dtype == np.uint16 else img
+        t0 = time.perf_counter()
+        y = self.den(img8)
+        self.seconds += time.perf_counter() - t0
+        y = np.asarray(y)
+        if y.dtype != np.uint8 or y.shape != img8.shape:
+            raise HarnessError(f"{where}: the denoiser returned {y.dtype} {y.shape}, expected uint8 {img8.shape}")
+        h, w = y.shape
+        new = self.Image(header=msg.header, height=h, width=w, encoding="mono8", is_bigendian=0, step=w,
+                         data=np.ascontiguousarray(y).reshape(-1))
+        return self.ser(new, IMAGE_TYPE)
+
+
+@dataclass
+class _Tally:
+    """What the per-message loop wrote: messages per OUT topic, frames denoised, messages copied."""
+
+    counts: dict[str, int] = field(default_factory=dict)
+    frames: int = 0
+    copied: int = 0
+
+
+def _copy_and_denoise(reader, src: Path, out: _Output, wmap: dict, wimg: dict, denoise_frame: _FrameDenoiser,
+                      where: str, out_topic: str, tick: Callable[[int], None]) -> _Tally:
+    """The per-message loop, in bag-time order: messages of ``wmap``'s connections are copied as
+    read; images of ``wimg``'s are denoised and written on ``out_topic`` at the same bag time."""
+    tally = _Tally()
+    for conn, t, raw in _messages(reader, src):
+        if conn.id in wmap:
+            out.write(wmap[conn.id], t, raw)
+            tally.counts[conn.topic] = tally.counts.get(conn.topic, 0) + 1
+            tally.copied += 1
+        if conn.id not in wimg:
+            continue
+        out.write(wimg[conn.id], t, denoise_frame(raw, f"{where} frame {tally.frames}"))
+        tally.counts[out_topic] = tally.counts.get(out_topic, 0) + 1
+        tally.frames += 1
+        tick(tally.frames)
+    return tally
+
+
+def _finish(kind: str, src: Path, dst: Path, inner: Path, tmpdir: Path, force: bool) -> None:
+    """Put the closed bag in place: ROS1 calibration texts beside OUT first, then the bag itself."""
+    if kind == "ros1":
+        from harness.datasets.obv import calibration_beside
+
+        for side_src, side_dst in zip(calibration_beside(src), calibration_beside(dst)):
+            if side_src.is_file():
+                tmp_side = tmpdir / side_dst.name
+                shutil.copyfile(side_src, tmp_side)
+                os.replace(tmp_side, side_dst)
+    _place(inner, dst, force, tmpdir / ".previous")
+
+
+def _release(bar, out: _Output | None, reader, tmpdir: Path) -> None:
+    """On every exit of :func:`denoise_bag`: close what is open and remove the temporary folder.
+
+    Errors while closing are swallowed so that the original error (if any) is the one raised.
+    """
+    if bar is not None:
+        bar.close()
+    if out is not None:
         try:
-            reader.close()
-        except Exception:  # noqa: BLE001
+            out.close()
+        except Exception:  # noqa: BLE001 - keep the original error
             pass
-        shutil.rmtree(tmpdir, ignore_errors=True)
-    return DenoiseBagResult(src=src, dst=dst, topic=topic, out_topic=out_topic, replaced=replace, frames=frames,
-                            copied=copied, counts=dict(sorted(counts.items())), wall_s=time.perf_counter() - t_start,
-                            denoise_s=den_s, tonemap=tonemap.method)
+    try:
+        reader.close()
+    except Exception:  # noqa: BLE001
+        pass
+    shutil.rmtree(tmpdir, ignore_errors=True)
 
 
 def _decode(deser, raw, where: str):

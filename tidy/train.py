@@ -93,7 +93,7 @@ class DataConfig:
     paired_dirs: list[str] = field(default_factory=list)
     """Real pair folders in the SCaN-TIR layout (left_clean/, right_noisy/); need noise_mix.paired > 0."""
     synthetic_frames: int = 0
-    """Clean raw frames rendered from harness.datasets.synthetic and added to the clean images."""
+    """Clean raw frames rendered from the synthetic world (tidy.sim) and added to the clean images."""
     crop: int = 128
     """Side of the square training crops (pixels)."""
     batch_size: int = 8
@@ -547,208 +547,340 @@ def _init_weights(model: torch.nn.Module, preset: str, path: Path) -> None:
     model.load_state_dict(w.state_dict)
 
 
+class _Trainer:
+    """The state of one :func:`train` call and its phases, in the order :func:`train` runs them.
+
+    Set-up (the constructor): process group and device, data, model, optimizer and loss (and the
+    resume state), output files. Then :meth:`run_loop` (the steps until a stop condition, with
+    periodic logs, validations and checkpoints) and :meth:`finish` (final validation, checkpoint
+    and weights, process-group teardown). Rank 0 alone writes files.
+    """
+
+    def __init__(self, cfg: TrainConfig, out_dir: str | Path, resume: str | Path | None, progress: bool) -> None:
+        self.cfg, self.progress = cfg, progress
+        self._init_process()
+        self.out = Path(out_dir)
+        self._init_data()
+        self._init_model(resume)
+        self._init_outputs()
+
+    # ---- set-up ----------------------------------------------------------------------------
+
+    def _init_process(self) -> None:
+        """Rank and world size, the process group (created here unless one exists), threads, device."""
+        import torch.distributed as dist
+
+        cfg = self.cfg
+        self.rank, self.world, local_rank = _dist_env()
+        self.own_group = False
+        if self.world > 1 and not dist.is_initialized():
+            backend = "nccl" if (torch.cuda.is_available() and cfg.device != "cpu") else "gloo"
+            dist.init_process_group(backend=backend)
+            self.own_group = True
+        self.is_main = self.rank == 0
+        if cfg.threads:
+            torch.set_num_threads(cfg.threads)
+        self.device = _device(cfg.device, local_rank)
+        if self.device.type == "cuda":
+            torch.cuda.set_device(self.device)
+
+    def _init_data(self) -> None:
+        """The training pairs and, on rank 0, the validation set.
+
+        The held-out split is by file; build_training_pairs never loads a held-out image.
+        """
+        from tidy.data import ValidationSet, build_training_pairs, list_images, split_files
+
+        cfg = self.cfg
+        clean_dirs = [resolve_path(d) for d in cfg.data.clean_dirs]
+        paired_dirs = [resolve_path(d) for d in cfg.data.paired_dirs]
+        self.ds, self.data_desc = build_training_pairs(
+            clean_dirs, paired_dirs, crop=cfg.data.crop, noise_mix=cfg.data.noise_mix, flips=cfg.data.flips,
+            seed=cfg.seed, tone_source=cfg.data.tone_source, synthetic_frames=cfg.data.synthetic_frames,
+            holdout_modulo=cfg.data.holdout_modulo,
+        )
+        self.held = split_files(list_images(clean_dirs), cfg.data.holdout_modulo)[1] if clean_dirs else []
+        self.valset = None
+        if self.is_main and self.held and cfg.data.val_presets:
+            self.valset = ValidationSet(self.held, cfg.data.val_presets, crop=cfg.data.val_crop,
+                                        max_files=cfg.data.val_max_files)
+            self.data_desc["validation"] = self.valset.describe()
+
+    def _init_model(self, resume: str | Path | None) -> None:
+        """Model (initialised from ``torch.manual_seed(seed)``), optimizer, loss, the resume state, DDP."""
+        from tidy.losses import TidyLoss
+        from tidy.model import build_model
+
+        cfg = self.cfg
+        torch.manual_seed(cfg.seed)
+        self.model = build_model(cfg.model.preset, **cfg.model.overrides).to(self.device)
+        if cfg.model.init_from and resume is None:
+            _init_weights(self.model, cfg.model.preset, resolve_path(cfg.model.init_from))
+        self.opt = torch.optim.AdamW(self.model.parameters(), lr=cfg.optim.lr, betas=tuple(cfg.optim.betas),
+                                     weight_decay=cfg.optim.weight_decay)
+        self.criterion = TidyLoss(cfg.loss.lambda_we, cfg.loss.lambda_wdsi, cfg.loss.levels, cfg.loss.gamma,
+                                  cfg.loss.mode)
+        self.step, self.elapsed0, self.val, self.val_history = 0, 0.0, None, []
+        if resume is not None:
+            self._resume_from(resume)
+        self.net: torch.nn.Module = self.model
+        if self.world > 1:
+            self.net = torch.nn.parallel.DistributedDataParallel(
+                self.model, device_ids=[self.device.index] if self.device.type == "cuda" else None)
+
+    def _resume_from(self, resume: str | Path) -> None:
+        """Weights, optimizer, step, clock, validation history and the RNG state of a checkpoint,
+        so that the run continues as if it had never stopped."""
+        cfg = self.cfg
+        ck = load_checkpoint(resume)
+        if ck["preset"] != cfg.model.preset or ck["model_kwargs"] != self.model.config:
+            raise TidyError(f"{resume}: checkpoint model ({ck['preset']}, {ck['model_kwargs']}) does not match the config")
+        self.model.load_state_dict(ck["model"])
+        self.opt.load_state_dict(ck["optimizer"])
+        self.step, self.elapsed0 = int(ck["step"]), float(ck["elapsed_s"])
+        self.val, self.val_history = ck.get("val"), list(ck.get("val_history", []))
+        torch.set_rng_state(ck["rng"])
+
+    def _init_outputs(self) -> None:
+        """Rank 0: the output folder, ``config.yaml`` (the resolved config), ``log.jsonl`` (appended)."""
+        if self.is_main:
+            self.out.mkdir(parents=True, exist_ok=True)
+            _atomic_write_text(yaml.safe_dump(self.cfg.to_dict(), sort_keys=False), self.out / "config.yaml")
+        self.git = git_revision() if self.is_main else "unknown"
+        self.log_f = open(self.out / "log.jsonl", "a") if self.is_main else None
+
+    # ---- files and validation --------------------------------------------------------------
+
+    def log(self, rec: dict) -> None:
+        """One JSON record in ``log.jsonl`` (rank 0; a no-op elsewhere)."""
+        if self.log_f is not None:
+            self.log_f.write(json.dumps(rec) + "\n")
+            self.log_f.flush()
+
+    def checkpoint(self, elapsed: float) -> dict:
+        """Write ``last.pt`` (atomic; the module docstring lists its keys); returns the checkpoint dict."""
+        cfg = self.cfg
+        ck = {
+            "format": CHECKPOINT_FORMAT, "preset": cfg.model.preset, "model_kwargs": self.model.config,
+            "model": self.model.state_dict(), "optimizer": self.opt.state_dict(), "step": self.step,
+            "elapsed_s": elapsed, "config": cfg.to_dict(), "git": self.git, "data": self.data_desc,
+            "val": self.val, "val_history": self.val_history, "rng": torch.get_rng_state(), "world_size": self.world,
+            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "torch": str(torch.__version__),
+        }  # fmt: skip
+        atomic_save(ck, self.out / "last.pt")
+        return ck
+
+    def validate(self, full: bool = False) -> dict:
+        """:func:`evaluate` on the validation set (``full``: all held-out files at full size) at this step."""
+        from tidy.data import ValidationSet
+
+        cfg = self.cfg
+        vs = self.valset
+        if full:
+            vs = ValidationSet(self.held, cfg.data.val_presets, crop=None, max_files=None)
+        t = time.perf_counter()
+        res = evaluate(self.model, vs, self.device, cfg.loss.levels)
+        res["step"], res["full"], res["seconds"] = self.step, full, round(time.perf_counter() - t, 1)
+        return res
+
+    def _validate_and_record(self, full: bool = False) -> dict:
+        """Validate, keep it as the latest and in the history, log it."""
+        self.val = self.validate(full)
+        self.val_history.append(self.val)
+        self.log({"event": "val", **self.val})
+        return self.val
+
+    # ---- the loop --------------------------------------------------------------------------
+
+    def run_loop(self) -> None:
+        """Steps until ``max_steps``, the time budget or SIGTERM; sets ``stopped_by``."""
+        self._start_loop()
+        for noisy, clean in self.loader:
+            stop, elapsed = self._stop_reason(self.elapsed0 + (time.perf_counter() - self.t0))
+            if stop is not None:
+                self.stopped_by = stop
+                break
+            lr, parts, gnorm = self._train_step(noisy, clean, elapsed)
+            self.bar.update(1)
+            if self.is_main:
+                self._log_step(lr, parts, gnorm, elapsed)
+                self._maybe_validate()
+                self._maybe_checkpoint()
+
+    def _start_loop(self) -> None:
+        """Loader (this rank's sample indices from the current step on), progress bar, clocks, the
+        DDP stop flag, autocast, and the SIGTERM handler."""
+        import torch.distributed as dist
+        from torch.utils.data import DataLoader
+        from tqdm import tqdm
+
+        cfg, step, world = self.cfg, self.step, self.world
+        self.loader = DataLoader(
+            self.ds, batch_sampler=_StepBatches(step, cfg.max_steps, cfg.data.batch_size, self.rank, world),
+            num_workers=cfg.data.num_workers, worker_init_fn=_worker_init if cfg.data.num_workers else None,
+            persistent_workers=False,
+        )
+        tty = sys.stderr.isatty()
+        self.bar = tqdm(total=cfg.max_steps, initial=step, disable=not (self.progress and self.is_main),
+                        dynamic_ncols=True, mininterval=1.0 if tty else 30.0, unit="it", desc=cfg.name,
+                        file=sys.stderr)
+        self.losses: list[tuple[int, float]] = []
+        self.start_step, self.t0 = step, time.perf_counter()
+        self.last_ckpt_t = self.t0
+        self.stopped_by = "max_steps"
+        self.flag = torch.zeros(2, dtype=torch.float64,
+                                device=self.device if (world > 1 and dist.get_backend() == "nccl") else "cpu")
+        self.autocast = (torch.autocast("cuda", dtype=torch.bfloat16)
+                         if (cfg.amp and self.device.type == "cuda") else None)
+        self.net.train()
+        self.run_avg: float | None = None
+        # SIGTERM (e.g. a job scheduler or `kill PID`) stops the run cleanly: it saves and exports.
+        signalled: list[int] = []
+        self.signalled = signalled
+        self.old_handler = None
+        if threading.current_thread() is threading.main_thread():
+            self.old_handler = signal.signal(signal.SIGTERM, lambda signum, frame: signalled.append(signum))
+
+    def _stop_reason(self, elapsed: float) -> tuple[str | None, float]:
+        """``(why to stop before the next step, or None; the schedule's clock)``.
+
+        The stop decision and the clock come from rank 0 so that ranks agree.
+        """
+        import torch.distributed as dist
+
+        cfg = self.cfg
+        over = cfg.max_minutes is not None and elapsed >= 60.0 * cfg.max_minutes
+        if self.signalled:
+            self.stopped_by, over = "signal", True
+        if self.world > 1:  # any rank may stop (signal); the clock is rank 0's (others send 0)
+            self.flag[0], self.flag[1] = float(over), (elapsed if self.is_main else 0.0)
+            dist.all_reduce(self.flag, op=dist.ReduceOp.MAX)
+            over, elapsed = bool(self.flag[0] > 0), float(self.flag[1])
+        if not over:
+            return None, elapsed
+        return ("signal" if self.signalled or (self.world > 1 and self.stopped_by == "signal")
+                else "max_minutes"), elapsed
+
+    def _train_step(self, noisy: torch.Tensor, clean: torch.Tensor, elapsed: float) -> tuple[float, dict, float | None]:
+        """One optimizer step at the scheduled rate; ``(lr, loss parts, gradient norm or None)``.
+
+        TidyError when the loss is not finite (the run diverged).
+        """
+        cfg = self.cfg
+        lr = learning_rate(cfg, self.step, elapsed)
+        for g in self.opt.param_groups:
+            g["lr"] = lr
+        noisy, clean = noisy.to(self.device, non_blocking=True), clean.to(self.device, non_blocking=True)
+        if self.autocast is not None:
+            with self.autocast:
+                pred = self.net(noisy)
+            pred = pred.float()
+        else:
+            pred = self.net(noisy)
+        loss, parts = self.criterion(pred, clean)
+        self.opt.zero_grad(set_to_none=True)
+        loss.backward()
+        gnorm = None
+        if cfg.optim.grad_clip is not None:
+            gnorm = float(torch.nn.utils.clip_grad_norm_(self.model.parameters(), cfg.optim.grad_clip))
+        self.opt.step()
+        self.step += 1
+        total = parts["total"]
+        if not math.isfinite(total):
+            raise TidyError(f"training diverged at step {self.step}: loss {total} (lower optim.lr or check the data)")
+        self.losses.append((self.step, total))
+        self.run_avg = total if self.run_avg is None else 0.98 * self.run_avg + 0.02 * total
+        return lr, parts, gnorm
+
+    def _log_step(self, lr: float, parts: dict, gnorm: float | None, elapsed: float) -> None:
+        """Rank 0: the bar's postfix; a train record every ``log_every`` steps and after the first."""
+        cfg, step = self.cfg, self.step
+        self.bar.set_postfix(loss=f"{self.run_avg:.3f}", lr=f"{lr:.2e}", refresh=False)
+        if step % cfg.log_every == 0 or step == 1:
+            rate = (step - self.start_step) / max(time.perf_counter() - self.t0, 1e-9)
+            self.log({"event": "train", "step": step, "lr": lr, "loss_avg": self.run_avg, **parts, "grad_norm": gnorm,
+                      "elapsed_s": round(elapsed, 1), "it_s": round(rate, 3)})
+
+    def _maybe_validate(self) -> None:
+        """Rank 0: the periodic validation every ``val_every`` steps (the last step's is the final one)."""
+        cfg, step = self.cfg, self.step
+        if self.valset is not None and cfg.val_every and step % cfg.val_every == 0 and step < cfg.max_steps:
+            val = self._validate_and_record()
+            self.bar.write(f"[{cfg.name}] step {step} val: {_fmt_val(val)}")
+
+    def _maybe_checkpoint(self) -> None:
+        """Rank 0: ``last.pt`` every ``ckpt_every`` steps or ``ckpt_every_minutes`` (the end writes its own)."""
+        cfg, step = self.cfg, self.step
+        now = time.perf_counter()
+        due_t = cfg.ckpt_every_minutes is not None and now - self.last_ckpt_t >= 60.0 * cfg.ckpt_every_minutes
+        due_s = cfg.ckpt_every and step % cfg.ckpt_every == 0
+        if (due_t or due_s) and step < cfg.max_steps:
+            self.checkpoint(self.elapsed0 + (now - self.t0))
+            self.last_ckpt_t = now
+            self.log({"event": "checkpoint", "step": step, "path": str(self.out / "last.pt")})
+
+    # ---- the end ---------------------------------------------------------------------------
+
+    def finish(self) -> TrainResult:
+        """Close the bar and restore the SIGTERM handler; rank 0 writes the final outputs; DDP teardown."""
+        import torch.distributed as dist
+
+        self.bar.close()
+        if self.old_handler is not None:
+            signal.signal(signal.SIGTERM, self.old_handler)
+        elapsed = self.elapsed0 + (time.perf_counter() - self.t0)
+        rate = (self.step - self.start_step) / max(time.perf_counter() - self.t0, 1e-9)
+        ck_path = w_path = None
+        if self.is_main:
+            ck_path, w_path = self._final_outputs(elapsed, rate)
+        if self.world > 1:
+            dist.barrier()
+            if self.own_group:
+                dist.destroy_process_group()
+        return TrainResult(self.step, elapsed, self.losses, self.val, ck_path, w_path, self.stopped_by, rate,
+                           self.model)
+
+    def _final_outputs(self, elapsed: float, rate: float) -> tuple[Path, Path]:
+        """Rank 0: final validation and ``val.json``, ``last.pt``, ``weights.pt``, the end record."""
+        cfg, out = self.cfg, self.out
+        if self.valset is not None and self.stopped_by != "signal":  # after a signal: save first, fast
+            val = self._validate_and_record(full=cfg.data.final_val_full)
+            print(f"[{cfg.name}] final (step {self.step}) val: {_fmt_val(val)}", file=sys.stderr)
+            _atomic_write_text(json.dumps(val, indent=1) + "\n", out / "val.json")
+        ck_path = out / "last.pt"
+        w_path = export_weights(self.checkpoint(elapsed), out / "weights.pt", cfg.export_dtype)
+        self.log({"event": "end", "step": self.step, "elapsed_s": round(elapsed, 1), "it_s": round(rate, 3),
+                  "stopped_by": self.stopped_by})
+        print(f"[{cfg.name}] stopped by {self.stopped_by} at step {self.step} after {elapsed / 60:.1f} min "
+              f"({rate:.2f} it/s); checkpoint {ck_path}, weights {w_path}", file=sys.stderr)
+        self.log_f.close()
+        return ck_path, w_path
+
+
 def train(cfg: TrainConfig, out_dir: str | Path, resume: str | Path | None = None,
           progress: bool = True) -> TrainResult:
     """Run (or resume) a training run; see the module docstring for what it writes.
 
     Distributed when ``WORLD_SIZE`` > 1 in the environment (torchrun); the process group is
-    created here (and destroyed at the end) unless one already exists.
+    created here (and destroyed at the end) unless one already exists. The phases (set-up, loop,
+    finish) are the methods of :class:`_Trainer`.
     """
-    import torch.distributed as dist
-    from torch.utils.data import DataLoader
-    from tqdm import tqdm
+    import torch.distributed as dist  # noqa: F401
+    from torch.utils.data import DataLoader  # noqa: F401
+    from tqdm import tqdm  # noqa: F401
 
     # Everything the run will need is imported now, so a long run does not pick up a module
-    # that is being edited in the checkout when it first validates an hour later.
+    # that is being edited in the checkout when it first validates an hour later (the phases
+    # import their names again, from these already loaded modules).
     import tidy.metrics  # noqa: F401
     import tidy.noise  # noqa: F401
     import tidy.tonemap  # noqa: F401
-    from tidy.data import ValidationSet, build_training_pairs, list_images, split_files
-    from tidy.losses import TidyLoss
-    from tidy.model import build_model
+    from tidy.data import ValidationSet, build_training_pairs, list_images, split_files  # noqa: F401
+    from tidy.losses import TidyLoss  # noqa: F401
+    from tidy.model import build_model  # noqa: F401
 
     cfg.validate()
-    rank, world, local_rank = _dist_env()
-    own_group = False
-    if world > 1 and not dist.is_initialized():
-        backend = "nccl" if (torch.cuda.is_available() and cfg.device != "cpu") else "gloo"
-        dist.init_process_group(backend=backend)
-        own_group = True
-    is_main = rank == 0
-    if cfg.threads:
-        torch.set_num_threads(cfg.threads)
-    device = _device(cfg.device, local_rank)
-    if device.type == "cuda":
-        torch.cuda.set_device(device)
-    out = Path(out_dir)
-
-    # Data (the held-out split is by file; build_training_pairs never loads a held-out image).
-    clean_dirs = [resolve_path(d) for d in cfg.data.clean_dirs]
-    paired_dirs = [resolve_path(d) for d in cfg.data.paired_dirs]
-    ds, data_desc = build_training_pairs(
-        clean_dirs, paired_dirs, crop=cfg.data.crop, noise_mix=cfg.data.noise_mix, flips=cfg.data.flips,
-        seed=cfg.seed, tone_source=cfg.data.tone_source, synthetic_frames=cfg.data.synthetic_frames,
-        holdout_modulo=cfg.data.holdout_modulo,
-    )
-    held = split_files(list_images(clean_dirs), cfg.data.holdout_modulo)[1] if clean_dirs else []
-    valset = None
-    if is_main and held and cfg.data.val_presets:
-        valset = ValidationSet(held, cfg.data.val_presets, crop=cfg.data.val_crop, max_files=cfg.data.val_max_files)
-        data_desc["validation"] = valset.describe()
-
-    # Model, optimizer, loss.
-    torch.manual_seed(cfg.seed)
-    model = build_model(cfg.model.preset, **cfg.model.overrides).to(device)
-    if cfg.model.init_from and resume is None:
-        _init_weights(model, cfg.model.preset, resolve_path(cfg.model.init_from))
-    opt = torch.optim.AdamW(model.parameters(), lr=cfg.optim.lr, betas=tuple(cfg.optim.betas),
-                            weight_decay=cfg.optim.weight_decay)
-    criterion = TidyLoss(cfg.loss.lambda_we, cfg.loss.lambda_wdsi, cfg.loss.levels, cfg.loss.gamma, cfg.loss.mode)
-    step, elapsed0, val, val_history = 0, 0.0, None, []
-    if resume is not None:
-        ck = load_checkpoint(resume)
-        if ck["preset"] != cfg.model.preset or ck["model_kwargs"] != model.config:
-            raise TidyError(f"{resume}: checkpoint model ({ck['preset']}, {ck['model_kwargs']}) does not match the config")
-        model.load_state_dict(ck["model"])
-        opt.load_state_dict(ck["optimizer"])
-        step, elapsed0 = int(ck["step"]), float(ck["elapsed_s"])
-        val, val_history = ck.get("val"), list(ck.get("val_history", []))
-        torch.set_rng_state(ck["rng"])
-    net: torch.nn.Module = model
-    if world > 1:
-        net = torch.nn.parallel.DistributedDataParallel(model, device_ids=[device.index] if device.type == "cuda" else None)
-
-    if is_main:
-        out.mkdir(parents=True, exist_ok=True)
-        _atomic_write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False), out / "config.yaml")
-    git = git_revision() if is_main else "unknown"
-    log_f = open(out / "log.jsonl", "a") if is_main else None
-
-    def log(rec: dict) -> None:
-        if log_f is not None:
-            log_f.write(json.dumps(rec) + "\n")
-            log_f.flush()
-
-    def checkpoint(elapsed: float) -> Path:
-        ck = {
-            "format": CHECKPOINT_FORMAT, "preset": cfg.model.preset, "model_kwargs": model.config,
-            "model": model.state_dict(), "optimizer": opt.state_dict(), "step": step, "elapsed_s": elapsed,
-            "config": cfg.to_dict(), "git": git, "data": data_desc, "val": val, "val_history": val_history,
-            "rng": torch.get_rng_state(), "world_size": world,
-            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "torch": str(torch.__version__),
-        }  # fmt: skip
-        atomic_save(ck, out / "last.pt")
-        return ck
-
-    def validate_now(full: bool = False) -> dict:
-        vs = valset
-        if full:
-            vs = ValidationSet(held, cfg.data.val_presets, crop=None, max_files=None)
-        t = time.perf_counter()
-        res = evaluate(model, vs, device, cfg.loss.levels)
-        res["step"], res["full"], res["seconds"] = step, full, round(time.perf_counter() - t, 1)
-        return res
-
-    loader = DataLoader(
-        ds, batch_sampler=_StepBatches(step, cfg.max_steps, cfg.data.batch_size, rank, world),
-        num_workers=cfg.data.num_workers, worker_init_fn=_worker_init if cfg.data.num_workers else None,
-        persistent_workers=False,
-    )
-    tty = sys.stderr.isatty()
-    bar = tqdm(total=cfg.max_steps, initial=step, disable=not (progress and is_main), dynamic_ncols=True,
-               mininterval=1.0 if tty else 30.0, unit="it", desc=cfg.name, file=sys.stderr)
-    losses: list[tuple[int, float]] = []
-    start_step, t0 = step, time.perf_counter()
-    last_ckpt_t = t0
-    stopped_by = "max_steps"
-    flag = torch.zeros(2, dtype=torch.float64,
-                       device=device if (world > 1 and dist.get_backend() == "nccl") else "cpu")
-    autocast = torch.autocast("cuda", dtype=torch.bfloat16) if (cfg.amp and device.type == "cuda") else None
-    net.train()
-    run_avg = None
-    # SIGTERM (e.g. a job scheduler or `kill PID`) stops the run cleanly: it saves and exports.
-    signalled: list[int] = []
-    old_handler = None
-    if threading.current_thread() is threading.main_thread():
-        old_handler = signal.signal(signal.SIGTERM, lambda signum, frame: signalled.append(signum))
-    for noisy, clean in loader:
-        elapsed = elapsed0 + (time.perf_counter() - t0)
-        # Stop decision and the schedule's clock come from rank 0 so that ranks agree.
-        over = cfg.max_minutes is not None and elapsed >= 60.0 * cfg.max_minutes
-        if signalled:
-            stopped_by, over = "signal", True
-        if world > 1:  # any rank may stop (signal); the clock is rank 0's (others send 0)
-            flag[0], flag[1] = float(over), (elapsed if is_main else 0.0)
-            dist.all_reduce(flag, op=dist.ReduceOp.MAX)
-            over, elapsed = bool(flag[0] > 0), float(flag[1])
-        if over:
-            stopped_by = "signal" if signalled or (world > 1 and stopped_by == "signal") else "max_minutes"
-            break
-        lr = learning_rate(cfg, step, elapsed)
-        for g in opt.param_groups:
-            g["lr"] = lr
-        noisy, clean = noisy.to(device, non_blocking=True), clean.to(device, non_blocking=True)
-        if autocast is not None:
-            with autocast:
-                pred = net(noisy)
-            pred = pred.float()
-        else:
-            pred = net(noisy)
-        loss, parts = criterion(pred, clean)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        gnorm = None
-        if cfg.optim.grad_clip is not None:
-            gnorm = float(torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.optim.grad_clip))
-        opt.step()
-        step += 1
-        total = parts["total"]
-        if not math.isfinite(total):
-            raise TidyError(f"training diverged at step {step}: loss {total} (lower optim.lr or check the data)")
-        losses.append((step, total))
-        run_avg = total if run_avg is None else 0.98 * run_avg + 0.02 * total
-        bar.update(1)
-        if is_main:
-            bar.set_postfix(loss=f"{run_avg:.3f}", lr=f"{lr:.2e}", refresh=False)
-            if step % cfg.log_every == 0 or step == 1:
-                rate = (step - start_step) / max(time.perf_counter() - t0, 1e-9)
-                log({"event": "train", "step": step, "lr": lr, "loss_avg": run_avg, **parts, "grad_norm": gnorm,
-                     "elapsed_s": round(elapsed, 1), "it_s": round(rate, 3)})
-            if valset is not None and cfg.val_every and step % cfg.val_every == 0 and step < cfg.max_steps:
-                val = validate_now()
-                val_history.append(val)
-                log({"event": "val", **val})
-                bar.write(f"[{cfg.name}] step {step} val: {_fmt_val(val)}")
-            now = time.perf_counter()
-            due_t = cfg.ckpt_every_minutes is not None and now - last_ckpt_t >= 60.0 * cfg.ckpt_every_minutes
-            due_s = cfg.ckpt_every and step % cfg.ckpt_every == 0
-            if (due_t or due_s) and step < cfg.max_steps:
-                checkpoint(elapsed0 + (now - t0))
-                last_ckpt_t = now
-                log({"event": "checkpoint", "step": step, "path": str(out / "last.pt")})
-    bar.close()
-    if old_handler is not None:
-        signal.signal(signal.SIGTERM, old_handler)
-    elapsed = elapsed0 + (time.perf_counter() - t0)
-    rate = (step - start_step) / max(time.perf_counter() - t0, 1e-9)
-    ck_path = w_path = None
-    if is_main:
-        if valset is not None and stopped_by != "signal":  # after a signal: save first, fast
-            val = validate_now(full=cfg.data.final_val_full)
-            val_history.append(val)
-            log({"event": "val", **val})
-            print(f"[{cfg.name}] final (step {step}) val: {_fmt_val(val)}", file=sys.stderr)
-            _atomic_write_text(json.dumps(val, indent=1) + "\n", out / "val.json")
-        ck_path = out / "last.pt"
-        w_path = export_weights(checkpoint(elapsed), out / "weights.pt", cfg.export_dtype)
-        log({"event": "end", "step": step, "elapsed_s": round(elapsed, 1), "it_s": round(rate, 3),
-             "stopped_by": stopped_by})
-        print(f"[{cfg.name}] stopped by {stopped_by} at step {step} after {elapsed / 60:.1f} min "
-              f"({rate:.2f} it/s); checkpoint {ck_path}, weights {w_path}", file=sys.stderr)
-        log_f.close()
-    if world > 1:
-        dist.barrier()
-        if own_group:
-            dist.destroy_process_group()
-    return TrainResult(step, elapsed, losses, val, ck_path, w_path, stopped_by, rate, model)
+    trainer = _Trainer(cfg, out_dir, resume, progress)
+    trainer.run_loop()
+    return trainer.finish()
