@@ -7,6 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# Hypothesis runs derandomized by default, so `make test` sees the same examples every run (seeded
+# from each test's own source) and a failure prints the blob that reproduces it. No example database:
+# nothing is replayed from earlier runs, and xdist workers share no state. HYPOTHESIS_PROFILE=dev gives
+# the randomized search (with the database) for exploring locally. Per-test @settings still override
+# max_examples etc.; this is loaded before any test module builds its settings, which inherit from it.
+settings.register_profile("ci", derandomize=True, database=None, deadline=None, print_blob=True)
+settings.register_profile("dev", deadline=None, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 # ../shared/data/thermal beside the checkout (CI lays shared/ next to the clone).
 _ROOT = Path(__file__).resolve().parents[1]

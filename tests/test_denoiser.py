@@ -343,7 +343,8 @@ def test_training_checkpoint_and_fp16_weights_load(tmp_path, den):
 
 
 def test_weights_written_by_tidy_train_load(tmp_path, den):
-    train = pytest.importorskip("tidy.train", reason="tidy/train.py not in this checkout")
+    from tidy import train
+
     m = random_tiny()
     ck = {"format": train.CHECKPOINT_FORMAT, "preset": "tiny", "model_kwargs": m.config, "model": m.state_dict(),
           "step": 3, "config": {"name": "t"}}

@@ -7,13 +7,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+import torch
 
 from harness.depth import base as depth_base
 from harness.depth.base import DepthEstimator, available_estimators, get_estimator_class, make_estimator
 from harness.depth.mono_io import MonoIOConfig, input_size, postprocess, preprocess
 from harness.errors import HarnessError
-
-torch = pytest.importorskip("torch")
 
 
 class InverseOfInput(torch.nn.Module):

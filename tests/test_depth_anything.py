@@ -1,6 +1,8 @@
-"""depth-anything: loads a tiny, randomly initialised Depth Anything checkpoint written here (no download).
+"""depth-anything: loads a tiny, randomly initialised Depth Anything checkpoint written here (no download),
+and turns a missing or broken checkpoint folder into a one-line HarnessError.
 
-Skipped when ``transformers`` is not installed (it is an optional extra: ``pip install .[depth-anything]``).
+``transformers`` is in the ``dev`` extra, so ``make test`` runs these; they skip only where it is not
+installed (outside dev it is the optional ``depth-anything`` extra).
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ import pytest
 
 pytestmark = pytest.mark.slow
 
-transformers = pytest.importorskip("transformers")
+transformers = pytest.importorskip("transformers", reason="optional extra: pip install .[depth-anything] (or .[dev])")
 
 
 def _tiny_checkpoint(folder, kind: str):
@@ -46,3 +48,49 @@ def test_depth_anything_from_a_local_folder(tmp_path, kind, metric, monkeypatch)
     # the override wins over the checkpoint's own type
     other = make_estimator("depth-anything", {"checkpoint": str(ckpt), "output": "inverse_depth"})
     assert not other.is_metric
+
+
+def _load_error(checkpoint: str) -> str:
+    from harness.depth.base import make_estimator
+    from harness.errors import HarnessError
+
+    with pytest.raises(HarnessError) as info:
+        make_estimator("depth-anything", {"checkpoint": checkpoint})
+    msg = str(info.value)
+    assert "\n" not in msg
+    return msg
+
+
+def test_depth_anything_missing_folder_is_a_one_line_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("HF_HUB_OFFLINE", "1")
+    missing = tmp_path / "no-such-checkpoint"
+    msg = _load_error(str(missing))
+    assert str(missing) in msg and "config.json" in msg
+
+
+def test_depth_anything_folder_without_config_is_a_one_line_error(tmp_path, monkeypatch):
+    monkeypatch.setenv("HF_HUB_OFFLINE", "1")
+    (tmp_path / "model.safetensors").write_bytes(b"")
+    msg = _load_error(str(tmp_path))
+    assert str(tmp_path) in msg and "config.json" in msg
+
+
+@pytest.mark.parametrize("damage", ["garbage_config", "no_weights", "no_processor"])
+def test_depth_anything_bad_checkpoint_is_a_one_line_error(tmp_path, damage, monkeypatch):
+    monkeypatch.setenv("HF_HUB_OFFLINE", "1")
+    ckpt = tmp_path / damage
+    if damage == "garbage_config":
+        ckpt.mkdir()
+        (ckpt / "config.json").write_text("{ this is not json")
+    else:
+        _tiny_checkpoint(ckpt, "relative")
+        if damage == "no_weights":
+            for f in ckpt.glob("*.safetensors"):
+                f.unlink()
+            for f in ckpt.glob("*.bin"):
+                f.unlink()
+        else:
+            (ckpt / "preprocessor_config.json").unlink()
+    msg = _load_error(str(ckpt))
+    assert str(ckpt) in msg and "cannot load" in msg
+

@@ -5,15 +5,14 @@ from __future__ import annotations
 from collections import Counter
 
 import numpy as np
+import onnx
+import onnxruntime as ort
 import pytest
 import torch
 
 from tidy.errors import TidyError
 from tidy.export import export_form, export_onnx
 from tidy.model import FiLM, NAFBlock, build_model
-
-ort = pytest.importorskip("onnxruntime")
-onnx = pytest.importorskip("onnx")
 
 
 def _randomise(model: torch.nn.Module, seed: int) -> torch.nn.Module:

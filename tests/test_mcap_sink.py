@@ -8,12 +8,10 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-
-pytest.importorskip("mcap_protobuf")
 from mcap.reader import make_reader  # noqa: E402
 from mcap_protobuf.decoder import DecoderFactory  # noqa: E402
 
-from harness.datasets.base import Trajectory  # noqa: E402
+from harness.core.sequence import Trajectory  # noqa: E402
 from harness.errors import HarnessError  # noqa: E402
 from harness.sinks.mcap_sink import McapSink, McapSinkConfig, json_decoder_factory, read_messages  # noqa: E402
 from sink_fakes import (  # noqa: E402

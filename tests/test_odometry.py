@@ -124,7 +124,7 @@ def test_lost_then_reinitialised(orbit):
     # segment alone is accurate
     gt = scenes.trajectory(orbit)
     seg2 = r.trajectory.t_ns >= ts[r.segments[1]]
-    from harness.datasets.base import Trajectory
+    from harness.core.sequence import Trajectory
 
     part = Trajectory(r.trajectory.t_ns[seg2], r.trajectory.positions[seg2], r.trajectory.quats_wxyz[seg2])
     m2 = evaluate_trajectory(gt, part)
@@ -152,7 +152,7 @@ def test_reference_moves_on_while_camera_waits(orbit):
 @pytest.mark.slow
 def test_synthetic_sequence_clean_corridor():
     """The real synthetic world (harness.datasets.synthetic) at 320x256, fixed tone-map range, IMU on."""
-    synthetic = pytest.importorskip("harness.datasets.synthetic")
+    from harness.datasets import synthetic
     from tidy.tonemap import fixed_range
 
     seq = synthetic.SyntheticSequence(scene="corridor", trajectory="circle", frames=90, noise="clean",

@@ -325,7 +325,8 @@ def test_aux_topics_matched_by_stamp_in_any_order(tmp_path, calib):
 
 
 def test_synthetic_stereo_round_trip(tmp_path):
-    synthetic = pytest.importorskip("harness.datasets.synthetic")
+    from harness.datasets import synthetic
+
     src = synthetic.SyntheticSequence(frames=2, stereo=True, width=64, height=48, seed=5)
     bag = write_obv_bag(src, tmp_path / "s.bag")
     rd = ObvBagSequence(bag, load_calibration(bag, None, None, None))

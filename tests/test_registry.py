@@ -185,7 +185,6 @@ datasets:
 
 
 def test_synthetic_generated_once_atomically(tmp_path, monkeypatch):
-    pytest.importorskip("harness.datasets.synthetic")
     from harness.datasets.synthetic import SyntheticSequence
 
     reg = load_registry(write_yaml(tmp_path / "r.yaml", SYNTH))

@@ -8,11 +8,9 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-
-pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
-from harness.datasets.base import Trajectory  # noqa: E402
+from harness.core.sequence import Trajectory  # noqa: E402
 from harness.sinks.frame_stats import OnlineAlignment  # noqa: E402
 from harness.sinks.rerun_sink import RerunSink, RerunSinkConfig  # noqa: E402
 from sink_fakes import (  # noqa: E402

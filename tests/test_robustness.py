@@ -31,7 +31,7 @@ from bag_helpers import ros2_image_bag, synthetic_obv_bag, tiny_checkpoint
 
 from harness.bagtools import denoise_bag
 from harness.cli import main
-from harness.datasets.base import CameraModel, Frame, Sequence, Trajectory
+from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.datasets.rosbag import decode_image
 from harness.errors import HarnessError
 from harness.pipeline import load_pipeline

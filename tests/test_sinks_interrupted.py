@@ -7,10 +7,7 @@ from typing import Iterator
 
 import pytest
 
-pytest.importorskip("rerun")
-pytest.importorskip("mcap_protobuf")
-
-from harness.datasets.base import Frame, Sequence  # noqa: E402
+from harness.core.sequence import Frame, Sequence  # noqa: E402
 from harness.errors import HarnessError  # noqa: E402
 
 STOP_AFTER = 3

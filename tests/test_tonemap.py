@@ -232,17 +232,7 @@ def test_fieldscale_local_adaptivity_beats_global():
     assert fieldscale(x)[cool].std() > 3 * minmax(x)[cool].std()
 
 
-def test_fieldscale_speed_640x512():
-    import time
-
-    x = raw_scene(512, 640)
-    fieldscale(x)
-    t = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        fieldscale(x)
-        t.append(time.perf_counter() - t0)
-    assert min(t) < 0.05  # a few ms on an idle core; loose bound for shared CI machines
+# Speed (fieldscale at 640x512, a few ms a frame) is measured by bench/tonemap_speed.py, not asserted here.
 
 
 def test_fieldscale_video_smooths_grids():

@@ -103,7 +103,7 @@ def test_bad_input_messages():
 
 
 def test_onnx_export_roundtrip(tmp_path):
-    ort = pytest.importorskip("onnxruntime")
+    import onnxruntime as ort
 
     class RoundTrip(torch.nn.Module):
         def __init__(self):
