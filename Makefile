@@ -1,6 +1,7 @@
 # Two entry points (see README): `make demo` and `make test`. Both create .venv on first use.
 # torch==2.13.0 is installed first, alone: that is the CPU build on this machine's disk, and
 # installing it before the rest keeps pip from resolving a multi-GB CUDA build.
+# `make test` first checks the import layers (import-linter contracts in pyproject.toml).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -21,6 +22,7 @@ demo: $(STAMP)
 	$(BIN)/harness run tio
 
 test: $(STAMP)
+	$(BIN)/lint-imports --no-cache
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 bench: $(STAMP)
