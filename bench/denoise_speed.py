@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -35,6 +34,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from machine import machine_info as _machine_info  # bench/machine.py (bench/ is on sys.path when run as a script)
 
 CLASSICAL = ["none", "median", "bilateral", "nlm", "wavelet", "bm3d", "destripe", "destripe_bm3d"]
 SLOW = {"bm3d", "destripe_bm3d"}
@@ -42,28 +42,7 @@ H, W = 512, 640
 
 
 def machine_info(threads: int) -> dict:
-    import cv2
-    import onnxruntime
-    import torch
-
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        load = os.getloadavg()
-    except OSError:
-        load = (float("nan"),) * 3
-    return {
-        "cpu": cpu, "logical_cores": os.cpu_count(), "python": platform.python_version(),
-        "torch": torch.__version__, "onnxruntime": onnxruntime.__version__, "opencv": cv2.__version__,
-        "numpy": np.__version__, "threads": threads, "loadavg_1_5_15": [round(x, 2) for x in load],
-        "platform": platform.platform(),
-    }  # fmt: skip
+    return _machine_info(threads, ("torch", "onnxruntime", "cv2", "numpy"))
 
 
 def test_frame() -> tuple[np.ndarray, str]:

@@ -20,8 +20,6 @@ time on one thread instead of wall time, a steadier proxy when the machine is bu
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import sys
 import tempfile
@@ -29,6 +27,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from machine import machine_line  # bench/machine.py (bench/ is on sys.path when run as a script)
 
 # name -> TIDY kwargs: the candidates measured for the lite preset (bench/README.md).
 _B3 = dict(enc_blocks=[1, 1, 2], middle_blocks=2, dec_blocks=[1, 1, 1])
@@ -49,20 +48,7 @@ LITE_CANDIDATES: dict[str, dict] = {
 
 
 def machine_info(threads: int) -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    import onnxruntime
-    import torch
-
-    load = "/".join(f"{v:.1f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "?"
-    return (f"{cpu}, {os.cpu_count()} logical CPUs, {threads} threads used, load average {load}; "
-            f"torch {torch.__version__}, onnxruntime {onnxruntime.__version__}, Python {platform.python_version()}")
+    return machine_line(threads, ("torch", "onnxruntime"))
 
 
 def _time(fn, runs: int, warmup: int, clock=time.perf_counter) -> tuple[float, float]:

@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -31,30 +30,13 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from machine import machine_info as _machine_info  # bench/machine.py (bench/ is on sys.path when run as a script)
 
 H, W = 512, 640
 
 
 def machine_info(threads: int) -> dict:
-    import cv2
-
-    cpu = platform.processor() or ""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        load = os.getloadavg()
-    except OSError:
-        load = (float("nan"),) * 3
-    return {
-        "cpu": cpu, "logical_cores": os.cpu_count(), "python": platform.python_version(),
-        "opencv": cv2.__version__, "numpy": np.__version__, "threads": threads,
-        "loadavg_1_5_15": [round(x, 2) for x in load], "platform": platform.platform(),
-    }  # fmt: skip
+    return _machine_info(threads, ("numpy", "cv2"))
 
 
 def raw_frame(h: int = H, w: int = W, seed: int = 0, bits: int = 16) -> np.ndarray:
