@@ -169,3 +169,84 @@ def test_synthetic_sequence_clean_corridor():
     m = evaluate_trajectory(seq.ground_truth(), r.trajectory)
     assert r.reinitialisations == 0 and m.coverage > 0.9
     assert m.ate_percent < 2.0, m  # measured 0.28 % of 2.15 m
+
+
+def _static_pattern_frames(n: int = 300, n_static: int = 120, n_moving: int = 30, seed: int = 0):
+    """``n`` track frames of a camera that turns (gyro 0.5 rad/s about y) while ``n_static``
+    features stay put (stuck to a fixed pattern) and ``n_moving`` short-lived scene features slide
+    by 1 px a frame: the odometry cannot initialise, for hundreds of frames."""
+    from harness.core.sequence import ImuBatch
+    from harness.core.tracks import NEW, PERSISTENT, TrackFrame
+
+    rng = np.random.default_rng(seed)
+    static = rng.uniform([20, 20], [300, 236], (n_static, 2))
+    moving0 = rng.uniform([20, 20], [300, 236], (n_moving, 2))
+    ts = scenes.stamps(n)
+    frames = []
+    for k in range(n):
+        life = k % 8  # scene features live 8 frames, then new ids
+        mid = 10_000 + (k // 8) * n_moving + np.arange(n_moving)
+        ids = np.concatenate([np.arange(n_static), mid]).astype(np.int64)
+        pts = np.concatenate([static, moving0 + [life * 1.0, 0.0]])
+        status = np.full(len(ids), PERSISTENT, np.int8)
+        if k == 0:
+            status[:] = NEW
+        elif life == 0:
+            status[n_static:] = NEW
+        tf = TrackFrame(t_ns=int(ts[k]), ids=ids, pts=pts, pts_undist=pts.copy(), status=status,
+                        track_len=np.ones(len(ids), np.int32), image_size=(320, 256))
+        imu = None
+        if k:
+            t = np.linspace(ts[k - 1], ts[k], 6)[1:].astype(np.int64)
+            imu = ImuBatch(t, np.tile([0.0, 0.5, 0.0], (len(t), 1)), np.tile([0.0, -9.81, 0.0], (len(t), 1)))
+        frames.append((tf, imu))
+    return frames
+
+
+def test_long_stretch_without_initialisation_stays_finite():
+    """Hundreds of frames on a static pattern: the rotation accumulated over the initialisation window
+    stays a rotation (no overflow / NaN warnings: RuntimeWarning is an error here) and no
+    initialisation happens on the pattern's zero parallax."""
+    import warnings
+
+    odo = MonoOdometry(OdometryConfig(), scenes.camera())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        for tf, imu in _static_pattern_frames():
+            odo.step(tf, imu)
+    r = odo.result()
+    assert r.init_frame is None and len(r.trajectory) == 0
+    for _, _, _, _, R in odo._window:
+        assert R is not None and np.all(np.isfinite(R))
+        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-9)
+
+
+def _with_static_tracks(frames, n_static: int = 200, seed: int = 1):
+    """The tracker's frames plus ``n_static`` features that never move (stuck to a fixed pattern),
+    more than the scene's own: their zero flow holds the median parallax over all tracks at 0."""
+    from harness.core.tracks import NEW, PERSISTENT, TrackFrame
+
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform([5, 5], [315, 251], (n_static, 2))
+    ids = np.arange(n_static, dtype=np.int64) + 10_000_000
+    out = []
+    for k, (tf, imu) in enumerate(frames):
+        st = np.full(n_static, NEW if k == 0 else PERSISTENT, np.int8)
+        out.append((TrackFrame(t_ns=tf.t_ns, ids=np.concatenate([tf.ids, ids]), pts=np.concatenate([tf.pts, pts]),
+                               pts_undist=np.concatenate([tf.pts_undist, pts]), status=np.concatenate([tf.status, st]),
+                               track_len=np.concatenate([tf.track_len, np.full(n_static, k + 1, np.int32)]),
+                               image_size=tf.image_size), imu))  # fmt: skip
+    return out
+
+
+def test_static_pattern_tracks_do_not_stall_initialisation(orbit, clean_frames):
+    """Tracks stuck to a fixed pattern outnumber the scene's: the parallax of the tracks that move
+    still initialises (the median over all tracks never reached the threshold), and the static
+    tracks stay out of the geometry (the ATE is that of the clean run)."""
+    frames = _with_static_tracks(clean_frames)
+    n_scene = np.mean([len(tf) for tf, _ in clean_frames])
+    assert 200 > n_scene  # the pattern's tracks are the majority
+    r = _odometry(frames, scenes.camera())
+    m = evaluate_trajectory(scenes.trajectory(orbit), r.trajectory)
+    assert r.init_frame is not None and r.init_frame <= 15, r.init_frame
+    assert not m.failed and m.ate_percent < 2.0, m

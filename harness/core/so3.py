@@ -44,3 +44,18 @@ def gyro_rotation(imu: ImuBatch | None, t0_ns: int, t1_ns: int, T_imu_cam: np.nd
         R_ic = np.asarray(T_imu_cam, dtype=np.float64)[:3, :3]
         R = R_ic.T @ R @ R_ic
     return R
+
+
+def so3_project(R: np.ndarray) -> np.ndarray:
+    """The rotation nearest ``R`` ``[3, 3]`` (Frobenius norm, via the SVD, det +1).
+
+    Products of many rotations drift off SO(3) by rounding; re-basing a window of them by a drifted
+    one (``R0^T R``) compounds the drift until it overflows. Projecting after each composition keeps
+    them rotations. A non-finite ``R`` is returned unchanged (the caller decides what to do).
+    """
+    R = np.asarray(R, dtype=np.float64)
+    if not np.all(np.isfinite(R)):
+        return R
+    U, _, Vt = np.linalg.svd(R)
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt)) or 1.0])
+    return U @ D @ Vt

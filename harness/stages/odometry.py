@@ -36,12 +36,15 @@ Poses are ``T_world_cam`` with the world = the first reference camera.
 from __future__ import annotations
 
 import math
-from collections import deque
+from collections import Counter, deque
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from harness.core.sequence import CameraModel, ImuBatch, Trajectory
+from harness.core.so3 import gyro_rotation, so3_project
+from harness.core.tracks import OUTLIER
 from harness.errors import HarnessError
 from harness.stages.ransac import essential_magsac, pnp_ransac
 
@@ -55,13 +58,17 @@ class OdometryConfig:
     seed: int = 0
     """RANSAC seed (a trial)."""
     init_parallax_px: float = 25.0
-    """Median undistorted flow to the reference frame needed to try initialising."""
+    """Median undistorted flow to the reference frame, over the tracks that move, needed to try
+    initialising (px)."""
+    init_static_px: float = 1.0
+    """A track that moved at most this far from the reference frame is not counted as moving (it may
+    be stuck to a fixed pattern); ``init_min_points`` tracks must move (px)."""
     init_min_tracks: int = 40
-    """Tracks shared with the reference frame needed to try initialising."""
+    """Tracks shared with the reference frame needed to keep it as the reference."""
     init_min_points: int = 30
     """Triangulated points needed to accept an initialisation."""
     init_max_frames: int = 60
-    """Frames to wait on one reference before taking a fresh reference."""
+    """Oldest reference frame, in frames before the current one (bounds the initialisation window)."""
     init_gyro_tol_deg: float = 5.0
     """Largest disagreement between E's rotation and the gyro's when an IMU is given."""
     ransac_threshold_px: float = 1.0
@@ -101,6 +108,7 @@ class OdometryResult:
     keyframes: int = 0
     map_points: int = 0
     segments: list[int] = field(default_factory=list)  # frame index where each segment starts
+    warnings: dict[str, int] = field(default_factory=dict)  # numerical events, e.g. a non-finite prior dropped
 
     def summary(self) -> dict:
         """Plain data for ``metrics.json`` (everything but the trajectory)."""
@@ -126,6 +134,17 @@ def _rodrigues(R: np.ndarray) -> np.ndarray:
 
 def _rot_angle_deg(R: np.ndarray) -> float:
     return math.degrees(math.acos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)))
+
+
+class _WindowFrame(NamedTuple):
+    """A frame of the initialisation window; ``R_ref`` is the gyro's ``R_ref_cur`` from the window's
+    first frame (the reference), ``None`` without a gyro."""
+
+    frame: int
+    t_ns: int
+    ids: np.ndarray
+    uv: np.ndarray
+    R_ref: np.ndarray | None
 
 
 @dataclass
@@ -158,8 +177,9 @@ class MonoOdometry:
         self._prev_t: int | None = None
         self._anchor_T_wc: np.ndarray | None = None  # where a re-initialised segment starts
         self._anchor_speed: float | None = None
+        self.warnings: Counter = Counter()
         self._reset_map()
-        self._window: deque = deque()  # init: frames since the reference (frame, t, ids, uv, R_gyro_ref_cur)
+        self._window: deque[_WindowFrame] = deque()  # initialisation: the reference, then the frames since
 
     # ---------------------------------------------------------------- state helpers
     def _reset_map(self) -> None:
@@ -178,16 +198,13 @@ class MonoOdometry:
     # ---------------------------------------------------------------- public API
     def step(self, tf, imu: ImuBatch | None = None) -> np.ndarray | None:
         """Process one :class:`~harness.core.tracks.TrackFrame`; returns its ``T_world_cam`` or ``None``."""
-        from harness.core.so3 import gyro_rotation
-        from harness.core.tracks import OUTLIER
-
         self._frame += 1
         live = tf.status != OUTLIER
         ids = np.asarray(tf.ids[live], dtype=np.int64)
         uv = np.asarray(tf.pts_undist[live], dtype=np.float64)
         R_gyro = None  # R_prev_cur (camera frames)
         if self.config.use_gyro and imu is not None and self._prev_t is not None:
-            R_gyro = gyro_rotation(imu, self._prev_t, int(tf.t_ns), self.T_imu_cam)
+            R_gyro = self._finite_rotation(gyro_rotation(imu, self._prev_t, int(tf.t_ns), self.T_imu_cam), "gyro")
         self._prev_t = int(tf.t_ns)
 
         T_cw = None
@@ -195,7 +212,7 @@ class MonoOdometry:
             T_cw = self._initialise(int(tf.t_ns), ids, uv, R_gyro)
         else:
             # gyro rotation since the last posed frame (several frames when some were lost)
-            R_since = None if (R_gyro is None or self._R_since is None) else self._R_since @ R_gyro
+            R_since = None if (R_gyro is None or self._R_since is None) else so3_project(self._R_since @ R_gyro)
             T_cw = self._track(ids, uv, R_since, self._lost_run + 1)
             if T_cw is None:
                 self._R_since = R_since
@@ -203,7 +220,7 @@ class MonoOdometry:
                 self._state = "lost"
                 if self._lost_run >= self.config.max_lost_frames:
                     self._start_reinit()
-                    self._window.append((self._frame, int(tf.t_ns), ids, uv, np.eye(3)))
+                    self._window.append(_WindowFrame(self._frame, int(tf.t_ns), ids, uv, np.eye(3)))
             else:
                 self._R_since = np.eye(3)
                 self._lost_run = 0
@@ -234,6 +251,7 @@ class MonoOdometry:
             keyframes=self._keyframes,
             map_points=len(self._map),
             segments=list(self._segments),
+            warnings=dict(self.warnings),
         )
 
     # ---------------------------------------------------------------- initialisation
@@ -251,33 +269,77 @@ class MonoOdometry:
         self._reset_map()
         self._window.clear()
 
+    def _finite_rotation(self, R: np.ndarray | None, what: str) -> np.ndarray | None:
+        """``R`` when it is a finite matrix, else ``None`` with the event counted in ``warnings``."""
+        if R is None or np.all(np.isfinite(R)):
+            return R
+        self.warnings[f"nonfinite_{what}_dropped"] += 1
+        return None
+
+    def _advance_reference(self) -> None:
+        """Drop the window's first frame; the next one becomes the reference (rotations re-based)."""
+        self._window.popleft()
+        R0 = self._window[0].R_ref
+        self._window = deque(
+            w._replace(R_ref=None if (R0 is None or w.R_ref is None) else so3_project(R0.T @ w.R_ref))
+            for w in self._window
+        )
+
+    def _prune_window(self, ids: np.ndarray) -> None:
+        """Drop the window's oldest frames while they share fewer than ``init_min_tracks`` tracks with
+        this one or are more than ``init_max_frames`` old. KLT ids never come back, so a frame that
+        shares too few now never will again; the frames kept go on accumulating parallax."""
+        cfg = self.config
+        while len(self._window) > 1:
+            ref = self._window[0]
+            if self._frame - ref.frame <= cfg.init_max_frames and len(np.intersect1d(ref.ids, ids)) >= cfg.init_min_tracks:
+                break
+            self._advance_reference()
+
+    def _pick_reference(self, ids: np.ndarray, uv: np.ndarray):
+        """The newest earlier frame of the window with enough parallax to this one (so it shares the
+        most tracks among those that qualify), as ``(index in window, common ids, p0, p1)``, or None.
+
+        Only the tracks that move count: tracks stuck to a fixed pattern (zero flow) would hold the
+        median parallax down for ever, and in the two-view geometry they are consistent with any
+        translation when the rotation is small, so an essential matrix fitted with them can be
+        garbage (a noisy 320x256 corridor initialised on them with a 1.4 m ATE).
+        """
+        cfg = self.config
+        for k in range(len(self._window) - 2, -1, -1):
+            ref = self._window[k]
+            common, ia, ib = np.intersect1d(ref.ids, ids, return_indices=True)
+            p0, p1 = ref.uv[ia], uv[ib]
+            disp = np.linalg.norm(p1 - p0, axis=1)
+            moving = disp > cfg.init_static_px
+            if int(moving.sum()) >= cfg.init_min_points and float(np.median(disp[moving])) >= cfg.init_parallax_px:
+                return k, common[moving], p0[moving], p1[moving]
+        return None
+
     def _initialise(self, t_ns: int, ids: np.ndarray, uv: np.ndarray, R_gyro: np.ndarray | None) -> np.ndarray | None:
         cfg = self.config
         if not self._window:
-            self._window.append((self._frame, t_ns, ids, uv, np.eye(3)))
+            self._window.append(_WindowFrame(self._frame, t_ns, ids, uv, np.eye(3)))
             return None
-        ref_frame, ref_t, ref_ids, ref_uv, _ = self._window[0]
-        prev_R = self._window[-1][4]
-        R_acc_store = prev_R @ R_gyro if (prev_R is not None and R_gyro is not None) else None  # R_ref_cur
-        self._window.append((self._frame, t_ns, ids, uv, R_acc_store))
-        common, ia, ib = np.intersect1d(ref_ids, ids, return_indices=True)
-        if len(common) < cfg.init_min_tracks:
-            # the reference has lost too many tracks: restart from this frame
-            self._window.clear()
-            self._window.append((self._frame, t_ns, ids, uv, np.eye(3)))
+        prev_R = self._window[-1].R_ref
+        R_0_cur = None
+        if prev_R is not None and R_gyro is not None:
+            R_0_cur = self._finite_rotation(so3_project(prev_R @ R_gyro), "window_rotation")
+        self._window.append(_WindowFrame(self._frame, t_ns, ids, uv, R_0_cur))
+        self._prune_window(ids)
+        if len(self._window) < 2:
             return None
-        p0, p1 = ref_uv[ia], uv[ib]
-        got = None
-        if np.median(np.linalg.norm(p1 - p0, axis=1)) >= cfg.init_parallax_px:
-            got = self._two_view(p0, p1, R_acc_store)
+        picked = self._pick_reference(ids, uv)
+        if picked is None:
+            return None
+        k, common, p0, p1 = picked
+        ref = self._window[k]
+        ref_frame, ref_t, ref_ids, ref_uv = ref.frame, ref.t_ns, ref.ids, ref.uv
+        R_acc_store = None  # R_ref_cur from the gyro
+        if ref.R_ref is not None and self._window[-1].R_ref is not None:
+            R_acc_store = so3_project(ref.R_ref.T @ self._window[-1].R_ref)
+        got = self._two_view(p0, p1, R_acc_store)
         if got is None:
-            if self._frame - ref_frame >= cfg.init_max_frames:
-                self._window.popleft()  # waited too long on this reference: move it forward
-                R0 = self._window[0][4]
-                self._window = deque(
-                    (f, ft, fi, fu, None if (R0 is None or R is None) else R0.T @ R)  # re-base R_ref_k
-                    for f, ft, fi, fu, R in self._window
-                )
             return None
         R, t, X, good = got
         scale = 1.0
@@ -294,8 +356,8 @@ class MonoOdometry:
         for i, u in zip(ids, uv):
             self._first_obs.setdefault(int(i), _Obs(u.copy(), T_c1_w))
         self._poses[ref_frame] = (ref_t, T_w_c0.copy())
-        # locate the frames between the reference and now by PnP against the fresh map
-        for f, ft, fids, fuv, _ in list(self._window)[1:-1]:
+        # locate the window's other frames (before and after the reference) by PnP against the fresh map
+        for f, ft, fids, fuv, _ in [w for j, w in enumerate(list(self._window)[:-1]) if j != k]:
             T = self._pnp(fids, fuv, None, drop_outliers=False)
             if T is not None:
                 self._poses[f] = (ft, np.linalg.inv(T))
@@ -385,7 +447,11 @@ class MonoOdometry:
         if R_gyro is not None:
             T_rel = T_rel.copy()
             T_rel[:3, :3] = R_gyro.T  # R_cur_last
-        return T_rel @ self._last_T_cw
+        prior = T_rel @ self._last_T_cw
+        if not np.all(np.isfinite(prior)):
+            self.warnings["nonfinite_prior_dropped"] += 1
+            return None
+        return prior
 
     def _pnp(self, ids: np.ndarray, uv: np.ndarray, T_prior: np.ndarray | None, drop_outliers: bool = True):
         """``T_cam_world`` from map points, or ``None``. Drops PnP outliers from the map."""
@@ -404,7 +470,7 @@ class MonoOdometry:
                                          iterations=cfg.pnp_iterations, reproj_px=cfg.pnp_reproj_px, prior=prior)
         if not ok or inl is None or len(inl) < cfg.min_pnp_inliers:
             return None
-        rvec, tvec = cv2.solvePnPRefineLM(obj[inl], img[inl], self.K, None, rvec, tvec)
+        rvec, tvec, inl = self._refine_pnp(obj, img, rvec, tvec, inl)
         R = cv2.Rodrigues(rvec)[0]
         T = _rt(R, tvec.reshape(3))
         if not np.all(np.isfinite(T)):
@@ -416,6 +482,22 @@ class MonoOdometry:
         for k in np.flatnonzero(out):
             self._map.pop(int(ids[sel[k]]), None)
         return T
+
+    def _refine_pnp(self, obj: np.ndarray, img: np.ndarray, rvec, tvec, inl: np.ndarray, rounds: int = 5):
+        """Levenberg-Marquardt on the inliers, then the inliers again from the refined pose, until
+        the inlier set stops changing. RANSAC's inliers depend on which sample won (points near the
+        threshold come and go with the seed); the fixed point does not, which is what keeps trials
+        with other seeds from drifting apart."""
+        import cv2
+
+        for _ in range(rounds):
+            rvec, tvec = cv2.solvePnPRefineLM(obj[inl], img[inl], self.K, None, rvec, tvec)
+            proj = cv2.projectPoints(obj, rvec, tvec, self.K, None)[0].reshape(-1, 2)
+            new = np.flatnonzero(np.linalg.norm(proj - img, axis=1) < self.config.pnp_reproj_px)
+            if len(new) < self.config.min_pnp_inliers or np.array_equal(new, np.sort(inl)):
+                break
+            inl = new
+        return rvec, tvec, inl
 
     # ---------------------------------------------------------------- tracking
     def _track(self, ids: np.ndarray, uv: np.ndarray, R_gyro: np.ndarray | None, steps: int = 1) -> np.ndarray | None:
