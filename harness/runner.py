@@ -2,7 +2,8 @@
 
 ``run(pipeline, seq, ...)`` streams frames from the reader exactly once. Each frame is tone-mapped
 (temporally stable, see :mod:`harness.tonemapping`), then every variant denoises it once and feeds
-its own branch of stages once per trial (trials differ only in their RANSAC seed). When a stage
+its own branch of stages once per trial (trials differ only in their RANSAC seed; a stage that is
+``shared_across_trials``, the KLT tracker, runs once and hands its output to every trial). When a stage
 declares ``needs_right`` (stereo depth), each frame's right image is tone-mapped by its own mapper
 sharing the left's range and denoised by the same variant's denoiser (``oracle_clean``: the clean
 right frame) into ``FrameData.right8``; otherwise right images are never touched. Sinks see all
@@ -73,6 +74,8 @@ class RunResult:
     warnings: dict[str, int] = field(default_factory=dict)
     config: dict[str, Any] = field(default_factory=dict)
     wall_s: float = 0.0
+    gt_length_m: float | None = None
+    """Ground-truth path length over the processed frames (``None`` without ground truth)."""
 
     def metrics(self) -> dict[str, Any]:
         """The content of ``metrics.json``."""
@@ -81,7 +84,7 @@ class RunResult:
             "dataset": self.dataset,
             "sequence": self.sequence,
             "frames": self.n_frames,
-            "gt_length_m": None if self.ground_truth is None else self.ground_truth.length_m,
+            "gt_length_m": self.gt_length_m,
             "warnings": dict(self.warnings),
             "wall_s": self.wall_s,
             "variants": {k: {"denoiser": v.denoiser, **v.metrics, "trials": v.trials} for k, v in self.variants.items()},
@@ -209,6 +212,8 @@ class Streamed:
     n_frames: int
     warnings: dict[str, int]
     denoise_ms: dict[str, list[float]]
+    t_span_ns: tuple[int, int] | None = None
+    """Stamps of the first and last processed frame."""
 
 
 def run(
@@ -301,7 +306,10 @@ def build_branches(plan: RunPlan, denoisers: dict[str, Any], out_dir: Path | Non
         for trial in range(plan.trials):
             ctx = StageContext(sequence=plan.sequence, variant=name, trial=trial, seed=plan.base_seed + 1000 * trial,
                                ground_truth=plan.ground_truth, out_dir=out_dir)  # fmt: skip
-            stages[name].append([cls(c, ctx) for (_, cls), c in zip(plan.stage_classes, plan.stage_cfgs)])
+            stages[name].append([
+                stages[name][0][j] if trial and cls.shared_across_trials else cls(c, ctx)
+                for j, ((_, cls), c) in enumerate(zip(plan.stage_classes, plan.stage_cfgs))
+            ])  # a stage shared across trials is trial 0's instance in every trial
     need_right = any(bool(getattr(st, "needs_right", False)) for br in stages.values() for sts in br for st in sts)
     return Branches(denoisers=denoisers, stages=stages, need_right=need_right)
 
@@ -339,10 +347,13 @@ class FrameStream:
         self.plan, self.branches = plan, branches
         tm = plan.cfg.tonemap
         self.mapper_noisy = StreamToneMapper(tm)
-        self.mapper_clean = StreamToneMapper(tm, share_range_from=self.mapper_noisy)
+        # The oracle's clean frames get their own range: the noisy frames carry the sensor's offset
+        # and drift, so their range would clip the clean frames (room/eight: a third of a clean
+        # frame at 0, 25 features a frame and no initialisation).
+        self.mapper_clean = StreamToneMapper(tm)
         # Right stereo images: own mapper state, the left's fixed range (same 8-bit scale for matching).
         self.mapper_right = StreamToneMapper(tm, share_range_from=self.mapper_noisy)
-        self.mapper_clean_right = StreamToneMapper(tm, share_range_from=self.mapper_noisy)
+        self.mapper_clean_right = StreamToneMapper(tm, share_range_from=self.mapper_clean)
         self.need_clean = any(vs.denoiser == "oracle_clean" for vs in plan.vspecs.values())
         self.warnings: Counter = Counter()
         self.denoise_ms: dict[str, list[float]] = {n: [] for n in plan.variants}
@@ -397,12 +408,16 @@ class FrameStream:
         per_variant: dict[str, FrameData] = {}
         for name in self.plan.variants:
             img8, ms, r8 = outputs[name]
+            first = None
             for trial, stages in enumerate(self.branches.stages[name]):
                 fd = FrameData(frame=frame, input8=input8, image8=img8, denoise_ms=ms, right8=r8)
                 for st in stages:
-                    st.process(fd)
+                    if trial and st.shared_across_trials:
+                        fd.outputs[st.name] = first.outputs[st.name]  # ran once, in trial 0
+                    else:
+                        st.process(fd)
                 if trial == 0:
-                    per_variant[name] = fd
+                    per_variant[name] = first = fd
         for s in sinks:
             s.observe(frame, per_variant)
 
@@ -416,9 +431,11 @@ class FrameStream:
                  else ((it, self.denoise_all(it)) for it in self.read()))  # fmt: skip
         n_frames = 0
         completed = False
+        span = None
         try:
             for (frame, input8, *_), outputs in items:
                 self.feed(frame, input8, outputs, sinks)
+                span = (int(frame.t_ns), int(frame.t_ns)) if span is None else (span[0], int(frame.t_ns))
                 n_frames += 1
                 if bar is not None:
                     bar.update(1)
@@ -434,7 +451,7 @@ class FrameStream:
         if n_frames == 0:
             seq = self.plan.sequence
             raise HarnessError(f"{seq.source or seq.name}: no frames to process")
-        return Streamed(n_frames=n_frames, warnings=dict(self.warnings), denoise_ms=self.denoise_ms)
+        return Streamed(n_frames=n_frames, warnings=dict(self.warnings), denoise_ms=self.denoise_ms, t_span_ns=span)
 
 
 def _check_frame(seq: Sequence, frame, shape: tuple | None) -> tuple:
@@ -478,10 +495,17 @@ def summarise(plan: RunPlan, branches: Branches, streamed: Streamed, out_dir: Pa
     """Every variant's trials combined into one :class:`RunResult`."""
     results = {name: summarise_variant(plan, name, branches.stages[name], streamed.denoise_ms[name])
                for name in plan.variants}  # fmt: skip
+    warnings = Counter(streamed.warnings)
+    for v in results.values():  # the stages' own counts, summed over variants and trials
+        warnings.update(v.metrics.get("warnings", {}))
+    gt = plan.ground_truth
+    gt_len = None
+    if gt is not None and streamed.t_span_ns is not None:
+        gt_len = gt.between(*streamed.t_span_ns).length_m
     return RunResult(
         pipeline=plan.cfg.name, dataset=plan.sequence.dataset, sequence=plan.sequence.name,
-        n_frames=streamed.n_frames, variants=results, ground_truth=plan.ground_truth, out_dir=out_dir,
-        warnings=dict(streamed.warnings), config=resolved, wall_s=wall_s,
+        n_frames=streamed.n_frames, variants=results, ground_truth=gt, out_dir=out_dir,
+        warnings=dict(warnings), config=resolved, wall_s=wall_s, gt_length_m=gt_len,
     )  # fmt: skip
 
 
@@ -509,6 +533,10 @@ def summarise_variant(plan: RunPlan, name: str, trials: list[list], denoise_ms: 
             combined.update(cls.combine(summaries))
     for k, v in combine_trials(summaries).items():
         combined.setdefault(k, v)
+    warned: Counter = Counter()
+    for st in {id(st): st for stages in trials for st in stages}.values():  # a shared stage counts once
+        warned.update({f"{st.name}.{k}": int(v) for k, v in st.warnings().items() if v})
+    combined["warnings"] = dict(warned)
     ms = np.asarray(denoise_ms)
     combined["representative_trial"] = rep
     combined["denoise_ms_mean"] = float(ms.mean()) if ms.size else math.nan

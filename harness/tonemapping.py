@@ -10,8 +10,10 @@ corridor). Two stable choices (``TonemapSpec.method``):
 
 One :class:`StreamToneMapper` per image stream (noisy, clean, right): each has its own state, so
 the clean stream's mapping never peeks at the noisy one and vice versa, except that the
-``fixed_sequence`` range may be shared on purpose (``share_range_from``) so clean and noisy frames
-of a synthetic sequence land on the same 8-bit scale.
+``fixed_sequence`` range may be shared on purpose (``share_range_from``): a right stereo image takes
+its left image's range, so the two land on the same 8-bit scale for matching. (The oracle's clean
+frames do not share the noisy frames' range: the sensor's offset and drift shift the noisy range,
+which clipped the clean frames.)
 """
 
 from __future__ import annotations

@@ -112,10 +112,15 @@ def test_runner_denoises_the_right_image_with_the_variant(stereo_seq, tmp_path, 
     m = StreamToneMapper(TonemapSpec())
     m(fr0.image)
     lo, hi = m.range
+    # the oracle's clean streams map with the clean left frame's own range (the noisy one clips them)
+    mc = StreamToneMapper(TonemapSpec())
+    mc(fr0.clean)
+    clo, chi = mc.range
+    assert (clo, chi) != (lo, hi)
     for (_, _, r_none, fr), (_, _, r_med, _), (_, _, r_clean, _) in zip(SEEN["none"], SEEN["median"], SEEN["clean"]):
         np.testing.assert_array_equal(r_none, fixed_range(fr.right, lo, hi))
         np.testing.assert_array_equal(r_med, med(fixed_range(fr.right, lo, hi)))
-        np.testing.assert_array_equal(r_clean, fixed_range(fr.clean_right, lo, hi))
+        np.testing.assert_array_equal(r_clean, fixed_range(fr.clean_right, clo, chi))
         assert r_none.dtype == np.uint8 and r_none.shape == fr.image.shape
 
 

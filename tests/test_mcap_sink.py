@@ -58,6 +58,14 @@ def test_mcap_schemas_topics_counts(tio_runs):
     assert counts[("/tf", "foxglove.FrameTransform")] == N_FRAMES  # no estimate in 8 frames: ground truth only
     assert counts[("/gt/path", "foxglove.PosesInFrame")] == 1
     assert counts[("/metrics", "metrics")] == N_FRAMES
+    assert counts[("/summary", "summary")] == 1
+    summ = next(d for t, _, _, d in msgs if t == "/summary")
+    assert set(summ["variants"]) == set(VARIANTS) and "denoise ms" not in summ["table"]  # log_timing off
+    assert summ["table"].splitlines()[0] == res.table().splitlines()[0]
+    for v in VARIANTS:
+        assert summ["variants"][v]["failed"] == bool(res.variants[v].metrics["failed"])
+        assert summ["variants"][v]["ate_trials"] == [None if not math.isfinite(a) else a for a in
+                                                     [float(t.get("ate_rmse", math.nan)) for t in res.variants[v].trials]]
     assert summary.statistics.message_count == len(msgs)
     # log times are the sensor stamps
     stamps = sorted({t for _, _, t, _ in msgs})

@@ -66,6 +66,9 @@ def test_rrd_entities_blueprint_and_frames(tio_run):
             "rerun.archetypes.Pinhole", "rerun.archetypes.Transform3D", "rerun.archetypes.Scalars",
             "rerun.archetypes.AnnotationContext", "rerun.archetypes.LineStrips3D"} <= arch  # fmt: skip
     assert "rerun.archetypes.Image" not in arch  # JPEG by default
+    assert "/summary" in paths and "rerun.archetypes.TextDocument" in arch  # the run's table at the end
+    text = columns(store, "/summary", "TextDocument:text")
+    assert len(text) == 1 and str(text[0][1][0]).splitlines()[0] == res.table().splitlines()[0]
     for v in VARIANTS:
         assert frames_of(store, f"/{v}/image", "EncodedImage:media_type") == list(range(N_FRAMES))
     assert frames_of(store, "/world/camera", "Transform3D:translation") == list(range(N_FRAMES))

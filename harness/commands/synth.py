@@ -44,6 +44,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--width", type=int, default=640, help="image width (default: 640)")
     p.add_argument("--height", type=int, default=512, help="image height (default: 512)")
     p.add_argument("--distortion", action="store_true", help="render through an OBV-like barrel distortion")
+    p.add_argument("--pattern-gain", type=float, default=1.0,
+                   help="scale the noise preset's column/row fixed pattern (3: static stripes dominate; default 1)")
     p.add_argument("--supersample", type=int, default=1, choices=(1, 2), help="2 = 2x2 anti-aliasing (slower)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -79,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     seq = SyntheticSequence(
         scene=args.scene, trajectory=args.trajectory, frames=args.frames, noise=args.noise, seed=args.seed,
         stereo=args.stereo, fps=args.fps, imu_rate_hz=args.imu_rate, width=args.width, height=args.height,
-        distortion=args.distortion, supersample=args.supersample,
+        distortion=args.distortion, supersample=args.supersample, pattern_gain=args.pattern_gain,
     )  # fmt: skip
     name = args.name or seq.name
     bar = None
@@ -103,5 +105,5 @@ def run(args: argparse.Namespace) -> int:
     dt = time.perf_counter() - t0
     gt = seq.ground_truth()
     print(f"wrote {path}: {len(seq)} frames {args.width}x{args.height}, {gt.length_m:.1f} m path, "
-          f"noise {args.noise}, seed {args.seed}, {len(seq) / dt:.1f} frames/s")  # fmt: skip
+          f"noise {args.noise} (pattern x{args.pattern_gain:g}), seed {args.seed}, {len(seq) / dt:.1f} frames/s")  # fmt: skip
     return 0

@@ -195,6 +195,11 @@ class Trajectory:
             T[:, :3, 3] = self.positions
         return T
 
+    def between(self, t0_ns: int, t1_ns: int) -> "Trajectory":
+        """The poses with ``t0_ns <= t <= t1_ns`` (e.g. the part of a sequence a run processed)."""
+        keep = (self.t_ns >= int(t0_ns)) & (self.t_ns <= int(t1_ns))
+        return Trajectory(self.t_ns[keep], self.positions[keep], self.quats_wxyz[keep])
+
     def pose_at(self, i: int) -> Pose:
         return Pose(int(self.t_ns[i]), self.positions[i].copy(), self.quats_wxyz[i].copy())
 

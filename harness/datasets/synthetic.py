@@ -68,6 +68,9 @@ class SyntheticConfig:
     """1, or 2 for 2x2 anti-aliasing (about 4x slower)."""
     psf_sigma_px: float = 0.5
     """Optical blur (Gaussian sigma, pixels)."""
+    pattern_gain: float = 1.0
+    """Scales the preset's column and row fixed pattern (offsets, column gains, column drift): 3 gives
+    a camera whose static stripes dominate the image, to test trackers against."""
 
     def __post_init__(self) -> None:
         if self.scene not in SCENES:
@@ -84,6 +87,22 @@ class SyntheticConfig:
             raise HarnessError(f"synthetic: fps and imu_rate_hz must be positive, got {self.fps}, {self.imu_rate_hz}")
         if self.width < 8 or self.height < 8:
             raise HarnessError(f"synthetic: image size {self.width}x{self.height} is too small")
+        if not self.pattern_gain >= 0:
+            raise HarnessError(f"synthetic: pattern_gain must be >= 0, got {self.pattern_gain}")
+
+
+def camera_noise(preset: str, pattern_gain: float = 1.0):
+    """The :class:`tidy.noise.NoiseConfig` of ``preset`` with its column/row fixed pattern scaled."""
+    import dataclasses
+
+    from tidy.noise import get_noise_config
+
+    cfg = get_noise_config(preset)
+    if pattern_gain == 1.0:
+        return cfg
+    g = float(pattern_gain)
+    return dataclasses.replace(cfg, col_offset_sigma=cfg.col_offset_sigma * g, row_offset_sigma=cfg.row_offset_sigma * g,
+                               col_gain_sigma=cfg.col_gain_sigma * g, drift_column=cfg.drift_column * g)  # fmt: skip
 
 
 def synthetic_camera(width: int = 640, height: int = 512, distortion: bool = False) -> CameraModel:
@@ -120,7 +139,8 @@ class SyntheticSequence(Sequence):
                                      width=int(width), height=int(height), distortion=bool(distortion), **extra)  # fmt: skip
         self.config = c = config
         self.name = f"{c.scene}_{c.trajectory}"
-        self.source = f"synthetic:{c.scene}/{c.trajectory}/seed={c.seed}/noise={c.noise}"
+        self.source = f"synthetic:{c.scene}/{c.trajectory}/seed={c.seed}/noise={c.noise}" + (
+            f"/pattern_gain={c.pattern_gain:g}" if c.pattern_gain != 1.0 else "")
         self.camera = synthetic_camera(c.width, c.height, c.distortion)
         self.stereo = (
             StereoExtrinsics(np.eye(3), np.array([-c.baseline_m, 0.0, 0.0]), right_camera=self.camera) if c.stereo else None
@@ -185,8 +205,9 @@ class SyntheticSequence(Sequence):
 
         c = self.config
         n = c.frames if max_frames is None else min(c.frames, int(max_frames))
-        cam_l = SimulatedCamera(c.noise, c.height, c.width, seed=self._cam_seeds[0])
-        cam_r = SimulatedCamera(c.noise, c.height, c.width, seed=self._cam_seeds[1]) if c.stereo else None
+        noise = camera_noise(c.noise, c.pattern_gain)
+        cam_l = SimulatedCamera(noise, c.height, c.width, seed=self._cam_seeds[0])
+        cam_r = SimulatedCamera(noise, c.height, c.width, seed=self._cam_seeds[1]) if c.stereo else None
         times = self.frame_times_ns()
         dt_ns = int(round(1e9 / c.fps))
         baseline = np.array([c.baseline_m, 0.0, 0.0])

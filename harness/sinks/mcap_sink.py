@@ -72,6 +72,22 @@ METRICS_SCHEMA = {
 }
 
 
+SUMMARY_SCHEMA = {
+    "title": "tidy-harness run summary: per variant, the median ATE over trials and the trials' band",
+    "type": "object",
+    "properties": {
+        "gt_length_m": {"type": ["number", "null"]},
+        "table": {"type": "string"},
+        "variants": {"type": "object", "additionalProperties": {"type": "object", "properties": {
+            "ate_rmse": {"type": ["number", "null"]}, "ate_lo": {"type": ["number", "null"]},
+            "ate_hi": {"type": ["number", "null"]}, "ate_band": {"type": "string"},
+            "ate_trials": {"type": "array", "items": {"type": ["number", "null"]}},
+            "failed": {"type": "boolean"}, "overlaps": {"type": "array", "items": {"type": "string"}},
+        }}},
+    },
+}
+
+
 @dataclass
 class McapSinkConfig(FrameStatsConfig):
     """Options of the ``mcap`` sink (``sinks: [{name: mcap, params: {...}}]``)."""
@@ -359,9 +375,21 @@ class McapSink(Sink):
         try:
             if result is not None and result.ground_truth is not None and self._last_t is not None:
                 self._write_aligned_paths(result)
+            from harness.sinks.report import has_metrics
+
+            if result is not None and has_metrics(result):
+                self._write_summary(result)
             self._w.finish()
         finally:
             self._f.close()
+
+    def _write_summary(self, result) -> None:
+        """``/summary``: per variant the headline metrics, the trials' ATE band and its overlaps."""
+        from harness.sinks.report import run_summary
+
+        self._t.json_channel("/summary", SUMMARY_SCHEMA)
+        t = int(self._last_t) if self._last_t is not None else 0
+        self._t.write_json("/summary", run_summary(result, timing=self.config.log_timing), t)
 
     def _write_aligned_paths(self, result) -> None:
         from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame

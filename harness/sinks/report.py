@@ -245,27 +245,133 @@ def _default_columns(result) -> list[tuple[str, str, int]]:
     return TIO_COLUMNS
 
 
+def ate_overlaps(metrics: dict[str, dict[str, Any]]) -> dict[str, list[str]]:
+    """Variant -> the other variants whose trial ATE band (``ate_lo``..``ate_hi``) overlaps its own.
+
+    Two overlapping bands mean the difference of the medians is within the trial-to-trial spread:
+    no result. A failed variant has no band and overlaps nothing.
+    """
+    bands = {k: (m["ate_lo"], m["ate_hi"]) for k, m in metrics.items()
+             if not m.get("failed") and "ate_lo" in m and "ate_hi" in m}  # fmt: skip
+    return {k: [o for o, (lo2, hi2) in bands.items() if o != k and lo <= hi2 and lo2 <= hi]
+            for k, (lo, hi) in bands.items()}  # fmt: skip
+
+
+SUMMARY_KEYS = ("ate_rmse", "ate_percent", "ate_trials", "ate_lo", "ate_hi", "ate_band", "failed", "init_frame",
+                "abs_rel", "a1")
+
+
+def has_metrics(result) -> bool:
+    """Whether ``result`` carries per-variant metrics (a finished run, not a bare stand-in)."""
+    return all(hasattr(v, "metrics") for v in getattr(result, "variants", {}).values())
+
+
+def run_summary(result, timing: bool = True) -> dict[str, Any]:
+    """Plain data the recordings end with: per variant the headline metrics with the trials' ATE
+    band and the variants whose bands overlap it, plus the text table (without the timing columns
+    when ``timing`` is off, so two runs give identical files)."""
+    metrics = {name: v.metrics for name, v in result.variants.items()}
+    overlaps = ate_overlaps(metrics)
+    variants = {}
+    for name, m in metrics.items():
+        row = {k: _plain(m[k]) for k in SUMMARY_KEYS if k in m}
+        row["overlaps"] = overlaps.get(name, [])
+        variants[name] = row
+    columns = None
+    if not timing:
+        columns = [c for c in _default_columns(result) if not c[0].endswith("_ms") and "_ms_" not in c[0]]
+    return {"gt_length_m": _plain(getattr(result, "gt_length_m", None)), "variants": variants,
+            "table": format_table(result, columns)}  # fmt: skip
+
+
+def _plain(v: Any) -> Any:
+    """JSON-safe: NaN/inf -> None, numpy numbers -> Python numbers, lists element-wise."""
+    if isinstance(v, list):
+        return [_plain(x) for x in v]
+    if isinstance(v, (bool, str)) or v is None:
+        return v
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    if not math.isfinite(f):
+        return None
+    return int(v) if isinstance(v, (int, np.integer)) else f
+
+
+def _ate_band(m: dict[str, Any]) -> str:
+    """``lo-hi`` of the trials' ATE, with ``(k/n ok)`` when some trials failed."""
+    trials = m.get("ate_trials") or []
+    n_ok = sum(a is not None for a in trials)
+    band = "-" if "ate_lo" not in m or m.get("failed") else f"{m['ate_lo']:.3f}-{m['ate_hi']:.3f}"
+    return band + (f" ({n_ok}/{len(trials)} ok)" if n_ok < len(trials) else "")
+
+
 def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> str:
-    """A plain-text table with one row per variant (the paper's Table II, with more columns)."""
+    """A plain-text table with one row per variant (the paper's Table II, with more columns).
+
+    With several odometry trials the ATE column is followed by the trials' band (min-max, or the
+    interquartile range with 5+ working trials) and an overlap mark, explained under the table.
+    """
     if columns is None:
         columns = getattr(result, "table_columns", None) or _default_columns(result)
     present = [c for c in columns if any(c[0] in v.metrics for v in result.variants.values())]
-    header = ["variant"] + [t for _, t, _ in present]
+    metrics = {name: v.metrics for name, v in result.variants.items()}
+    spread = any(len(m.get("ate_trials") or []) > 1 for m in metrics.values())
+    overlaps = ate_overlaps(metrics) if spread else {}
+    marks = _overlap_marks(overlaps)
+    header = ["variant"]
+    for _, title, _ in present:
+        header.append(title)
+        if spread and title == "ATE [m]":
+            header += ["ATE trials [m]", "~"]
     rows = []
-    for name, v in result.variants.items():
-        m = v.metrics
+    for name, m in metrics.items():
         row = [name]
         for key, _, digits in present:
             if key in ("ate_rmse", "ate_percent", "rpe_trans_rmse") and m.get("failed"):
                 row.append("Fail")
             else:
                 row.append(_fmt(m.get(key), digits))
+            if spread and key == "ate_rmse":
+                row += [_ate_band(m), marks.get(name, "")]
         rows.append(row)
     widths = [max(len(r[i]) for r in [header] + rows) for i in range(len(header))]
     line = lambda r: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))  # noqa: E731
-    gt_len = result.ground_truth.length_m if result.ground_truth is not None else None
+    gt_len = getattr(result, "gt_length_m", None)
     title = f"{result.pipeline} on {result.dataset}/{result.sequence}: {result.n_frames} frames"
     if gt_len is not None:
         title += f", ground-truth path {gt_len:.2f} m"
     out = [title, line(header), line(["-" * w for w in widths])] + [line(r) for r in rows]
+    if spread:
+        out.append(_spread_note(metrics, overlaps, marks))
     return "\n".join(out)
+
+
+def _overlap_marks(overlaps: dict[str, list[str]]) -> dict[str, str]:
+    """One letter per connected group of overlapping variants (the note under the table lists the
+    exact pairs, since overlap is not transitive)."""
+    marks: dict[str, str] = {}
+    letters = iter("abcdefghijklmnopqrstuvwxyz")
+    for k in overlaps:
+        if k in marks or not overlaps[k]:
+            continue
+        letter, todo = next(letters, "*"), [k]
+        while todo:
+            v = todo.pop()
+            if v not in marks:
+                marks[v] = letter
+                todo += overlaps.get(v, [])
+    return marks
+
+
+def _spread_note(metrics: dict[str, dict[str, Any]], overlaps: dict[str, list[str]], marks: dict[str, str]) -> str:
+    n = max(len(m.get("ate_trials") or []) for m in metrics.values())
+    band = "interquartile range" if any(m.get("ate_band") == "iqr" for m in metrics.values()) else "min-max"
+    lines = [f"ATE trials: the {band} of the ATE over the working trials (up to {n} RANSAC seeds); "
+             "ATE [m] is their median."]
+    pairs = sorted({tuple(sorted((k, o))) for k, os_ in overlaps.items() for o in os_})
+    if pairs:
+        lines.append("~: variants sharing a letter have overlapping ATE trial bands, so their ATE difference is "
+                     "within the trial-to-trial spread and is no result: " + ", ".join(f"{a}/{b}" for a, b in pairs) + ".")
+    return "\n".join(lines)

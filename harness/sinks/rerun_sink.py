@@ -93,7 +93,8 @@ def build_blueprint(variants: list[str], depth: bool = False):
             rrb.Horizontal(
                 rrb.Spatial3DView(origin="/world", name="trajectories"),
                 rrb.Grid(*series, name="metrics"),
-                column_shares=[2, 3],
+                rrb.TextDocumentView(origin="/summary", name="results"),
+                column_shares=[2, 3, 2],
             ),
             row_shares=[3] * len(rows) + [2],
         ),
@@ -236,7 +237,10 @@ class RerunSink(Sink):
         rr = self._rr
         try:
             if result is not None:
-                from harness.sinks.report import aligned_paths
+                from harness.sinks.report import aligned_paths, format_table, has_metrics
+
+                if has_metrics(result):  # the run's table (median ATE, the trials' band, overlap marks)
+                    self.rec.log("/summary", rr.TextDocument(format_table(result)), static=True)
 
                 paths = aligned_paths(result, self.ctx.variants)
                 for i, v in enumerate(self.ctx.variants):

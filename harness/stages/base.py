@@ -37,6 +37,11 @@ class Stage(abc.ABC):
 
     name: ClassVar[str]
     Config: ClassVar[type]
+    shared_across_trials: ClassVar[bool] = False
+    """True for a stage whose output does not depend on the trial's seed (or whose seed is not what the
+    trials are meant to vary): the runner then builds it once per variant, runs it in trial 0 only and
+    hands its per-frame output to the other trials (``tio``: the KLT tracker, a quarter of the frame
+    time; trials then differ in the odometry's RANSAC seeds)."""
     needs_right: ClassVar[bool] = False
     """True when the stage reads ``FrameData.right8``: the runner then tone-maps each frame's right
     image (sharing the left's range) and denoises it with the variant's own denoiser. A stage whose
@@ -56,4 +61,9 @@ class Stage(abc.ABC):
 
     def artifacts(self) -> dict[str, Any]:
         """Non-metric results the runner may save (e.g. ``{"trajectory": Trajectory}``)."""
+        return {}
+
+    def warnings(self) -> dict[str, int]:
+        """Counts of events worth a user's attention (e.g. a non-finite motion prior dropped); the
+        runner sums them over trials into the variant's metrics and the run's ``warnings``."""
         return {}

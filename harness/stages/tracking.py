@@ -36,17 +36,25 @@ class KLTStageConfig(KLTConfig):
     """A track is static when it stays within this radius (px) of its first position."""
     static_min_track_len: int = 5
     """Tracks shorter than this are not judged static or moving."""
+    reference_width: int = 640
+    """``min_distance`` is for an image this wide and scales with the sequence's camera width, so
+    a 320-px camera gets as many features, as evenly spread (0: use it as given)."""
 
 
 class KLTStage(Stage):
+    """KLT tracking of one variant, run once for all its trials (its F-RANSAC seed is the run's
+    seed; trials vary the odometry's seeds, where the spread comes from as much as from here)."""
+
     name = "klt"
     Config = KLTStageConfig
+    shared_across_trials = True
 
     def __init__(self, config: KLTStageConfig, ctx: StageContext) -> None:
         super().__init__(config, ctx)
         klt_fields = {f.name for f in dataclasses.fields(KLTConfig)}
         kcfg = KLTConfig(**{k: v for k, v in dataclasses.asdict(config).items() if k in klt_fields})
         kcfg.seed = int(config.seed) + ctx.seed
+        kcfg.min_distance = config.min_distance * _width_scale(ctx, config.reference_width)
         self.tracker = KLTTracker(kcfg, T_imu_cam=ctx.sequence.T_imu_cam)
         self.stats = TrackStatsAccumulator(
             TrackStatsConfig(static_px=config.static_px, min_track_len=config.static_min_track_len)
@@ -95,6 +103,34 @@ class OdometryStageConfig(OdometryConfig):
     """Largest time difference when associating estimate and ground-truth poses (s)."""
     align: str = "sim3"
     """Alignment before ATE: sim3 (monocular scale), se3 or none."""
+    reference_width: int = 640
+    """The parallax thresholds (``init_parallax_px``, ``init_static_px``, ``kf_parallax_px``) are for
+    an image this wide and scale with the sequence's camera width (0: use them as given)."""
+
+
+def ate_spread(trials: list[TrajectoryMetrics]) -> dict[str, Any]:
+    """How far the trials' ATE spread: every trial's ATE (``None`` where it failed), their min and
+    max, and the band the table shows (``ate_lo``..``ate_hi``): min..max, or the interquartile range
+    with 5 or more working trials (``ate_band`` says which)."""
+    ates = [None if t.failed or not math.isfinite(t.ate_rmse) else float(t.ate_rmse) for t in trials]
+    ok = sorted(a for a in ates if a is not None)
+    out: dict[str, Any] = {"ate_trials": ates}
+    if not ok:
+        return out
+    out.update(ate_min=ok[0], ate_max=ok[-1])
+    if len(ok) >= 5:
+        lo, hi = (float(x) for x in np.percentile(ok, [25, 75]))
+        out.update(ate_lo=lo, ate_hi=hi, ate_band="iqr")
+    else:
+        out.update(ate_lo=ok[0], ate_hi=ok[-1], ate_band="range")
+    med = float(np.median(ok))
+    out["ate_spread_rel"] = (out["ate_hi"] - out["ate_lo"]) / med if med > 0 else math.nan
+    return out
+
+
+def _width_scale(ctx: StageContext, reference_width: int) -> float:
+    """Camera width / ``reference_width`` (1 when ``reference_width`` is 0)."""
+    return ctx.sequence.camera.width / reference_width if reference_width else 1.0
 
 
 _TM_FIELDS = {f.name for f in dataclasses.fields(TrajectoryMetrics)}
@@ -109,8 +145,12 @@ class OdometryStage(Stage):
         ocfg_fields = {f.name for f in dataclasses.fields(OdometryConfig)}
         ocfg = OdometryConfig(**{k: v for k, v in dataclasses.asdict(config).items() if k in ocfg_fields})
         ocfg.seed = int(config.seed) + ctx.seed
+        s = _width_scale(ctx, config.reference_width)
+        ocfg.init_parallax_px, ocfg.init_static_px, ocfg.kf_parallax_px = (
+            config.init_parallax_px * s, config.init_static_px * s, config.kf_parallax_px * s)
         self.odo = MonoOdometry(ocfg, ctx.sequence.camera, T_imu_cam=ctx.sequence.T_imu_cam)
         self._result = None
+        self._t_span: tuple[int, int] | None = None  # first and last frame stamps seen
 
     def process(self, fd: FrameData) -> None:
         tf = fd.outputs.get("klt")
@@ -119,6 +159,8 @@ class OdometryStage(Stage):
 
             raise HarnessError("stage 'odometry' needs the 'klt' stage before it in the pipeline")
         fd.outputs["odometry"] = self.odo.step(tf, fd.frame.imu)
+        t = int(fd.frame.t_ns)
+        self._t_span = (t, t) if self._t_span is None else (self._t_span[0], t)
 
     def _final(self):
         if self._result is None:
@@ -129,6 +171,11 @@ class OdometryStage(Stage):
         res = self._final()
         out = res.summary()
         gt = self.ctx.ground_truth
+        if gt is not None and self._t_span is not None:
+            # Only the frames this run processed (``--max-frames``): coverage and path length are
+            # of that part, not of the whole sequence.
+            pad = int(self.config.max_diff_s * 1e9)
+            gt = gt.between(self._t_span[0] - pad, self._t_span[1] + pad)
         if gt is None or len(gt) < 2:
             tm = TrajectoryMetrics(failed=False, reason="no ground truth")
             out.update(tm.as_dict())
@@ -141,6 +188,9 @@ class OdometryStage(Stage):
 
     def artifacts(self) -> dict[str, Any]:
         return {"trajectory": self._final().trajectory}
+
+    def warnings(self) -> dict[str, int]:
+        return dict(self._final().warnings)
 
     @staticmethod
     def representative_trial(summaries: list[dict[str, Any]]) -> int:
@@ -161,4 +211,5 @@ class OdometryStage(Stage):
         trials = [TrajectoryMetrics(**{k: v for k, v in s.items() if k in _TM_FIELDS}) for s in summaries]
         combined = median_of_trials(trials).as_dict()
         combined["evaluated"] = True
+        combined.update(ate_spread(trials))
         return combined

@@ -1,0 +1,102 @@
+"""Odometry numbers with their spread: the trials' ATE band, the overlap mark in the table, the
+ground truth of the processed frames only, the KLT shared by the trials, the oracle's own tone range."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import harness
+from harness.datasets.synthetic import SyntheticSequence, camera_noise
+from harness.eval.trajectory import TrajectoryMetrics
+from harness.sinks.report import ate_overlaps, format_table
+from harness.stages.tracking import ate_spread
+
+
+def _tm(ate: float | None) -> TrajectoryMetrics:
+    return TrajectoryMetrics(failed=True, reason="x") if ate is None else TrajectoryMetrics(ate_rmse=ate, failed=False)
+
+
+def test_ate_spread_range_then_interquartile():
+    s = ate_spread([_tm(0.2), _tm(None), _tm(0.1), _tm(0.4)])
+    assert s["ate_trials"] == [0.2, None, 0.1, 0.4]
+    assert (s["ate_min"], s["ate_max"], s["ate_lo"], s["ate_hi"], s["ate_band"]) == (0.1, 0.4, 0.1, 0.4, "range")
+    assert s["ate_spread_rel"] == pytest.approx(0.3 / 0.2)
+    s5 = ate_spread([_tm(a) for a in (0.1, 0.2, 0.3, 0.4, 1.0)])
+    assert s5["ate_band"] == "iqr" and (s5["ate_lo"], s5["ate_hi"]) == (0.2, 0.4) and s5["ate_max"] == 1.0
+    assert ate_spread([_tm(None)]) == {"ate_trials": [None]}
+
+
+def _result(bands: dict[str, tuple | None]):
+    variants = {}
+    for name, b in bands.items():
+        m = {"ate_rmse": math.nan, "failed": True, "ate_trials": [None, None]} if b is None else {
+            "ate_rmse": (b[0] + b[1]) / 2, "failed": False, "ate_lo": b[0], "ate_hi": b[1], "ate_trials": [b[0], b[1]]}
+        variants[name] = SimpleNamespace(metrics=m)
+    return SimpleNamespace(pipeline="tio", dataset="d", sequence="s", n_frames=10, variants=variants, gt_length_m=5.0)
+
+
+def test_table_marks_overlapping_bands_and_explains_them():
+    res = _result({"none": None, "tidy": (0.02, 0.05), "destripe": (0.04, 0.06), "median": (0.10, 0.20)})
+    assert ate_overlaps({k: v.metrics for k, v in res.variants.items()}) == {
+        "tidy": ["destripe"], "destripe": ["tidy"], "median": []}
+    lines = format_table(res).splitlines()
+    assert "ATE trials [m]" in lines[1] and lines[0].endswith("ground-truth path 5.00 m")
+    row = {ln.split()[0]: ln for ln in lines[3:7]}
+    assert "0.020-0.050" in row["tidy"] and row["tidy"].split()[3] == "a" and row["destripe"].split()[3] == "a"
+    assert "(0/2 ok)" in row["none"] and len(row["median"].split()) == len(row["none"].split()) - 2
+    assert "destripe/tidy" in lines[-1] and "no result" in lines[-1]
+    # separate bands: no mark, no overlap note
+    sep = format_table(_result({"tidy": (0.02, 0.03), "none": (0.1, 0.2)}))
+    assert "no result" not in sep and "ATE trials:" in sep.splitlines()[-1]
+
+
+@pytest.fixture(scope="module")
+def corridor_run():
+    seq = SyntheticSequence("corridor", "circle", frames=600, noise="indoor_severe", width=320, height=256)
+    return seq, harness.run("tio", seq, variants=["destripe", "clean"], trials=2, max_frames=150, sinks=False)
+
+
+def test_gt_length_and_coverage_are_of_the_processed_frames(corridor_run):
+    seq, res = corridor_run
+    gt = seq.ground_truth()
+    assert res.n_frames == 150
+    assert res.gt_length_m == pytest.approx(gt.between(gt.t_ns[0], gt.t_ns[149]).length_m)
+    assert res.gt_length_m < 0.3 * gt.length_m
+    assert f"ground-truth path {res.gt_length_m:.2f} m" in res.table()
+    assert res.metrics()["gt_length_m"] == res.gt_length_m
+    clean = res.variants["clean"].metrics
+    assert not clean["failed"] and clean["coverage"] > 0.9  # of the 150 frames, not of 600
+
+
+def test_trials_share_the_tracker_and_differ_in_the_odometry(corridor_run):
+    _, res = corridor_run
+    t0, t1 = res.variants["destripe"].trials
+    assert t0["features_per_frame"] == t1["features_per_frame"] and t0["n_tracks"] == t1["n_tracks"]
+    assert t0["ate_rmse"] != t1["ate_rmse"]  # other RANSAC seeds in the odometry
+    m = res.variants["destripe"].metrics
+    assert m["ate_trials"] == [t0["ate_rmse"], t1["ate_rmse"]]
+    assert m["ate_lo"] <= m["ate_rmse"] <= m["ate_hi"]
+
+
+def test_oracle_clean_frames_get_their_own_tone_range():
+    """The noisy frames' range (sensor offset and drift included) clips the clean ones; the oracle
+    maps its own: room/eight's clean frames used to lose a third of their pixels to 0."""
+    seq = SyntheticSequence("room", "eight", frames=40, noise="indoor_severe", width=320, height=256, seed=2)
+    res = harness.run("tio", seq, variants=["clean"], trials=1, sinks=False)
+    m = res.variants["clean"].metrics
+    assert m["features_per_frame"] > 80, m["features_per_frame"]  # was 25 with the shared range
+
+
+def test_pattern_gain_scales_the_column_pattern():
+    base, strong = camera_noise("indoor_severe"), camera_noise("indoor_severe", 3.0)
+    assert strong.col_offset_sigma == 3 * base.col_offset_sigma and strong.netd_mk == base.netd_mk
+    a = next(iter(SyntheticSequence("corridor", "static", frames=1, width=64, height=48).frames()))
+    b = next(iter(SyntheticSequence("corridor", "static", frames=1, width=64, height=48, pattern_gain=3).frames()))
+    cols = lambda f: np.std(np.mean(f.image.astype(float) - f.clean, axis=0))  # noqa: E731
+    assert cols(b) > 2 * cols(a)
+    with pytest.raises(harness.HarnessError, match="pattern_gain"):
+        SyntheticSequence("corridor", "circle", frames=1, pattern_gain=-1)
