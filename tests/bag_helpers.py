@@ -8,9 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-SMALL_TIO = {"klt": {"min_distance": 15},
-             "odometry": {"init_parallax_px": 12, "kf_parallax_px": 6, "init_min_tracks": 30, "init_min_points": 20}}
-"""tio stage parameters for 320x256 frames (the 640x512 pixel thresholds halved)."""
+SMALL_TIO = {"odometry": {"init_min_points": 20}}
+"""tio stage parameters for small frames (the pixel thresholds scale with the width by themselves)."""
 
 
 def tiny_checkpoint(path: Path, seed: int = 0, residual_scale: float = 0.05) -> Path:

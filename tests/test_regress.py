@@ -26,8 +26,7 @@ from harness.regress import (
     write_baseline,
 )
 
-SMALL = {"klt": {"min_distance": 15},
-         "odometry": {"init_parallax_px": 12, "kf_parallax_px": 6, "init_min_tracks": 30, "init_min_points": 20}}
+SMALL = {"klt": {"max_features": 150}, "odometry": {"init_min_points": 20}}  # pixel thresholds scale with the 320-px width by themselves
 TINY = {
     "name": "tiny",
     "runs": [{
@@ -44,7 +43,7 @@ def test_default_suite_parses_with_typed_entries():
     s = load_suite("default")
     assert s.name == "default" and s.runs[0].pipeline == "tio"
     assert s.runs[0].sequences[0].synthetic["width"] == 320
-    assert s.runs[0].params["odometry"]["init_parallax_px"] == 12
+    assert s.runs[0].trials == 3 and s.runs[0].params == {}
     assert s.baseline_path().name == "default.json"
 
 
@@ -217,16 +216,33 @@ def test_worsen_needs_a_known_variant():
 # ---------------------------------------------------------------- the default suite on main
 
 @pytest.mark.slow
-def test_default_suite_passes_against_committed_baseline(capsys):
-    rc = main(["regress", "--quiet"])
-    out, err = capsys.readouterr()
-    print(out)
-    assert rc == 0, err + out
-    assert "regress: OK" in out
+def test_default_suite_passes_against_committed_baseline():
+    """The default suite against the committed baseline, and what the project claims of it: the
+    noise-free oracle initialises and tracks on every tio sequence, and TIDY beats the noisy input."""
+    from harness.regress import regress
+
+    report, result = regress("default")
+    print(report.table())
+    assert report.ok, "\n".join(report.regression_lines())
     from tidy import weights as W
 
     if not W.pretrained_path("lite").is_file():
-        assert "variant 'tidy' skipped" in out  # said, not silent
+        assert any("variant 'tidy' skipped" in n for n in result.notes)  # said, not silent
+    tio = {k.rsplit("/", 1)[0] for k in result.rows if k.startswith("tio/")}
+    assert len(tio) == 3
+    for seq in sorted(tio):
+        clean = result.rows[f"{seq}/clean"]
+        assert not clean["failed"] and clean["coverage"] > 0.9 and clean["features_per_frame"] > 80, (seq, clean)
+        none, tidy = result.rows[f"{seq}/none"], result.rows.get(f"{seq}/tidy")
+        if tidy is not None:  # with the shipped weights
+            assert not tidy["failed"], (seq, tidy)
+            assert none["failed"] or tidy["ate_rmse"] < none["ate_rmse"], (seq, tidy, none)
+
+
+def test_cli_regress_quiet_runs_and_reports(capsys, tiny_baseline):
+    rc = main(["regress", "--quiet", "--suite", str(tiny_baseline[0]), "--baseline", str(tiny_baseline[1])])
+    out, err = capsys.readouterr()
+    assert rc == 0 and "regress: OK" in out, err + out
 
 
 def test_cli_errors_are_one_line(tmp_path, capsys):
@@ -256,3 +272,12 @@ def test_a_bad_last_run_fails_before_anything_runs(monkeypatch):
     d["runs"][1] = {"pipeline": "tio", "sequences": [{"synthetic": {"sceen": "x"}}]}
     with pytest.raises(HarnessError, match="unknown synthetic key"):
         run_suite(parse_suite(d))
+
+
+def test_oracle_fail_is_a_regression_even_against_a_fail_baseline():
+    tol = DEFAULT_TOLERANCES
+    old = {"failed": True, "oracle": True}
+    assert compare_row("tio/s/clean", old, {"failed": True, "oracle": True}, tol).status == "regressed"
+    assert compare_row("tio/s/none", {"failed": True}, {"failed": True}, tol).status == "ok"  # a noisy Fail may stay
+    ok = {"failed": False, "oracle": True, "ate_rmse": 0.01, "ate_trials": [0.01, 0.012], "ate_lo": 0.01}
+    assert compare_row("tio/s/clean", old, ok, tol).status == "improved"

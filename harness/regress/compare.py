@@ -158,6 +158,11 @@ def compare_row(key: str, old: dict[str, Any], new: dict[str, Any], tolerances: 
                 scale: float = 1.0) -> RowReport:
     """Verdict for one row (see the :mod:`harness.regress` docstring for the rules)."""
     old_fail = bool(old.get(FAIL_KEY, False))
+    if new.get("oracle") and new.get(FAIL_KEY):
+        # The noise-free frames are the front-end's upper bound: a Fail there is a bug of the
+        # front-end or the renderer, never a baseline to keep (not even Fail -> Fail).
+        return RowReport(key, "regressed", [MetricDiff(key, FAIL_KEY, old_fail, True, status="regressed",
+                                                       note="the noise-free oracle failed")])
     fail = _fail_diff(key, old, new)
     diffs: list[MetricDiff] = [] if fail is None else [fail]
     if fail is not None and fail.status == "regressed":

@@ -83,8 +83,13 @@ def _clean_number(x: Any) -> Any:
     return x
 
 
-def _row_metrics(metrics: dict[str, Any], tolerances: dict[str, Tolerance]) -> dict[str, Any]:
-    """The compared subset of one variant's metrics (NaN -> None), plus ``failed`` and ``reason``."""
+# Kept in the baseline for a reader (how far the trials spread), not compared.
+SPREAD_KEYS = ("ate_trials", "ate_lo", "ate_hi", "ate_band")
+
+
+def _row_metrics(metrics: dict[str, Any], tolerances: dict[str, Tolerance], oracle: bool = False) -> dict[str, Any]:
+    """The compared subset of one variant's metrics (NaN -> None), plus ``failed`` and ``reason``, the
+    trials' ATE spread, and ``oracle`` for the noise-free variant (which must never fail)."""
     out: dict[str, Any] = {}
     if FAIL_KEY in metrics:
         out[FAIL_KEY] = bool(metrics[FAIL_KEY])
@@ -93,6 +98,12 @@ def _row_metrics(metrics: dict[str, Any], tolerances: dict[str, Tolerance]) -> d
     for k in tolerances:
         if k in metrics:
             out[k] = _clean_number(metrics[k])
+    for k in SPREAD_KEYS:
+        if k in metrics:
+            v = metrics[k]
+            out[k] = [_clean_number(x) for x in v] if isinstance(v, list) else _clean_number(v)
+    if oracle:
+        out["oracle"] = True
     return out
 
 
@@ -170,4 +181,5 @@ def _run_sequences(res: SuiteResult, run: RunSpec, cfg, runnable: list[str], tol
         if rr.warnings:
             res.warnings[f"{cfg.name}/{s.key}"] = dict(rr.warnings)
         for v in runnable:
-            res.rows[f"{cfg.name}/{s.key}/{v}"] = _row_metrics(rr.variants[v].metrics, tolerances)
+            oracle = cfg.variant(v).denoiser == "oracle_clean"
+            res.rows[f"{cfg.name}/{s.key}/{v}"] = _row_metrics(rr.variants[v].metrics, tolerances, oracle=oracle)

@@ -15,12 +15,10 @@ description: >
 runs:
   - pipeline: tio
     variants: [none, median, destripe, clean, tidy]
-    # One trial (one fixed RANSAC seed) keeps the suite near a minute; trials differ by their seeds.
-    trials: 1
-    # Pixel thresholds of the 640x512 defaults, halved for 320x256 frames.
-    params:
-      klt: {min_distance: 15}
-      odometry: {init_parallax_px: 12, kf_parallax_px: 6, init_min_tracks: 30, init_min_points: 20}
+    # Three RANSAC-seed trials, so the baseline records how far they spread (ate_trials, ate_lo..ate_hi);
+    # the KLT runs once per variant and is shared by the trials. The stages' pixel thresholds scale
+    # with the image width (reference_width 640), so the 320x256 frames need no overrides.
+    trials: 3
     sequences:
       - synthetic: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 0}
       - synthetic: {scene: atrium, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 1}
