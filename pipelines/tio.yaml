@@ -35,5 +35,9 @@ variants:
   clean: {denoiser: oracle_clean, description: "noise-free frames of the same instant (synthetic only)"}
   worse: {denoiser: add_noise, params: {sigma: 6.0, stripe_sigma: 6.0}, description: "deliberately worse input (regression check)"}
 default_variants: [none, tidy]
-trials: 3
+# Five RANSAC-seed trials: the table's band is then the interquartile range, which one unlucky seed
+# does not stretch. Cheap, because the KLT runs once per variant and only the odometry repeats:
+# default corridor, none + tidy, no recordings: 17.2 s with 1 or 3 trials, 21.5 s with 5
+# (2026-12-14 18:52 UTC, this 2-core machine, load ~2).
+trials: 5
 seed: 0
