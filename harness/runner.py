@@ -355,6 +355,13 @@ class FrameStream:
         self.mapper_right = StreamToneMapper(tm, share_range_from=self.mapper_noisy)
         self.mapper_clean_right = StreamToneMapper(tm, share_range_from=self.mapper_clean)
         self.need_clean = any(vs.denoiser == "oracle_clean" for vs in plan.vspecs.values())
+        # A denoiser that remembers across frames (``stateful``, e.g. a temporal one) gets a second
+        # instance for the right camera: each image stream has its own state.
+        self.right_denoisers = {
+            name: make_denoiser(plan.vspecs[name].denoiser, plan.vspecs[name].params)
+            if branches.need_right and getattr(den, "stateful", False) else den
+            for name, den in branches.denoisers.items()
+        }
         self.warnings: Counter = Counter()
         self.denoise_ms: dict[str, list[float]] = {n: [] for n in plan.variants}
 
@@ -399,7 +406,8 @@ class FrameStream:
             self.denoise_ms[name].append(ms)
             r8 = None
             if self.branches.need_right:
-                r8 = clean_right8 if den is None else den(right8)
+                rden = self.right_denoisers[name]
+                r8 = clean_right8 if rden is None else rden(right8)
             outputs[name] = (img8, ms, r8)
         return outputs
 
