@@ -33,7 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--trajectory", default="circle", choices=TRAJECTORIES, help="camera path (default: circle)")
     p.add_argument("--frames", type=int, default=300, help="number of frames (default: 300)")
     p.add_argument("--noise", default="indoor_severe",
-                   help="tidy.noise preset: clean, mild, outdoor, indoor_severe, ... (default: indoor_severe)")
+                   help="camera noise preset: tidy.noise's clean, mild, outdoor, indoor_severe, ..., or the independent "
+                        "family (harness.datasets.indep_camera, written apart from the training generator): indep_v1, "
+                        "indep_v1_nuc (NUC jumps at 4 s and 8 s) (default: indoor_severe)")
     p.add_argument("--format", required=True, choices=FORMATS, help="output dataset format")
     p.add_argument("--out", required=True, type=Path, help="output directory")
     p.add_argument("--name", default=None, help="sequence name in the output (default: <scene>_<trajectory>)")

@@ -3,7 +3,10 @@
 ``SyntheticSequence("corridor", "circle", frames=300, noise="indoor_severe")`` streams
 :class:`~harness.core.sequence.Frame` objects rendered on the fly (never holding more than one
 frame): ``image`` is the noisy raw uint16 frame from a :class:`tidy.noise.SimulatedCamera`
-(one camera per sequence, so its fixed pattern is constant across frames), ``clean`` the
+(one camera per sequence, so its fixed pattern is constant across frames; with a ``noise`` key of
+:data:`harness.datasets.indep_camera.INDEP_PRESETS` it is an
+:class:`~harness.datasets.indep_camera.IndependentCamera` instead, a noise family written apart
+from the training generator for held-out evidence), ``clean`` the
 noise-free raw frame of the same instant, ``gt_depth`` the z-depth in metres from the same ray
 cast, ``gt_pose`` ``T_world_cam``, ``imu`` the IMU samples in ``(previous frame t, this frame t]``
 (the first frame gets the samples of the preceding frame interval), and ``right`` /
@@ -43,7 +46,9 @@ class SyntheticConfig:
     frames: int = 300
     """Number of frames."""
     noise: str = "indoor_severe"
-    """A preset of tidy.noise.NOISE_PRESETS ("clean" gives image == clean)."""
+    """A preset of tidy.noise.NOISE_PRESETS ("clean" gives image == clean), or of
+    harness.datasets.indep_camera.INDEP_PRESETS (indep_v1, indep_v1_nuc: the independent camera
+    family, written apart from the training generator)."""
     seed: int = 0
     """Seeds scene textures, camera fixed pattern, temporal noise and IMU noise."""
     stereo: bool = False
@@ -70,17 +75,20 @@ class SyntheticConfig:
     """Optical blur (Gaussian sigma, pixels)."""
     pattern_gain: float = 1.0
     """Scales the preset's column and row fixed pattern (offsets, column gains, column drift): 3 gives
-    a camera whose static stripes dominate the image, to test trackers against."""
+    a camera whose static stripes dominate the image, to test trackers against. tidy.noise presets
+    only: with an INDEP_PRESETS noise it must stay 1 (set the IndepCameraConfig strengths instead)."""
 
     def __post_init__(self) -> None:
         if self.scene not in SCENES:
             raise HarnessError(f"synthetic: unknown scene {self.scene!r}; choose one of {list(SCENES)}")
         if self.trajectory not in TRAJECTORIES:
             raise HarnessError(f"synthetic: unknown trajectory {self.trajectory!r}; choose one of {list(TRAJECTORIES)}")
+        from harness.datasets.indep_camera import INDEP_PRESETS
         from tidy.noise import NOISE_PRESETS
 
-        if self.noise not in NOISE_PRESETS:
-            raise HarnessError(f"synthetic: unknown noise preset {self.noise!r}; choose one of {sorted(NOISE_PRESETS)}")
+        if self.noise not in NOISE_PRESETS and self.noise not in INDEP_PRESETS:
+            raise HarnessError(f"synthetic: unknown noise preset {self.noise!r}; choose one of tidy.noise "
+                               f"{sorted(NOISE_PRESETS)} or independent {sorted(INDEP_PRESETS)}")  # fmt: skip
         if self.frames < 1:
             raise HarnessError(f"synthetic: frames must be >= 1, got {self.frames}")
         if self.fps <= 0 or self.imu_rate_hz <= 0:
@@ -89,6 +97,9 @@ class SyntheticConfig:
             raise HarnessError(f"synthetic: image size {self.width}x{self.height} is too small")
         if not self.pattern_gain >= 0:
             raise HarnessError(f"synthetic: pattern_gain must be >= 0, got {self.pattern_gain}")
+        if self.noise in INDEP_PRESETS and self.noise not in NOISE_PRESETS and self.pattern_gain != 1.0:
+            raise HarnessError(f"synthetic: pattern_gain applies to tidy.noise presets only, not to the independent "
+                               f"preset {self.noise!r} (got pattern_gain={self.pattern_gain:g}; leave it at 1)")  # fmt: skip
 
 
 def camera_noise(preset: str, pattern_gain: float = 1.0):
@@ -201,13 +212,19 @@ class SyntheticSequence(Sequence):
 
     # -- streaming --------------------------------------------------------------------------------
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
-        from tidy.noise import SimulatedCamera
+        from harness.datasets.indep_camera import INDEP_PRESETS, IndependentCamera
+        from tidy.noise import NOISE_PRESETS, SimulatedCamera
 
         c = self.config
         n = c.frames if max_frames is None else min(c.frames, int(max_frames))
-        noise = camera_noise(c.noise, c.pattern_gain)
-        cam_l = SimulatedCamera(noise, c.height, c.width, seed=self._cam_seeds[0])
-        cam_r = SimulatedCamera(noise, c.height, c.width, seed=self._cam_seeds[1]) if c.stereo else None
+        if c.noise in INDEP_PRESETS and c.noise not in NOISE_PRESETS:
+            cfg = INDEP_PRESETS[c.noise]
+            cam_l = IndependentCamera(c.height, c.width, seed=self._cam_seeds[0], config=cfg)
+            cam_r = IndependentCamera(c.height, c.width, seed=self._cam_seeds[1], config=cfg) if c.stereo else None
+        else:
+            noise = camera_noise(c.noise, c.pattern_gain)
+            cam_l = SimulatedCamera(noise, c.height, c.width, seed=self._cam_seeds[0])
+            cam_r = SimulatedCamera(noise, c.height, c.width, seed=self._cam_seeds[1]) if c.stereo else None
         times = self.frame_times_ns()
         dt_ns = int(round(1e9 / c.fps))
         baseline = np.array([c.baseline_m, 0.0, 0.0])
