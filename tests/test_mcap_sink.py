@@ -89,6 +89,10 @@ def test_mcap_metrics_match_the_klt_stage(tio_runs):
         for m, s in zip(metrics, art["static_ratio_per_frame"]):
             got = m["variants"][v]["static_ratio"]
             assert got is None if math.isnan(s) else got == pytest.approx(s)
+        # flicker against the clean frames, as the klt stage computes it (none on the first frame)
+        assert [m["variants"][v]["flicker"] for m in metrics] == [
+            None if math.isnan(f) else pytest.approx(f) for f in art["flicker_per_frame"]]
+        assert metrics[0]["variants"][v]["flicker"] is None and metrics[1]["variants"][v]["flicker"] > 0
         assert all("denoise_ms" not in m["variants"][v] for m in metrics)  # log_timing off
         assert all(0.0 < m["variants"][v]["we"] <= 1.0 for m in metrics)
     feats = [d for t, _, _, d in read_messages(res.out_dir / "recording.mcap") if t == "/destripe/features"]

@@ -56,7 +56,7 @@ def test_rrd_entities_blueprint_and_frames(tio_run):
     paths = set(store.schema().entity_paths())
     for v in VARIANTS:
         assert {f"/{v}/image", f"/{v}/image/features", f"/{v}/image/tracks"} <= paths
-        for m in ("features", "static_ratio", "we", "wdsi", "denoise_ms"):
+        for m in ("features", "static_ratio", "we", "wdsi", "flicker", "denoise_ms"):
             assert f"/metrics/{m}/{v}" in paths
     assert {"/", "/world", "/world/gt", "/world/camera"} <= paths
     assert len(reader.recordings()) == 1
@@ -88,6 +88,10 @@ def test_rrd_series_match_the_klt_stage(tio_run):
         static = dict((f, x[0]) for f, x in columns(store, f"/metrics/static_ratio/{v}", "Scalars:scalars"))
         for i, s in enumerate(art["static_ratio_per_frame"]):
             assert (i not in static) if math.isnan(s) else static[i] == pytest.approx(s)
+        # flicker against the clean frames, as the klt stage computes it: from frame 1 on
+        flicker = columns(store, f"/metrics/flicker/{v}", "Scalars:scalars")
+        assert [f for f, _ in flicker] == list(range(1, N_FRAMES))
+        assert [x[0] for _, x in flicker] == pytest.approx(art["flicker_per_frame"][1:].tolist())
         # Fig. 7 colours as class ids: frame 0 has only new features, later frames mostly persistent
         ids = columns(store, f"/{v}/image/features", "Points2D:class_ids")
         assert set(ids[0][1]) == {1}

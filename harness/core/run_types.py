@@ -25,6 +25,9 @@ class FrameData:
     denoise_ms: float = 0.0  # time to denoise the left image (image8) only
     right8: np.ndarray | None = None  # right stereo image, tone-mapped and denoised like image8; set only
     # when a stage of the pipeline declares ``needs_right`` (else None), [H, W] uint8
+    clean8: np.ndarray | None = None  # the noise-free frame of the same instant (``Frame.clean``), tone-mapped to
+    # 8 bits as the runner maps the oracle's clean frames (their own stream and range); None when the
+    # sequence has no clean frames. The reference of the flicker metric (harness.eval.temporal), [H, W] uint8
     outputs: dict[str, Any] = field(default_factory=dict)  # stage name -> its per-frame output
 
 

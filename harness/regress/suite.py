@@ -64,6 +64,8 @@ DEFAULT_TOLERANCES: dict[str, Tolerance] = {
     "features_per_frame": Tolerance(rel=0.10, abs=2.0, better="higher"),
     "mean_track_length": Tolerance(rel=0.15, abs=0.5, better="higher"),
     "inlier_ratio": Tolerance(abs=0.05, better="higher"),
+    # tio and depth: temporal stability against the clean frames (grey levels; None without them)
+    "flicker": Tolerance(rel=0.20, abs=0.1, better="lower"),
     # depth (MS2/ViViD protocol)
     "abs_rel": Tolerance(abs=0.02, better="lower"),
     "sq_rel": Tolerance(rel=0.20, abs=0.02, better="lower"),

@@ -2,10 +2,12 @@
 
 For each variant and frame :class:`VariantLogState` turns the ``klt`` stage's
 :class:`~harness.core.tracks.TrackFrame` and the denoised image into a :class:`FrameStats`
-(features, static-feature ratio, WE, WDSI, denoiser latency) and keeps the last few positions of
-every live feature id for track line strips. :class:`OnlineAlignment` fits the monocular
-estimate so far to the ground truth so far (Sim(3), Umeyama) so a viewer can draw it beside the
-ground truth while the run goes on.
+(features, static-feature ratio, WE, WDSI, flicker, denoiser latency) and keeps the last few
+positions of every live feature id for track line strips. The flicker (the change of the variant's
+error against the clean frame since the previous frame, :mod:`harness.eval.temporal`) is computed
+on every frame (it needs the previous frame's error), None without clean frames.
+:class:`OnlineAlignment` fits the monocular estimate so far to the ground truth so far (Sim(3),
+Umeyama) so a viewer can draw it beside the ground truth while the run goes on.
 
 Colours follow the paper's Fig. 7: green persistent, red new, purple outlier.
 """
@@ -17,6 +19,8 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+
+from harness.eval.temporal import FlickerAccumulator
 
 
 @dataclass
@@ -93,6 +97,8 @@ class FrameStats:
     denoise_ms: float
     we: float | None = None  # wavelet entropy of the variant's 8-bit frame (None on skipped frames)
     wdsi: float | None = None
+    flicker: float | None = None  # mean |e_t - e_(t-1)|, e = image8 - clean8 (grey levels); None without
+    # clean frames and on the first frame (harness.eval.temporal)
 
     def as_dict(self, timing: bool = True) -> dict[str, float | int | None]:
         d: dict[str, float | int | None] = {
@@ -100,6 +106,7 @@ class FrameStats:
             "outliers": self.outliers,
             "static_ratio": None if not math.isfinite(self.static_ratio) else float(self.static_ratio),
             "we": self.we, "wdsi": self.wdsi,
+            "flicker": None if self.flicker is None or not math.isfinite(self.flicker) else float(self.flicker),
         }  # fmt: skip
         if timing:
             d["denoise_ms"] = float(self.denoise_ms)
@@ -134,12 +141,15 @@ class VariantLogState:
         self.static_min_track_len = int(static_min_track_len)
         self._first: dict[int, np.ndarray] = {}
         self._recent: dict[int, deque] = {}
+        self._flicker = FlickerAccumulator()  # keeps the previous frame's error (image8 - clean8)
 
     def update(self, tf, fd, metrics: bool, levels: int = 3) -> FrameStats:
         """Consume this frame's ``TrackFrame`` (or None without a ``klt`` stage) and ``FrameData``."""
+        fl = self._flicker.update(fd.image8, getattr(fd, "clean8", None))  # every frame, whatever ``metrics``
+        flicker = fl if math.isfinite(fl) else None
         if tf is None:
             we, wd = image_metrics(fd, levels) if metrics else (None, None)
-            return FrameStats(None, None, None, None, math.nan, float(fd.denoise_ms), we, wd)
+            return FrameStats(None, None, None, None, math.nan, float(fd.denoise_ms), we, wd, flicker)
         status = np.asarray(tf.status)
         live = status != OUTLIER
         first: dict[int, np.ndarray] = {}
@@ -166,6 +176,7 @@ class VariantLogState:
             features=int(np.count_nonzero(live)), persistent=int(np.count_nonzero(status == PERSISTENT)),
             new=int(np.count_nonzero(status == NEW)), outliers=int(np.count_nonzero(status == OUTLIER)),
             static_ratio=n_static / n_old if n_old else math.nan, denoise_ms=float(fd.denoise_ms), we=we, wdsi=wd,
+            flicker=flicker,
         )  # fmt: skip
 
     def strips(self) -> list[np.ndarray]:

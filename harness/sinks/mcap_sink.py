@@ -20,7 +20,8 @@ Topics (``<v>`` is a variant name; schemas from ``foxglove_schemas_protobuf``)::
     /tf                foxglove.FrameTransform ``world -> camera`` (ground truth) and
                        ``world -> <v>/camera`` (aligned estimate)
     /metrics           JSON (jsonschema): per frame and variant features, persistent, new,
-                       outliers, static_ratio, we, wdsi, denoise_ms
+                       outliers, static_ratio, we, wdsi, flicker (null without clean frames and
+                       on the first frame), denoise_ms
 
 Every message's ``log_time`` and ``publish_time`` is the frame's sensor stamp ``t_ns`` and
 nothing depends on the wall clock, so two runs with the same input give byte-identical files
@@ -63,8 +64,8 @@ METRICS_SCHEMA = {
                 "type": "object",
                 "properties": {
                     k: {"type": ["number", "null"]}
-                    for k in ("features", "persistent", "new", "outliers", "static_ratio", "we", "wdsi", "denoise_ms",
-                              "abs_rel")
+                    for k in ("features", "persistent", "new", "outliers", "static_ratio", "we", "wdsi", "flicker",
+                              "denoise_ms", "abs_rel")
                 },
             },
         },

@@ -3,7 +3,7 @@
 Layout of ``runs/<pipeline>/<dataset>/<seq>/<time>/``::
 
     config.yaml          resolved pipeline, sequence, variants, trials, version, git revision
-    metrics.json         per variant: ATE, RPE, init frame, lost frames, track statistics, ms/frame
+    metrics.json         per variant: ATE, RPE, init frame, lost frames, track statistics, flicker, ms/frame
     gt.tum               ground truth (T_world_cam, TUM: t x y z qx qy qz qw)
     <variant>.tum        each variant's estimate (the trial nearest the median ATE), in its own monocular frame
     trajectories.png     top view: ground truth and each variant's Sim(3)-aligned estimate
@@ -218,6 +218,7 @@ TIO_COLUMNS = [
     ("mean_track_length", "track len", 1),
     ("inlier_ratio", "inliers", 3),
     ("static_ratio", "static", 3),
+    ("flicker", "flicker", 2),
     ("denoise_ms_mean", "denoise ms", 1),
 ]
 
@@ -232,6 +233,7 @@ DEPTH_COLUMNS = [
     ("a2", "d<1.25^2", 3),
     ("a3", "d<1.25^3", 3),
     ("density", "density", 3),
+    ("flicker", "flicker", 2),
     ("depth_ms", "depth ms", 1),
     ("denoise_ms_mean", "denoise ms", 1),
 ]

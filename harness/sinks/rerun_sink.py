@@ -16,7 +16,8 @@ Entities (``<v>`` is a variant name)::
     /world/<v>/trajectory           the estimate so far, Sim(3)-aligned to the ground truth so far
     /world/<v>/aligned              at the end: the whole estimate Sim(3)-aligned to the whole
                                     ground truth (static; :func:`harness.sinks.report.aligned`)
-    /metrics/<m>/<v>                Scalars: features, static_ratio, we, wdsi, denoise_ms
+    /metrics/<m>/<v>                Scalars: features, static_ratio, we, wdsi, flicker (only with
+                                    clean frames, from the second frame), denoise_ms
 
 The estimate's own monocular frame is arbitrary, so the sink aligns it **online**: each frame it
 fits a Sim(3) (Umeyama) between the positions estimated so far and the ground-truth positions of
@@ -53,6 +54,7 @@ METRIC_SERIES: tuple[tuple[str, str], ...] = (
     ("static_ratio", "static-feature ratio"),
     ("we", "wavelet entropy (WE)"),
     ("wdsi", "stripe index (WDSI)"),
+    ("flicker", "flicker [grey levels]"),
     ("denoise_ms", "denoiser latency [ms]"),
 )
 DEPTH_SERIES = ("abs_rel", "depth AbsRel")

@@ -9,7 +9,9 @@ masked and reported as ``density``, or filled with ``holes: fill``).
 
 ``summary()``: the image-averaged ``abs_rel, sq_rel, rmse, rmse_log, a1, a2, a3``, ``density``,
 ``depth_frames`` (frames scored), ``depth_skipped`` (frames with nothing to score), ``max_depth``,
-``median_scaling`` and ``depth_ms`` (estimator time per frame).
+``median_scaling``, ``depth_ms`` (estimator time per frame) and ``flicker``, the variant's
+temporal instability against the clean frames on every frame, not only every ``every_n``-th
+(:mod:`harness.eval.temporal`; NaN without clean frames).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 from harness.depth.base import make_estimator
 from harness.errors import HarnessError
 from harness.eval.depth import HOLE_MODES, MIN_DEPTH, DepthAccumulator, DepthMetrics, default_max_depth, depth_metrics
+from harness.eval.temporal import FlickerAccumulator
 from harness.core.run_types import FrameData
 from harness.stages.base import Stage, StageContext
 
@@ -91,12 +94,15 @@ class DepthStage(Stage):
         self.ms: list[float] = []
         self.abs_rel_per_frame: list[float] = []
         self.frame_index: list[int] = []
+        self.flicker = FlickerAccumulator()
+        self.flicker_per_frame: list[float] = []
 
     @property
     def needs_right(self) -> bool:  # type: ignore[override]
         return self.estimator.needs_stereo
 
     def process(self, fd: FrameData) -> None:
+        self.flicker_per_frame.append(self.flicker.update(fd.image8, fd.clean8))  # every frame
         if fd.frame.index % self.config.every_n:
             return
         if self.estimator.needs_stereo and fd.right8 is None:
@@ -131,6 +137,7 @@ class DepthStage(Stage):
             median_scaling=self.median_scaling,
             depth_estimator=self.config.estimator,
             depth_ms=float(np.mean(self.ms)) if self.ms else math.nan,
+            flicker=self.flicker.result(),
         )
         return out
 
@@ -138,4 +145,5 @@ class DepthStage(Stage):
         return {
             "depth_abs_rel_per_frame": np.asarray(self.abs_rel_per_frame),
             "depth_frame_index": np.asarray(self.frame_index, dtype=np.int64),
+            "flicker_per_frame": np.asarray(self.flicker_per_frame, dtype=np.float64),
         }

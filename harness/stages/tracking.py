@@ -2,7 +2,8 @@
 
 * ``klt`` (:class:`KLTStage`): tracks each frame of its variant, writes the
   :class:`~harness.core.tracks.TrackFrame` into ``fd.outputs["klt"]`` and accumulates the track
-  statistics (features per frame, track length, inlier ratio, static-feature ratio).
+  statistics (features per frame, track length, inlier ratio, static-feature ratio) and the
+  variant's ``flicker`` against the clean frames (:mod:`harness.eval.temporal`; NaN without them).
 * ``odometry`` (:class:`OdometryStage`): feeds the track frames to
   :class:`~harness.stages.odometry.MonoOdometry` (never ground truth), and at the end evaluates the
   estimate against the sequence's ground truth with :func:`harness.eval.trajectory.evaluate_trajectory`;
@@ -19,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.eval.temporal import FlickerAccumulator
 from harness.eval.track_stats import TrackStatsAccumulator, TrackStatsConfig
 from harness.eval.trajectory import TrajectoryMetrics, evaluate_trajectory, median_of_trials
 from harness.core.run_types import FrameData
@@ -62,9 +64,12 @@ class KLTStage(Stage):
         self._first: dict[int, np.ndarray] = {}
         self.features_per_frame: list[int] = []
         self.static_per_frame: list[float] = []
+        self.flicker = FlickerAccumulator()
+        self.flicker_per_frame: list[float] = []
 
     def process(self, fd: FrameData) -> None:
         seq = self.ctx.sequence
+        self.flicker_per_frame.append(self.flicker.update(fd.image8, fd.clean8))
         tf = self.tracker.track(fd.image8, seq.camera, fd.frame.t_ns, fd.frame.imu)
         fd.outputs["klt"] = tf
         self.stats.update(tf, gt_pose=fd.frame.gt_pose, imu=fd.frame.imu, T_imu_cam=seq.T_imu_cam)
@@ -86,12 +91,13 @@ class KLTStage(Stage):
         self.static_per_frame.append(n_static / n_old if n_old else math.nan)
 
     def summary(self) -> dict[str, Any]:
-        return self.stats.result().as_dict()
+        return {**self.stats.result().as_dict(), "flicker": self.flicker.result()}
 
     def artifacts(self) -> dict[str, Any]:
         return {
             "features_per_frame": np.asarray(self.features_per_frame),
             "static_ratio_per_frame": np.asarray(self.static_per_frame),
+            "flicker_per_frame": np.asarray(self.flicker_per_frame, dtype=np.float64),
         }
 
 
