@@ -349,7 +349,8 @@ class FrameStream:
         self.mapper_noisy = StreamToneMapper(tm)
         # The oracle's clean frames get their own range: the noisy frames carry the sensor's offset
         # and drift, so their range would clip the clean frames (room/eight: a third of a clean
-        # frame at 0, 25 features a frame and no initialisation).
+        # frame at 0, 25 features a frame and no initialisation). Every clean frame goes through it
+        # (``FrameData.clean8``, the flicker metric's reference), not only when an oracle runs.
         self.mapper_clean = StreamToneMapper(tm)
         # Right stereo images: own mapper state, the left's fixed range (same 8-bit scale for matching).
         self.mapper_right = StreamToneMapper(tm, share_range_from=self.mapper_noisy)
@@ -378,10 +379,10 @@ class FrameStream:
             shape = _check_frame(seq, frame, shape)
             input8 = self.mapper_noisy(frame.image)
             clean8 = None
-            if self.need_clean:
-                if frame.clean is None:
-                    raise HarnessError(f"variant oracle_clean needs clean frames; {seq.name} has none")
+            if frame.clean is not None:  # the oracle's input and every variant's flicker reference
                 clean8 = self.mapper_clean(frame.clean)
+            elif self.need_clean:
+                raise HarnessError(f"variant oracle_clean needs clean frames; {seq.name} has none")
             right8 = clean_right8 = None
             if need_right:
                 if frame.right is None:
@@ -411,14 +412,16 @@ class FrameStream:
             outputs[name] = (img8, ms, r8)
         return outputs
 
-    def feed(self, frame, input8: np.ndarray, outputs: dict[str, tuple], sinks: list[Sink]) -> None:
-        """One frame through every variant's trials, then to the sinks (which see trial 0)."""
+    def feed(self, frame, input8: np.ndarray, outputs: dict[str, tuple], sinks: list[Sink],
+             clean8: np.ndarray | None = None) -> None:
+        """One frame through every variant's trials, then to the sinks (which see trial 0); ``clean8``
+        (the tone-mapped clean frame, or None) reaches every :class:`FrameData`."""
         per_variant: dict[str, FrameData] = {}
         for name in self.plan.variants:
             img8, ms, r8 = outputs[name]
             first = None
             for trial, stages in enumerate(self.branches.stages[name]):
-                fd = FrameData(frame=frame, input8=input8, image8=img8, denoise_ms=ms, right8=r8)
+                fd = FrameData(frame=frame, input8=input8, image8=img8, denoise_ms=ms, right8=r8, clean8=clean8)
                 for st in stages:
                     if trial and st.shared_across_trials:
                         fd.outputs[st.name] = first.outputs[st.name]  # ran once, in trial 0
@@ -441,8 +444,8 @@ class FrameStream:
         completed = False
         span = None
         try:
-            for (frame, input8, *_), outputs in items:
-                self.feed(frame, input8, outputs, sinks)
+            for (frame, input8, clean8, *_), outputs in items:
+                self.feed(frame, input8, outputs, sinks, clean8=clean8)
                 span = (int(frame.t_ns), int(frame.t_ns)) if span is None else (span[0], int(frame.t_ns))
                 n_frames += 1
                 if bar is not None:
