@@ -34,6 +34,9 @@ sinks:
 variants:
   none: {denoiser: none, description: "noisy input, tone-mapped only"}
   tidy: {denoiser: tidy, params: {model: lite, backend: onnx, spin: false}, description: "TIDY-lite (shipped weights)"}
+  # Temporal TIDY (each stereo camera keeps its own pattern estimate) and its ablation without the network.
+  tidy_video: {denoiser: tidy_video, params: {model: lite, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite"}
+  fpn_video: {denoiser: fpn_video, description: "scene-based NUC alone (tidy_video's ablation)"}
   median: {denoiser: median, params: {ksize: 5}}
   bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
   gaussian: {denoiser: gaussian, params: {sigma: 1.5}}

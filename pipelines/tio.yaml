@@ -27,6 +27,9 @@ variants:
   none: {denoiser: none, description: "noisy input, tone-mapped only"}
   # spin: false: onnxruntime threads sleep between ops, so the tracker (prefetch thread) keeps its core.
   tidy: {denoiser: tidy, params: {model: lite, backend: onnx, spin: false}, description: "TIDY-lite (shipped weights)"}
+  # Temporal TIDY: the fixed pattern estimated online from the moving frames, removed before TIDY-lite.
+  tidy_video: {denoiser: tidy_video, params: {model: lite, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite"}
+  fpn_video: {denoiser: fpn_video, description: "scene-based NUC alone (tidy_video's ablation)"}
   median: {denoiser: median, params: {ksize: 5}}
   bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
   gaussian: {denoiser: gaussian, params: {sigma: 1.5}}

@@ -4,6 +4,10 @@
   ``gaussian``, ``wavelet``, ``destripe``, ``bm3d``, ``destripe_bm3d``).
 * ``tidy``: the TIDY network through :class:`tidy.Denoiser` (params: ``model`` = a preset with
   shipped weights such as ``lite``, or a checkpoint path; ``backend`` = ``onnx`` or ``torch``).
+* ``tidy_video``: temporal TIDY (:class:`tidy.video.VideoDenoiser`): the sequence's fixed pattern,
+  estimated online from the frames in which the image moves, is removed before the TIDY network
+  (params: those of ``tidy`` plus :class:`tidy.video.FpnConfig`'s fields). ``fpn_video``: the
+  pattern estimate alone, no network (the ablation). Both keep state: one instance per stream.
 * ``oracle_clean``: not a denoiser; the runner feeds the noise-free frame of the same instant
   (synthetic sequences only), tone-mapped like the noisy one: the front-end's upper bound.
 * ``add_noise``: deliberately worsens the input (Gaussian ``sigma`` plus column stripes of
@@ -48,6 +52,36 @@ def _tidy(model: str = "lite", backend: str = "onnx", device: str = "cpu", **kw:
     return den
 
 
+def _fpn_config(params: dict[str, Any], variant: str):
+    import dataclasses
+
+    from tidy.errors import TidyError
+    from tidy.video import FpnConfig
+
+    names = {f.name for f in dataclasses.fields(FpnConfig)}
+    bad = sorted(set(params) - names)
+    if bad:
+        raise HarnessError(f"variant {variant!r}: unknown parameter(s) {bad}; valid: {', '.join(sorted(names))}")
+    try:
+        return FpnConfig(**params)
+    except TidyError as exc:
+        raise HarnessError(f"variant {variant!r}: {exc}") from None
+
+
+def _tidy_video(model: str = "lite", backend: str = "onnx", device: str = "cpu", threads: int | None = None,
+                spin: bool | None = None, **fpn: Any) -> DenoiseFn:
+    from tidy.video import VideoDenoiser
+
+    kw = {k: v for k, v in (("threads", threads), ("spin", spin)) if v is not None}
+    return VideoDenoiser(_tidy(model, backend, device, **kw), _fpn_config(fpn, "tidy_video"))
+
+
+def _fpn_video(**fpn: Any) -> DenoiseFn:
+    from tidy.video import VideoDenoiser
+
+    return VideoDenoiser(None, _fpn_config(fpn, "fpn_video"))
+
+
 def _add_noise(sigma: float = 8.0, stripe_sigma: float = 8.0, seed: int = 0) -> DenoiseFn:
     rng = np.random.default_rng(seed)
     state: dict[str, np.ndarray] = {}
@@ -76,6 +110,8 @@ DENOISERS: dict[str, Callable[..., DenoiseFn]] = {
     "bm3d": _classical("bm3d"),
     "destripe_bm3d": _classical("destripe_bm3d"),
     "tidy": _tidy,
+    "tidy_video": _tidy_video,
+    "fpn_video": _fpn_video,
     "add_noise": _add_noise,
     "oracle_clean": _oracle,
 }
