@@ -240,6 +240,7 @@ def denoise_bag(
     model: str = "lite",
     backend: str = "onnx",
     denoiser: DenoiseFn | None = None,
+    temporal: bool = False,
     pipeline: str = "tio",
     tonemap=None,
     force: bool = False,
@@ -256,6 +257,9 @@ def denoise_bag(
         model: TIDY weights: a shipped name (``lite``) or a checkpoint path.
         backend: ``onnx`` or ``torch``.
         denoiser: any ``uint8 [H, W] -> uint8 [H, W]`` callable instead of a TIDY model.
+        temporal: remove the fixed pattern estimated over the bag's frames first (temporal TIDY,
+            :class:`tidy.video.VideoDenoiser`, as the pipelines' ``tidy_video`` variant); the frames
+            are denoised in the bag's time order.
         pipeline: the pipeline whose ``tonemap`` section maps 16-bit frames to 8 bits.
         tonemap: a :class:`harness.pipeline.TonemapSpec` overriding the pipeline's.
         force: overwrite an existing ``dst``.
@@ -278,6 +282,10 @@ def denoise_bag(
         _check_first_image(reader, src, topic, img_conns, deser)
         _make_tmpdir(dst, tmpdir)  # where OUT goes is checked before a model is loaded
         den = denoiser if denoiser is not None else _make_denoiser(model, backend)
+        if temporal:
+            from tidy.video import VideoDenoiser
+
+            den = VideoDenoiser(den)
         inner = tmpdir / dst.name
         out = _create_output(kind, inner, reader, src, dst)
         wmap, wimg = _connection_maps(out, conns, img_conns, topic, out_topic, replace)

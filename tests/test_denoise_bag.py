@@ -239,3 +239,24 @@ def test_cli(env, tmp_path, capsys):
     rc = main(["denoise-bag", str(src), str(tmp_path / "out"), "--topic", "/cam/thermal", "--model", str(env["ckpt"])])
     out, err = capsys.readouterr()
     assert rc == 1 and err.count("\n") == 1 and "exists; pass --force" in err
+
+
+def test_temporal_denoises_in_time_order_with_the_pattern_removed(env, tmp_path, capsys):
+    """--temporal: the VideoDenoiser's output over the bag's tone-mapped frames, in order."""
+    from harness.datasets.rosbag import decode_image
+    from tidy.video import VideoDenoiser
+
+    src = env["bag"]
+    seen = []
+    denoise_bag(src, tmp_path / "plain.bag", TOPIC, denoiser=lambda x: (seen.append(x.copy()), x)[1])
+    denoise_bag(src, tmp_path / "temporal.bag", TOPIC, denoiser=lambda x: x, temporal=True)
+    out = [decode_image(m) for m in decoded(tmp_path / "temporal.bag", TOPIC + "_denoised")]
+    ref = VideoDenoiser(None)
+    expected = [ref(x) for x in seen]
+    assert len(out) == len(seen) == 90
+    for a, b in zip(out, expected):
+        np.testing.assert_array_equal(a, b)
+    assert ref.fpn.converged and not np.array_equal(out[-1], seen[-1])  # the pattern came off
+    assert main(["denoise-bag", str(src), str(tmp_path / "cli.bag"), "--topic", TOPIC, "--model", str(env["ckpt"]),
+                 "--temporal", "--no-progress"]) == 0
+    assert "cli.bag" in capsys.readouterr().out

@@ -1,4 +1,4 @@
-"""``harness denoise-bag IN OUT --topic T [--out-topic T2] [--replace] [--model lite|PATH] [--backend onnx|torch]``.
+"""``harness denoise-bag IN OUT --topic T [--out-topic T2] [--replace] [--model lite|PATH] [--temporal] [--backend onnx|torch]``.
 
 A thin layer over :func:`harness.bagtools.denoise_bag` (see there for what is copied, how 16-bit
 frames are tone-mapped and why OUT never exists half-written).
@@ -18,6 +18,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out-topic", default=None, help="topic of the denoised images (default: <topic>_denoised)")
     p.add_argument("--replace", action="store_true", help="write the denoised images in place of --topic")
     p.add_argument("--model", default="lite", help="TIDY weights: shipped name (lite) or a checkpoint path")
+    p.add_argument("--temporal", action="store_true",
+                   help="temporal TIDY: remove the fixed pattern learnt over the bag's frames before the network")
     p.add_argument("--backend", default="onnx", choices=("onnx", "torch"), help="inference backend (default: onnx)")
     p.add_argument("--pipeline", default="tio",
                    help="pipeline whose tonemap section maps 16-bit frames to 8 bits (default: tio)")
@@ -30,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
 
     res = denoise_bag(
         args.input, args.output, args.topic, out_topic=args.out_topic, replace=args.replace, model=args.model,
-        backend=args.backend, pipeline=args.pipeline, force=args.force,
+        backend=args.backend, temporal=args.temporal, pipeline=args.pipeline, force=args.force,
         progress=not args.no_progress and sys.stderr.isatty(),
     )
     print(res.summary())
