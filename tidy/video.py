@@ -258,7 +258,8 @@ class FpnEstimator:
                 self._above = 0
             return
         self._above = 0
-        self.energy = 0.98 * self.energy + 0.02 * e
+        # the level falls fast (while the estimate converges) and rises slowly (so a jump stands out)
+        self.energy = 0.8 * self.energy + 0.2 * e if e < self.energy else 0.98 * self.energy + 0.02 * e
 
 
 class VideoDenoiser:
