@@ -1,0 +1,57 @@
+"""The temporal-TIDY claim downstream, on stereo depth (deterministic: no RANSAC seeds, so no trial
+spread to hide behind), on the project's own camera model and on the independent family
+(harness.datasets.indep_camera, written apart from tidy/noise.py, never trained on).
+
+Each comparison includes the same variant with its temporal state disabled (the pattern estimate
+re-learnt from every single frame: ``time_constant = pixel_time_constant = 1``), so a single-frame
+method cannot pass these tests.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import harness
+from harness.datasets.synthetic import SyntheticSequence
+from harness.pipeline import VariantSpec, load_pipeline
+
+VARIANTS = ["destripe", "tidy", "fpn_video", "tidy_video", "tidy_video_nostate", "clean"]
+
+
+def _depth(noise: str):
+    cfg = load_pipeline("depth")
+    cfg.variants["tidy_video_nostate"] = VariantSpec(
+        "tidy_video", {**cfg.variants["tidy_video"].params, "time_constant": 1, "pixel_time_constant": 1,
+                       "warmup_frames": 0})  # fmt: skip
+    seq = SyntheticSequence("corridor", "circle", frames=60, noise=noise, width=320, height=256, stereo=True)
+    res = harness.run(cfg, seq, variants=VARIANTS, sinks=False)
+    return {v: res.variants[v].metrics for v in VARIANTS}
+
+
+@pytest.fixture(scope="module")
+def own():
+    return _depth("indoor_severe")
+
+
+@pytest.fixture(scope="module")
+def independent():
+    return _depth("indep_v1")
+
+
+def test_tidy_video_beats_single_frame_methods_and_its_stateless_self(own):
+    # measured 2026-12-14: AbsRel tidy_video 0.108, tidy 0.127, fpn_video 0.142, stateless 0.149, destripe 0.319
+    a = {v: m["abs_rel"] for v, m in own.items()}
+    for other in ("destripe", "tidy", "fpn_video", "tidy_video_nostate"):
+        assert a["tidy_video"] < 0.92 * a[other], (other, a)
+    assert own["tidy_video"]["density"] > own["tidy"]["density"]
+    assert own["tidy_video"]["flicker"] < own["tidy"]["flicker"]
+
+
+def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(independent):
+    # measured: AbsRel tidy_video 0.118, fpn_video 0.117, tidy 0.147, stateless 0.157, destripe 0.311
+    a = {v: m["abs_rel"] for v, m in independent.items()}
+    for other in ("destripe", "tidy", "tidy_video_nostate"):
+        assert a["tidy_video"] < 0.9 * a[other], (other, a)
+    assert a["fpn_video"] < 0.9 * a["tidy"]  # the temporal estimate alone already beats single-frame TIDY
+    assert independent["tidy_video"]["a1"] >= independent["fpn_video"]["a1"]
+    assert independent["tidy_video"]["flicker"] < min(independent["tidy"]["flicker"], independent["fpn_video"]["flicker"])
