@@ -55,3 +55,23 @@ def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(indepen
     assert a["fpn_video"] < 0.9 * a["tidy"]  # the temporal estimate alone already beats single-frame TIDY
     assert independent["tidy_video"]["a1"] >= independent["fpn_video"]["a1"]
     assert independent["tidy_video"]["flicker"] < min(independent["tidy"]["flicker"], independent["fpn_video"]["flicker"])
+
+
+def test_each_stereo_camera_keeps_its_own_pattern_state(monkeypatch):
+    """The right camera's pattern is not the left one's: the runner gives a stateful denoiser a second
+    instance for the right stream (one shared instance would mix both cameras' patterns)."""
+    import harness.runner as runner
+
+    seen = {}
+    orig = runner.FrameStream.__init__
+
+    def spy(self, plan, branches):
+        orig(self, plan, branches)
+        seen.update(left=branches.denoisers["fpn_video"], right=self.right_denoisers["fpn_video"])
+
+    monkeypatch.setattr(runner.FrameStream, "__init__", spy)
+    seq = SyntheticSequence("corridor", "circle", frames=20, noise="indoor_severe", width=160, height=128, stereo=True)
+    harness.run("depth", seq, variants=["fpn_video"], sinks=False)
+    left, right = seen["left"].fpn, seen["right"].fpn
+    assert seen["left"] is not seen["right"] and left.updates > 5 and right.updates > 5
+    assert abs(float(((left.col - left.col.mean()) * (right.col - right.col.mean())).mean())) < 0.5 * float(left.col.std() * right.col.std())
