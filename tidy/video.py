@@ -101,7 +101,7 @@ class FpnEstimator:
         self.jumps = 0
         self.energy = None  # running level of the column innovation's energy
         self._above = 0
-        self._prev_small: np.ndarray | None = None
+        self._prev_frame: np.ndarray | None = None  # the previous frame (float32), for the motion gate
         self.moving = False
 
     @property
@@ -122,7 +122,7 @@ class FpnEstimator:
             d[k] = int(getattr(self, k))
         d["moving"] = bool(self.moving)
         d["energy"] = None if self.energy is None else float(self.energy)
-        for k in ("col", "row", "pix", "_prev_small"):
+        for k in ("col", "row", "pix", "_prev_frame"):
             v = getattr(self, k)
             d[k] = None if v is None else v.copy()
         return d
@@ -135,7 +135,7 @@ class FpnEstimator:
             setattr(self, k, int(d[k]))
         self.moving = bool(d["moving"])
         self.energy = None if d["energy"] is None else float(d["energy"])
-        for k in ("col", "row", "pix", "_prev_small"):
+        for k in ("col", "row", "pix", "_prev_frame"):
             v = d[k]
             setattr(self, k, None if v is None else np.array(v, dtype=np.float32))
         self.shape = None if self.col is None else (len(self.row), len(self.col))
@@ -161,7 +161,7 @@ class FpnEstimator:
         try:
             with np.load(path, allow_pickle=False) as z:
                 d = json.loads(str(z["meta"]))
-                for k in ("col", "row", "pix", "_prev_small"):
+                for k in ("col", "row", "pix", "_prev_frame"):
                     d[k] = z[k] if k in z.files else None
         except (OSError, KeyError, ValueError) as exc:
             raise TidyError(f"{path}: not a saved FPN state ({exc})") from None
@@ -194,7 +194,7 @@ class FpnEstimator:
         """
         import cv2
 
-        prev, self._prev_small = self._prev_small, x.copy()
+        prev, self._prev_frame = self._prev_frame, x.copy()
         if prev is None:
             return False
         d = x - prev
