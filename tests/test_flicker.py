@@ -189,11 +189,13 @@ def test_a_metric_missing_from_the_baseline_is_new_not_a_regression():
     assert compare_row("k", dict(old, flicker=1.0), dict(old, flicker=1.25), tol).status == "regressed"
 
 
-def test_committed_baseline_without_flicker_still_passes():
+def test_a_baseline_written_before_flicker_still_passes():
+    """A baseline from before the metric existed (the committed one with its flicker removed)."""
     path = BASELINE_DIR / "default.json"
     if not path.exists():
         pytest.skip("no committed baseline")
     base = load_baseline(path)
+    base["rows"] = {k: {m: x for m, x in v.items() if m != "flicker"} for k, v in base["rows"].items()}
     rows = {k: dict(v, flicker=1.0) for k, v in base["rows"].items()}
     report = compare(SuiteResult(suite=base.get("suite") or "default", rows=rows), base, dict(DEFAULT_TOLERANCES))
     assert report.ok, report.regression_lines()
