@@ -75,3 +75,23 @@ def test_each_stereo_camera_keeps_its_own_pattern_state(monkeypatch):
     left, right = seen["left"].fpn, seen["right"].fpn
     assert seen["left"] is not seen["right"] and left.updates > 5 and right.updates > 5
     assert abs(float(((left.col - left.col.mean()) * (right.col - right.col.mean())).mean())) < 0.5 * float(left.col.std() * right.col.std())
+
+
+@pytest.mark.slow
+def test_tio_on_a_strong_static_pattern_the_temporal_estimate_wins():
+    """Odometry on a camera whose static stripes dominate (640x512, pattern x3, 200 frames at 20 Hz,
+    distorted): the temporal pattern estimate beats the single-frame destriper and TIDY with
+    separated trial bands, and without its state it cannot track at all. TIDY after it (tidy_video)
+    has the lowest static-feature ratio but initialises late here (recorded in bench/README.md)."""
+    cfg = load_pipeline("tio")
+    nostate = {"time_constant": 1, "pixel_time_constant": 1, "warmup_frames": 0}
+    cfg.variants["fpn_video_nostate"] = VariantSpec("fpn_video", nostate)
+    seq = SyntheticSequence("atrium", "eight", frames=200, noise="indoor_severe", pattern_gain=3, distortion=True,
+                            fps=20.0)
+    names = ["destripe", "tidy", "fpn_video", "fpn_video_nostate", "tidy_video"]
+    m = {v: r.metrics for v, r in harness.run(cfg, seq, variants=names, trials=3, sinks=False).variants.items()}
+    # measured 2026-12-14: fpn_video 0.098 (0.051-0.111), destripe 0.401 (0.361-0.406), tidy 0.251 (0.232-0.536)
+    assert not m["fpn_video"]["failed"]
+    assert m["fpn_video"]["ate_hi"] < min(m["destripe"]["ate_lo"], m["tidy"]["ate_lo"]), m
+    assert m["fpn_video_nostate"]["failed"]
+    assert m["tidy_video"]["static_ratio"] < 0.5 * min(m["tidy"]["static_ratio"], m["destripe"]["static_ratio"])
