@@ -11,10 +11,11 @@ name: default
 description: >
   tio (KLT + monocular odometry, ATE/RPE, track statistics) on three 320x256 synthetic sequences with
   indoor_severe noise, and stereo depth (SGBM, AbsRel/delta) on a 320x256 stereo corridor.
-  The tidy variant runs only when the shipped weights tidy/weights/lite.pt are present.
+  The tidy and tidy_video variants run only when the shipped weights tidy/weights/lite.pt are present;
+  fpn_video and tidy_video are the temporal (scene-based NUC) variants.
 runs:
   - pipeline: tio
-    variants: [none, median, destripe, clean, tidy]
+    variants: [none, median, destripe, clean, tidy, fpn_video, tidy_video]
     # Three RANSAC-seed trials, so the baseline records how far they spread (ate_trials, ate_lo..ate_hi);
     # the KLT runs once per variant and is shared by the trials. The stages' pixel thresholds scale
     # with the image width (reference_width 640), so the 320x256 frames need no overrides.
@@ -25,6 +26,6 @@ runs:
       - synthetic: {scene: room, trajectory: eight, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 2}
   - pipeline: depth
     optional: true
-    variants: [none, destripe, clean, tidy]
+    variants: [none, destripe, clean, tidy, fpn_video, tidy_video]
     sequences:
       - synthetic: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 30, width: 320, height: 256, seed: 0, stereo: true}
