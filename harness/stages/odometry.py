@@ -2,20 +2,26 @@
 
 States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again).
 
-* **Initialisation** (two views): a reference frame is kept while its tracks survive. When at
-  least ``init_min_tracks`` features are shared with it and their median undistorted flow exceeds
-  ``init_parallax_px``, the essential matrix is estimated with RANSAC (``cv2.findEssentialMat``
-  with ``K`` on undistorted pixels, USAC_MAGSAC), ``cv2.recoverPose`` gives ``R, t`` with
-  ``|t| = 1`` (the first segment's unit of length is the initial baseline), the inliers are
-  triangulated and kept when in front of both cameras, re-projecting within ``tri_max_reproj_px``
-  and seen under a parallax angle of at least ``tri_min_angle_deg``. At least
-  ``init_min_points`` such points are required; with a gyro, ``R`` must also agree with the
-  gyro-integrated rotation within ``init_gyro_tol_deg`` (guards against the degenerate
-  solutions of a near-pure rotation). Frames between the reference and the initialising frame are
-  then located by PnP too.
+* **Initialisation** (two views): the frames since the last reset form a window; its oldest frames
+  are dropped while they share fewer than ``init_min_tracks`` tracks with the current frame or are
+  more than ``init_max_frames`` old (KLT ids never come back, so such a frame never qualifies again).
+  The reference is the newest earlier frame of the window whose tracks *that move* (more than
+  ``init_static_px`` since it: tracks stuck to a fixed pattern do not count, and stay out of the
+  geometry) number at least ``init_min_points`` with a median undistorted flow of at least
+  ``init_parallax_px``. On those tracks the essential matrix is estimated with RANSAC
+  (``cv2.findEssentialMat`` with ``K`` on undistorted pixels, USAC_MAGSAC), ``cv2.recoverPose`` gives
+  ``R, t`` with ``|t| = 1`` (the first segment's unit of length is the initial baseline), the inliers
+  are triangulated and kept when in front of both cameras, re-projecting within ``tri_max_reproj_px``
+  and seen under a parallax angle of at least ``tri_min_angle_deg``. At least ``init_min_points``
+  such points are required; with a gyro, ``R`` must also agree with the gyro-integrated rotation
+  (kept on SO(3) by :func:`harness.core.so3.so3_project`) within ``init_gyro_tol_deg`` (guards
+  against the degenerate solutions of a near-pure rotation). The window's other frames are then
+  located by PnP too.
 * **Tracking**: ``cv2.solvePnPRansac`` of the live tracks that have a map point, started from a
   motion prior (gyro rotation when an IMU is given, else constant velocity; translation from
-  constant velocity) and refined with ``cv2.solvePnPRefineLM`` on the inliers. PnP outliers leave
+  constant velocity; a non-finite prior is dropped and counted in ``warnings``) and refined with
+  ``cv2.solvePnPRefineLM`` on the inliers, re-selected from the refined pose until they stop changing
+  (so the result depends less on which RANSAC sample won). PnP outliers leave
   the map (they may be re-triangulated later).
 * **Local map**: 3-D points keyed by KLT feature id. KLT ids never come back once lost, so map
   points of dead tracks are dropped. A new **keyframe** is taken when the median flow since the
