@@ -17,9 +17,10 @@ guards a robot needs:
   of ``r``, then the row means of what is left, then the rest are the innovations; each part moves by
   ``1 / min(n, time_constant)`` of its innovation (a running mean for the first frames, then an
   exponential average that follows drift). O(1) per frame, constant memory.
-* **Motion gating**: the estimate updates only when the image moved: the change between the
-  frame and the previous one at 1/8 resolution (where the pattern cancels and temporal noise averages
-  out), relative to the image's contrast, must exceed ``motion_threshold``. A camera standing still
+* **Motion gating**: the estimate updates only when the image moved. In the frame-to-frame change
+  the pattern cancels; averaged over 8x8 blocks, temporal noise shrinks about 8-fold while scene motion
+  (spatially coherent) does not, so the block-averaged change over the per-pixel change / 8 is about
+  1.3 for a still camera and 3-4 for a moving one; above ``motion_threshold`` (2) counts as moving. A camera standing still
   for any number of frames leaves the estimate alone, so the static scene cannot burn in. A caller
   with a gyro may pass ``moving=`` to :meth:`VideoDenoiser.__call__` instead.
 * **Jumps** (a flat-field correction re-draws the offsets): when the column innovation's energy stays
