@@ -13,7 +13,7 @@ import harness
 from harness.datasets.synthetic import SyntheticSequence, camera_noise
 from harness.eval.trajectory import TrajectoryMetrics
 from harness.sinks.report import ate_overlaps, format_table
-from harness.stages.tracking import ate_spread
+from harness.eval.trajectory import ate_spread
 
 
 def _tm(ate: float | None) -> TrajectoryMetrics:

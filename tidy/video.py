@@ -182,7 +182,7 @@ class FpnEstimator:
         elif x.shape != self.shape:
             raise TidyError(f"FpnEstimator: frame is {x.shape[1]}x{x.shape[0]}, the stream's earlier frames "
                             f"were {self.shape[1]}x{self.shape[0]} (reset() for a new camera)")
-        return x.astype(np.float32, copy=False)
+        return np.array(x, dtype=np.float32)  # always our own copy: the motion gate keeps it as is
 
     def _motion(self, x: np.ndarray) -> bool:
         """Whether the image moved since the previous frame.
@@ -195,7 +195,7 @@ class FpnEstimator:
         """
         import cv2
 
-        prev, self._prev_frame = self._prev_frame, x.copy()
+        prev, self._prev_frame = self._prev_frame, x
         if prev is None:
             return False
         d = x - prev

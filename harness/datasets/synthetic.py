@@ -28,8 +28,8 @@ import numpy as np
 from harness.core.sequence import CameraModel, Frame, ImuBatch, Pose, Sequence, SequenceInfo, StereoExtrinsics, Trajectory
 from harness.datasets.imu_sim import IMU_NOISE_OFF, T_IMU_CAM, ImuModel, ImuNoiseConfig
 from harness.errors import HarnessError
-from tidy.sim.scene import SCENES, Renderer
-from tidy.sim.trajectories import TRAJECTORIES
+from tidy.errors import TidyError
+from tidy.sim.scene import Renderer
 from tidy.sim.world import OBV_LIKE_DISTORTION, SimWorld, WorldConfig, pinhole_K
 
 START_TIME_NS = 1_000_000_000  # frame 0 at t = 1 s on the camera clock (writers dislike t = 0)
@@ -78,11 +78,17 @@ class SyntheticConfig:
     a camera whose static stripes dominate the image, to test trackers against. tidy.noise presets
     only: with an INDEP_PRESETS noise it must stay 1 (set the IndepCameraConfig strengths instead)."""
 
+    def world_config(self) -> WorldConfig:
+        """The scene, camera path and camera of the sequence (:mod:`tidy.sim` checks them)."""
+        return WorldConfig(scene=self.scene, trajectory=self.trajectory, seed=self.seed, width=self.width,
+                           height=self.height, distortion=self.distortion, speed_mps=self.speed_mps,
+                           supersample=self.supersample, psf_sigma_px=self.psf_sigma_px)  # fmt: skip
+
     def __post_init__(self) -> None:
-        if self.scene not in SCENES:
-            raise HarnessError(f"synthetic: unknown scene {self.scene!r}; choose one of {list(SCENES)}")
-        if self.trajectory not in TRAJECTORIES:
-            raise HarnessError(f"synthetic: unknown trajectory {self.trajectory!r}; choose one of {list(TRAJECTORIES)}")
+        try:
+            self.world_config()  # scene, trajectory and image size
+        except TidyError as exc:
+            raise HarnessError(str(exc)) from None
         from harness.datasets.indep_camera import INDEP_PRESETS
         from tidy.noise import NOISE_PRESETS
 
@@ -93,8 +99,6 @@ class SyntheticConfig:
             raise HarnessError(f"synthetic: frames must be >= 1, got {self.frames}")
         if self.fps <= 0 or self.imu_rate_hz <= 0:
             raise HarnessError(f"synthetic: fps and imu_rate_hz must be positive, got {self.fps}, {self.imu_rate_hz}")
-        if self.width < 8 or self.height < 8:
-            raise HarnessError(f"synthetic: image size {self.width}x{self.height} is too small")
         if not self.pattern_gain >= 0:
             raise HarnessError(f"synthetic: pattern_gain must be >= 0, got {self.pattern_gain}")
         if self.noise in INDEP_PRESETS and self.noise not in NOISE_PRESETS and self.pattern_gain != 1.0:
@@ -157,9 +161,7 @@ class SyntheticSequence(Sequence):
             StereoExtrinsics(np.eye(3), np.array([-c.baseline_m, 0.0, 0.0]), right_camera=self.camera) if c.stereo else None
         )
         self.T_imu_cam = T_IMU_CAM.copy()
-        self.world = SimWorld(WorldConfig(scene=c.scene, trajectory=c.trajectory, seed=c.seed, width=c.width,
-                                          height=c.height, distortion=c.distortion, speed_mps=c.speed_mps,
-                                          supersample=c.supersample, psf_sigma_px=c.psf_sigma_px))  # fmt: skip
+        self.world = SimWorld(c.world_config())
         self.scene, self.path = self.world.scene, self.world.path
         self.imu_model = ImuModel(self.path, self.T_imu_cam, ImuNoiseConfig() if c.imu_noise else IMU_NOISE_OFF, seed=c.seed)
         ss = np.random.SeedSequence([c.seed, 5150])

@@ -259,6 +259,8 @@ def ate_overlaps(metrics: dict[str, dict[str, Any]]) -> dict[str, list[str]]:
             for k, (lo, hi) in bands.items()}  # fmt: skip
 
 
+TIMING_KEYS = frozenset({"denoise_ms_mean", "depth_ms"})  # the tables' measured-time columns
+
 SUMMARY_KEYS = ("ate_rmse", "ate_percent", "ate_trials", "ate_lo", "ate_hi", "ate_band", "failed", "init_frame",
                 "abs_rel", "a1")
 
@@ -276,29 +278,14 @@ def run_summary(result, timing: bool = True) -> dict[str, Any]:
     overlaps = ate_overlaps(metrics)
     variants = {}
     for name, m in metrics.items():
-        row = {k: _plain(m[k]) for k in SUMMARY_KEYS if k in m}
+        row = {k: _jsonable(m[k]) for k in SUMMARY_KEYS if k in m}
         row["overlaps"] = overlaps.get(name, [])
         variants[name] = row
     columns = None
     if not timing:
-        columns = [c for c in _default_columns(result) if not c[0].endswith("_ms") and "_ms_" not in c[0]]
-    return {"gt_length_m": _plain(getattr(result, "gt_length_m", None)), "variants": variants,
+        columns = [c for c in _default_columns(result) if c[0] not in TIMING_KEYS]
+    return {"gt_length_m": _jsonable(getattr(result, "gt_length_m", None)), "variants": variants,
             "table": format_table(result, columns)}  # fmt: skip
-
-
-def _plain(v: Any) -> Any:
-    """JSON-safe: NaN/inf -> None, numpy numbers -> Python numbers, lists element-wise."""
-    if isinstance(v, list):
-        return [_plain(x) for x in v]
-    if isinstance(v, (bool, str)) or v is None:
-        return v
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return str(v)
-    if not math.isfinite(f):
-        return None
-    return int(v) if isinstance(v, (int, np.integer)) else f
 
 
 def _ate_band(m: dict[str, Any]) -> str:

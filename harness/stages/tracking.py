@@ -22,7 +22,7 @@ import numpy as np
 
 from harness.eval.temporal import FlickerAccumulator
 from harness.eval.track_stats import TrackStatsAccumulator, TrackStatsConfig
-from harness.eval.trajectory import TrajectoryMetrics, evaluate_trajectory, median_of_trials
+from harness.eval.trajectory import TrajectoryMetrics, ate_spread, evaluate_trajectory, median_of_trials
 from harness.core.run_types import FrameData
 from harness.stages.base import Stage, StageContext
 from harness.core.tracks import OUTLIER
@@ -112,26 +112,6 @@ class OdometryStageConfig(OdometryConfig):
     reference_width: int = 640
     """The parallax thresholds (``init_parallax_px``, ``init_static_px``, ``kf_parallax_px``) are for
     an image this wide and scale with the sequence's camera width (0: use them as given)."""
-
-
-def ate_spread(trials: list[TrajectoryMetrics]) -> dict[str, Any]:
-    """How far the trials' ATE spread: every trial's ATE (``None`` where it failed), their min and
-    max, and the band the table shows (``ate_lo``..``ate_hi``): min..max, or the interquartile range
-    with 5 or more working trials (``ate_band`` says which)."""
-    ates = [None if t.failed or not math.isfinite(t.ate_rmse) else float(t.ate_rmse) for t in trials]
-    ok = sorted(a for a in ates if a is not None)
-    out: dict[str, Any] = {"ate_trials": ates}
-    if not ok:
-        return out
-    out.update(ate_min=ok[0], ate_max=ok[-1])
-    if len(ok) >= 5:
-        lo, hi = (float(x) for x in np.percentile(ok, [25, 75]))
-        out.update(ate_lo=lo, ate_hi=hi, ate_band="iqr")
-    else:
-        out.update(ate_lo=ok[0], ate_hi=ok[-1], ate_band="range")
-    med = float(np.median(ok))
-    out["ate_spread_rel"] = (out["ate_hi"] - out["ate_lo"]) / med if med > 0 else math.nan
-    return out
 
 
 def _width_scale(ctx: StageContext, reference_width: int) -> float:
