@@ -41,6 +41,9 @@ variants:
   bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
   gaussian: {denoiser: gaussian, params: {sigma: 1.5}}
   destripe: {denoiser: destripe, description: "moment-matching column/row destriper"}
+  # The evidence rule's classical baselines (seconds a frame: about 3 s at 320x256, 15 s at 640x512).
+  bm3d: {denoiser: bm3d, description: "BM3D (noise level estimated per frame)"}
+  destripe_bm3d: {denoiser: destripe_bm3d, description: "destripe, then BM3D"}
   clean: {denoiser: oracle_clean, description: "noise-free frames of the same instant (synthetic only)"}
   worse: {denoiser: add_noise, params: {sigma: 6.0, stripe_sigma: 6.0}, description: "deliberately worse input (regression check)"}
 default_variants: [none, destripe, clean]
