@@ -12,7 +12,11 @@ stream's validation set), seeded by file name, so every run and machine sees the
   (:data:`tidy.data.STRIPES_PRESET`);
 * ``indoor_severe``: the 16-bit microbolometer model (:class:`tidy.noise.SimulatedCamera`, preset
   ``indoor_severe``, 3 h after the last NUC) on a 20-26 C scene, then one linear tone map for the
-  clean and the noisy frame.
+  clean and the noisy frame;
+* ``wide8``: one fixed draw of the v2 training family (:mod:`tidy.noise_wide`), a training family;
+* ``heldout_readout``, ``heldout_lowcontrast``: the families of ``bench/heldout_noise.py``, written
+  apart from every training generator and never trained on (the leave-one-family-out rows);
+* ``gaussian2``: sigma 2/255, the nearly clean frames that follow the temporal correction.
 
 Methods (each ``uint8 [H, W] -> uint8 [H, W]``): the noisy input itself, median 5x5, bilateral,
 non-local means, wavelet BayesShrink, BM3D (sigma by MAD), destripe, destripe + BM3D
@@ -46,6 +50,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
 
 CLASSICAL = ["median", "bilateral", "nlm", "wavelet", "bm3d", "destripe", "destripe_bm3d"]
 CLEAN_FOLDERS = ["clean/roadscene", "clean/infrared100"]
@@ -122,7 +127,8 @@ def main() -> int:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--max-images", type=int, default=8, help="held-out images, evenly spaced (default 8; 0 = all)")
     ap.add_argument("--crop", type=int, default=256, help="centre crop side in pixels (default 256; 0 = full frame)")
-    ap.add_argument("--presets", default="gaussian15,stripes,indoor_severe", help="benchmark noise presets")
+    ap.add_argument("--presets", default="gaussian15,stripes,indoor_severe,wide8,heldout_readout,heldout_lowcontrast",
+                    help="noise presets: tidy.data.VALIDATION_PRESETS and heldout_<family> of bench/heldout_noise.py")
     ap.add_argument("--methods", default=None,
                     help="comma-separated subset of " + ",".join(CLASSICAL) + ",tidy (noisy is always there)")
     ap.add_argument("--max-real", type=int, default=12, help="real noisy images (default 12 = all)")
@@ -146,7 +152,22 @@ def main() -> int:
         return 1
     held = held_out_files(folders)
     presets = [p for p in args.presets.split(",") if p]
-    vs = ValidationSet(held, presets, crop=args.crop or None, max_files=args.max_images or None)
+    heldout = [p for p in presets if p.startswith("heldout_")]
+    vs = ValidationSet(held, [p for p in presets if p not in heldout], crop=args.crop or None,
+                       max_files=args.max_images or None)
+    if heldout:  # the families written apart from the training generators (bench/heldout_noise.py)
+        from heldout_noise import FAMILIES, heldout_pair
+
+        from tidy.data import ValidationItem
+
+        for p in heldout:
+            fam = p[len("heldout_"):]
+            if fam not in FAMILIES:
+                print(f"error: --presets: unknown held-out family {p!r}; known: "
+                      + ", ".join(f"heldout_{f}" for f in FAMILIES), file=sys.stderr)
+                return 2
+            for f, img in zip(vs.files, vs.images):
+                vs.items.append(ValidationItem(f.name, p, *heldout_pair(img, fam, f.name)))
     methods, notes = build_methods(args)
     t_start = time.perf_counter()
 
@@ -183,21 +204,26 @@ def main() -> int:
         rows.append(["clean reference", "-", "-", f"{c['we']:.4f}", f"{c['wdsi']:.4f}", "-"])
         print(fmt_table(["method", "PSNR dB", "SSIM", "WE", "WDSI", "s/img"], rows))
 
-    # Targets of issue 5: TIDY vs BM3D on every preset, vs destripe+BM3D by >= 1 dB on stripe presets.
+    # Targets (issue 15): TIDY above BM3D on Gaussian noise; >= +1 dB above destripe + BM3D on
+    # every stripe family, the held-out ones included.
     tidy_names = [m for m, _ in methods if m.startswith("tidy-")]
     checks = []
     for m in tidy_names:
         for preset in presets:
             r = results[preset]
-            if "bm3d" in r:
-                checks.append([m, preset, "vs BM3D", f"{r[m]['psnr'] - r['bm3d']['psnr']:+.2f}",
-                               f"{r[m]['ssim'] - r['bm3d']['ssim']:+.4f}"])
-            if "destripe_bm3d" in r:
-                checks.append([m, preset, "vs destripe+BM3D", f"{r[m]['psnr'] - r['destripe_bm3d']['psnr']:+.2f}",
-                               f"{r[m]['ssim'] - r['destripe_bm3d']['ssim']:+.4f}"])
+            gauss = preset.startswith("gaussian")
+            base = "bm3d" if gauss else "destripe_bm3d"
+            if base not in r:
+                continue
+            dp = r[m]["psnr"] - r[base]["psnr"]
+            target = 0.0 if gauss else 1.0
+            checks.append([m, preset, "vs BM3D" if gauss else "vs destripe+BM3D", f"{dp:+.2f}",
+                           f"{r[m]['ssim'] - r[base]['ssim']:+.4f}", f"> {target:+.0f} dB",
+                           "met" if dp > target else "missed"])
     if checks:
-        print("\n## TIDY minus baseline (targets: > 0 vs BM3D everywhere; >= +1 dB vs destripe+BM3D on stripe presets)\n")
-        print(fmt_table(["model", "preset", "baseline", "dPSNR dB", "dSSIM"], checks))
+        print("\n## TIDY minus baseline (targets: above BM3D on Gaussian noise; >= +1 dB above destripe+BM3D "
+              "on every stripe family)\n")
+        print(fmt_table(["model", "preset", "baseline", "dPSNR dB", "dSSIM", "target", ""], checks))
 
     real_doc = None
     real_dir = data / REAL_FOLDER

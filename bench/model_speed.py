@@ -12,9 +12,10 @@ image ``[1, 1, H, W]``. ``paper`` and ``base`` take seconds per run on 2 cores, 
 all graph optimisations. The load average printed with the machine line tells whether the
 machine was quiet: timings taken while others use the cores are inflated and noisy.
 
-``--lite-candidates`` times the design candidates for the ``lite`` preset round-robin (one run of
-each in turn, so a disturbance hits them all alike); with ``--cpu-time`` it reports process CPU
-time on one thread instead of wall time, a steadier proxy when the machine is busy.
+``--v2-candidates`` times the TIDY-lite v2 candidates (issue 15) the same way.
+``--lite-candidates`` times the design candidates for the ``lite`` preset, one live session at a
+time over ``--passes`` passes (see :func:`bench_candidates` for why not round-robin); with
+``--cpu-time`` it reports process CPU time on one thread instead of wall time.
 """
 
 from __future__ import annotations
@@ -44,6 +45,23 @@ LITE_CANDIDATES: dict[str, dict] = {
                                                         dec_blocks=[1, 1, 1, 1], plain_levels=2),
     "lite preset: w16 [1,1,1]/2/[1,1,1], LN in middle only": dict(width=16, enc_blocks=[1, 1, 1], middle_blocks=2,
                                                                    dec_blocks=[1, 1, 1], plain_levels=3),
+}
+
+# TIDY-lite v2 (issue 15): a level-2 Haar DWT front (16 bands at a quarter of lite's pixels),
+# the stripe-aware StripContext and the nonlinear DeepFiLM, against today's lite.
+_LITE = dict(width=16, enc_blocks=[1, 1, 1], middle_blocks=2, dec_blocks=[1, 1, 1], plain_levels=3)
+_D2 = dict(dwt_levels=2, enc_blocks=[1, 1], middle_blocks=2, dec_blocks=[1, 1], plain_levels=2)
+V2_CANDIDATES: dict[str, dict] = {
+    "lite (today)": _LITE,
+    "lite + strip + deep FiLM": dict(_LITE, strip=True, film_mode="deep"),
+    "dwt2 w24 [1,1]/2/[1,1]": dict(_D2, width=24),
+    "dwt2 w32 [1,1]/2/[1,1]": dict(_D2, width=32),
+    "dwt2 w32 [1,1]/2/[1,1] + strip": dict(_D2, width=32, strip=True),
+    "dwt2 w32 [1,1]/2/[1,1] + strip + deep FiLM": dict(_D2, width=32, strip=True, film_mode="deep"),
+    "dwt2 w32 [1,1,1]/2/[1,1,1] + strip + deep FiLM": dict(_D2, width=32, enc_blocks=[1, 1, 1], dec_blocks=[1, 1, 1],
+                                                          plain_levels=3, strip=True, film_mode="deep"),
+    "dwt2 w32 [2,2]/2/[1,1] + strip + deep FiLM": dict(_D2, width=32, enc_blocks=[2, 2], strip=True, film_mode="deep"),
+    "dwt2 w48 [1,1]/2/[1,1] + strip + deep FiLM": dict(_D2, width=48, strip=True, film_mode="deep"),
 }
 
 
@@ -117,6 +135,16 @@ def bench_presets(args) -> None:
 
 
 def bench_candidates(args) -> None:
+    """Time each candidate alone: one live session at a time, ``--passes`` passes over all of them.
+
+    Round-robin over several live 2-thread sessions is not used: onnxruntime's intra-op threads
+    spin for a while after a run, so the session that runs next competes with the last one's
+    spinning threads (on the 2-core AMD box that inflated every median by 30-80 %). Each pass
+    exports nothing anew; it opens the candidate's session, warms it up, times ``--runs`` runs and
+    closes it. The table gives the median over passes of each pass's median (and the minimum run).
+    """
+    import gc
+
     import numpy as np
 
     from tidy.model import TIDY, model_complexity
@@ -124,29 +152,41 @@ def bench_candidates(args) -> None:
     threads = 1 if args.cpu_time else args.threads
     clock = time.process_time if args.cpu_time else time.perf_counter
     x = np.random.default_rng(0).random((1, 1, args.height, args.width), dtype=np.float32)
+    cands = V2_CANDIDATES if args.v2_candidates else LITE_CANDIDATES
     print(machine_info(threads))
     what = "process CPU time, 1 thread" if args.cpu_time else f"wall time, {threads} threads"
-    print(f"lite candidates, onnxruntime, {what}, round-robin over {args.runs} rounds\n")
-    sessions = {}
+    print(f"{'v2' if args.v2_candidates else 'lite'} candidates, onnxruntime, {what}, one session at a time, "
+          f"{args.passes} passes x {args.runs} runs after {args.warmup} warm-up\n")
+    meds: dict[str, list[float]] = {n: [] for n in cands}
+    mins: dict[str, float] = {n: float("inf") for n in cands}
+    cx: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for i, (name, kw) in enumerate(LITE_CANDIDATES.items()):
-            model = TIDY(**kw).eval()
-            sess = ort_session(model, tmp, threads, f"c{i}")
-            for _ in range(args.warmup):
-                sess.run(None, {"image": x})
-            sessions[name] = (sess, model_complexity(model, args.height, args.width))
-        ts: dict[str, list[float]] = {n: [] for n in sessions}
-        for _ in range(args.runs):
-            for n, (sess, _) in sessions.items():
-                t = clock()
-                sess.run(None, {"image": x})
-                ts[n].append((clock() - t) * 1e3)
-    ref = statistics.median(ts[next(iter(ts))])
-    print("| candidate | params | GMAC | ORT median ms | min ms | vs probe |")
-    print("|---|---:|---:|---:|---:|---:|")
-    for n, (_, cx) in sessions.items():
-        med = statistics.median(ts[n])
-        print(f"| {n} | {cx['params']:,} | {cx['macs'] / 1e9:.2f} | {med:.1f} | {min(ts[n]):.1f} | {med / ref:.2f} |")
+        models = {}
+        for i, (name, kw) in enumerate(cands.items()):
+            models[name] = (TIDY(**kw).eval(), f"c{i}")
+            cx[name] = model_complexity(models[name][0], args.height, args.width)
+        for _ in range(args.passes):
+            for name, (model, tag) in models.items():
+                sess = ort_session(model, tmp, threads, tag)
+                for _ in range(args.warmup):
+                    sess.run(None, {"image": x})
+                ts = []
+                for _ in range(args.runs):
+                    t = clock()
+                    sess.run(None, {"image": x})
+                    ts.append((clock() - t) * 1e3)
+                meds[name].append(statistics.median(ts))
+                mins[name] = min(mins[name], min(ts))
+                del sess
+                gc.collect()
+    first = next(iter(cands))
+    ref = statistics.median(meds[first])
+    print(f"| candidate | params | GMAC | ORT median ms | min ms | frames/s | vs {first} |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for n in cands:
+        med = statistics.median(meds[n])
+        print(f"| {n} | {cx[n]['params']:,} | {cx[n]['macs'] / 1e9:.2f} | {med:.1f} | {mins[n]:.1f} | "
+              f"{1e3 / med:.1f} | {med / ref:.2f} |")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -161,12 +201,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-torch", action="store_true", help="skip torch eager")
     p.add_argument("--no-ort", action="store_true", help="skip onnxruntime")
     p.add_argument("--lite-candidates", action="store_true", help="time the lite design candidates instead")
+    p.add_argument("--passes", type=int, default=3, help="candidates: passes over all of them (default 3)")
+    p.add_argument("--v2-candidates", action="store_true", help="time the TIDY-lite v2 candidates (issue 15) instead")
     p.add_argument("--cpu-time", action="store_true", help="candidates: 1 thread, process CPU time")
     args = p.parse_args(argv)
     import warnings
 
     warnings.filterwarnings("ignore")
-    if args.lite_candidates:
+    if args.lite_candidates or args.v2_candidates:
         bench_candidates(args)
     else:
         bench_presets(args)

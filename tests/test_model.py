@@ -219,3 +219,67 @@ def test_presets_are_plain_data(big_models):
         assert all(isinstance(v, (int, bool, list)) for v in kw.values()), name
         net = big_models[name] if name in big_models else build_model(name)
         assert {k: net.config[k] for k in kw} == kw
+
+
+# ------------------------------------------------------------------ v2 options (issue 15)
+
+
+def test_strip_context_and_deep_film_start_as_the_identity():
+    from tidy.model import DeepFiLM, StripContext
+
+    x = torch.randn(2, 8, 12, 20)
+    assert torch.equal(StripContext(c=8)(x), x)
+    gamma, beta = DeepFiLM(in_channels=1, width=8)(torch.rand(2, 1, 64, 80))
+    assert torch.equal(gamma, torch.ones_like(gamma)) and torch.equal(beta, torch.zeros_like(beta))
+
+
+def _randomised(model):
+    g = torch.Generator().manual_seed(0)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(0.1 * torch.randn(p.shape, generator=g))
+    return model.eval()
+
+
+def test_strip_context_sees_the_whole_column():
+    """With StripContext, a change at the bottom of column 30 moves the top rows of column 30 far
+    more than those of column 10 (the column's own mean). Without it, a small network reaches the
+    top rows only through the global channel attention, which moves every column alike."""
+    from tidy.model import TIDY
+
+    def column_selectivity(strip: bool) -> float:
+        torch.manual_seed(0)
+        m = _randomised(TIDY(width=8, enc_blocks=[1], middle_blocks=1, dec_blocks=[1], film=False, strip=strip))
+        x = torch.rand(1, 1, 128, 64)
+        x2 = x.clone()
+        x2[0, 0, -4:, 30] += 0.5  # the bottom of column 30
+        with torch.no_grad():
+            d = (m(x2) - m(x))[0, 0, :16].abs()
+        return float(d[:, 30].mean() / d[:, 10].mean())
+
+    assert column_selectivity(False) < 2.0
+    assert column_selectivity(True) > 3.0  # 4.7 here; 0.8 without
+
+
+def test_v2_options_enter_the_config_only_when_set():
+    from tidy.model import TIDY
+
+    assert "strip" not in TIDY(width=8, enc_blocks=[1], middle_blocks=1, dec_blocks=[1]).config
+    m = TIDY(width=8, enc_blocks=[1], middle_blocks=1, dec_blocks=[1], strip=True, film_mode="deep")
+    assert m.config["strip"] is True and m.config["film_mode"] == "deep"
+    m2 = TIDY(**m.config)
+    assert sum(p.numel() for p in m2.parameters()) == sum(p.numel() for p in m.parameters())
+    with pytest.raises(TidyError, match="film_mode"):
+        TIDY(film_mode="mlp")
+
+
+def test_export_form_keeps_the_v2_options_exact():
+    from tidy.export import export_form
+    from tidy.model import TIDY
+
+    torch.manual_seed(0)
+    m = _randomised(TIDY(width=16, dwt_levels=2, enc_blocks=[1, 1], middle_blocks=1, dec_blocks=[1, 1],
+                         plain_levels=2, strip=True, film_mode="deep"))
+    x = torch.rand(1, 1, 67, 83)
+    with torch.no_grad():
+        torch.testing.assert_close(export_form(m)(x), m(x), atol=1e-5, rtol=0)

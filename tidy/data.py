@@ -35,6 +35,9 @@ Noise kinds (one per training sample, drawn with the probabilities of ``noise_mi
     ``stripe8``  the 8-bit destriping-paper models (:func:`tidy.noise.stripe_noise_8bit`, kinds
                  column_offset, column_gain_offset, periodic, mixed) on [0, 1], then weak row
                  offsets (p = 0.5) and Gaussian pixel noise with sigma ~ U(0, 0.03).
+    ``wide8``    the wide family of TIDY-lite v2 (:mod:`tidy.noise_wide`): low contrast, pattern
+                 strength from 1 % to 2x the scene's spread, five column-offset spectra, column and
+                 pixel gain, row offsets, shading, defects, Gaussian or Poisson-Gaussian noise.
     ``gaussian`` additive Gaussian noise, sigma ~ U(2, 30) / 255.
     ``clean``    the clean crop itself as input, so the model learns to leave clean images alone.
     ``paired``   a crop of a real pair from the SCaN-TIR-layout folders (when given).
@@ -79,9 +82,13 @@ from tidy.errors import TidyError
 IMAGE_EXTENSIONS = (".png", ".tif", ".tiff")
 HOLDOUT_MODULO = 10
 SPLIT_RULE = "held out iff int(sha1(file_name).hexdigest(), 16) % 10 == 0 (bare file name)"
-NOISE_KINDS = ("raw16", "stripe8", "gaussian", "clean", "paired")
+NOISE_KINDS = ("raw16", "stripe8", "wide8", "gaussian", "clean", "paired")
 DEFAULT_NOISE_MIX = {"raw16": 0.5, "stripe8": 0.3, "gaussian": 0.15, "clean": 0.05}
 BENCHMARK_PRESETS = ("gaussian15", "stripes", "indoor_severe")
+VALIDATION_PRESETS = BENCHMARK_PRESETS + ("gaussian2", "wide8")
+"""Every preset :func:`benchmark_pair` knows: the three benchmarks, ``gaussian2`` (sigma 2/255, the
+nearly clean frames the network sees after the temporal correction of :mod:`tidy.video`) and
+``wide8`` (one fixed draw of :mod:`tidy.noise_wide` per image, the v2 training family)."""
 STRIPE_KINDS = ("column_offset", "column_gain_offset", "periodic", "mixed")
 SPLIT_FILE = Path(__file__).with_name("data_split.json")
 
@@ -304,7 +311,13 @@ def benchmark_pair(clean: np.ndarray, preset: str, seed: int | str) -> tuple[np.
     if preset == "indoor_severe":
         return synth_raw16(
             clean, rng, config="indoor_severe", scene_range=INDOOR_SEVERE_RANGE)
-    raise TidyError(f"tidy/data.py: unknown benchmark preset {preset!r}; choose one of {list(BENCHMARK_PRESETS)}")
+    if preset == "gaussian2":
+        return clean, to_u8(x + rng.normal(0.0, 2.0 / 255.0, size=x.shape))
+    if preset == "wide8":
+        from tidy.noise_wide import synth_wide8
+
+        return synth_wide8(clean, rng)
+    raise TidyError(f"tidy/data.py: unknown benchmark preset {preset!r}; choose one of {list(VALIDATION_PRESETS)}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -471,6 +484,10 @@ class TrainingPairs(Dataset):
                 crop = tonemap_pair(crop, crop, source="clean")[0]
             if kind == "stripe8":
                 clean, noisy = synth_stripe8(crop, rng)
+            elif kind == "wide8":
+                from tidy.noise_wide import synth_wide8
+
+                clean, noisy = synth_wide8(crop, rng)
             elif kind == "gaussian":
                 clean, noisy = synth_gaussian(crop, rng)
             else:  # clean
@@ -584,12 +601,14 @@ class ValidationSet:
         if max_files is not None and len(files) > max_files:
             idx = np.linspace(0, len(files) - 1, max_files).round().astype(int)
             files = [files[i] for i in idx]
-        bad = [p for p in presets if p not in BENCHMARK_PRESETS]
+        bad = [p for p in presets if p not in VALIDATION_PRESETS]
         if bad:
-            raise TidyError(f"tidy/data.py: unknown validation preset(s) {bad}; choose from {list(BENCHMARK_PRESETS)}")
+            raise TidyError(f"tidy/data.py: unknown validation preset(s) {bad}; choose from {list(VALIDATION_PRESETS)}")
         self.files, self.presets, self.crop = files, list(presets), crop
         self.items: list[ValidationItem] = []
-        images = []
+        images: list[np.ndarray] = []
+        self.images = images
+        """The (centre-cropped) clean images, in file order, as the presets saw them."""
         for f in files:
             img = load_image(f)
             if img.dtype != np.uint8:

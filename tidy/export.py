@@ -164,8 +164,8 @@ def export_form(model, *, nhwc_layernorm: bool = True, rewrite: bool = True):
             for j, b in enumerate(mod):
                 if isinstance(b, NAFBlock):
                     mod[j] = _split_block(b)
-    if getattr(m, "film", None) is not None:
-        m.film = _fast_film(m.film)
+    if getattr(m, "film", None) is not None and type(m.film).__name__ == "FiLM":
+        m.film = _fast_film(m.film)  # DeepFiLM is nonlinear and already strided: kept as it is
     if hasattr(m, "ups"):
         for i, up in enumerate(m.ups):
             if isinstance(up, nn.Sequential) and isinstance(up[-1], nn.PixelShuffle):

@@ -51,6 +51,8 @@ __all__ = [
     "SimpleGate",
     "NAFBlock",
     "FiLM",
+    "DeepFiLM",
+    "StripContext",
     "TIDY",
     "PRESETS",
     "build_model",
@@ -163,6 +165,63 @@ class FiLM(nn.Module):
         return (1.0 + g)[:, :, None, None], beta[:, :, None, None]
 
 
+class DeepFiLM(nn.Module):
+    """A nonlinear FiLM conditioner: image ``[B, C, H, W]`` -> ``(gamma, beta)``, each ``[B, width, 1, 1]``.
+
+    ``conv3x3 stride 4 -> GELU -> conv3x3 stride 2 -> GELU`` then global average *and* standard
+    deviation pooling -> ``Linear(2 * width, width) -> GELU -> Linear(width, 2 * width)``. Unlike
+    :class:`FiLM` (linear in the image, in effect a function of its mean), it can respond to the
+    image's noise level and pattern strength; the strides keep it at 1/16 of the pixels. The last
+    layer is zero-initialised, so it also starts as the identity.
+    """
+
+    def __init__(self, *, in_channels: int, width: int) -> None:
+        super().__init__()
+        self.convs = nn.Sequential(
+            nn.Conv2d(in_channels, width, 3, stride=4, padding=1, bias=True), nn.GELU(),
+            nn.Conv2d(width, width, 3, stride=2, padding=1, bias=True), nn.GELU(),
+        )
+        self.hidden = nn.Linear(2 * width, width)
+        self.linear = nn.Linear(width, 2 * width)
+        nn.init.zeros_(self.linear.weight)
+        nn.init.zeros_(self.linear.bias)
+
+    def forward(self, img: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        f = self.convs(img)
+        mu = f.mean(dim=(2, 3))
+        sd = (f - mu[:, :, None, None]).pow(2).mean(dim=(2, 3)).add(1e-6).sqrt()
+        h = F.gelu(self.hidden(torch.cat([mu, sd], dim=1)))
+        g, beta = self.linear(h).chunk(2, dim=1)
+        return (1.0 + g)[:, :, None, None], beta[:, :, None, None]
+
+
+class StripContext(nn.Module):
+    """Column and row context for stripe removal; keeps ``[B, c, H, W]``.
+
+    The feature's column means (over H, ``[B, c, 1, W]``) and row means (over W, ``[B, c, H, 1]``)
+    are each filtered by a depthwise 1-D convolution along their own axis (a column's mean against
+    its neighbours' is what a column offset is) and a 1x1 mix, then added back broadcast along the
+    axis they were pooled over: ``x + col(x) + row(x)``. A 3x3 convolution sees a column only
+    locally; this sees the whole column at the cost of two pooling passes and two broadcast adds.
+    The 1x1 mixes are zero-initialised, so the module starts as the identity (SkipInit).
+    """
+
+    def __init__(self, *, c: int, k: int = 7) -> None:
+        super().__init__()
+        self.col_dw = nn.Conv2d(c, c, (1, k), padding=(0, k // 2), groups=c, bias=True)
+        self.row_dw = nn.Conv2d(c, c, (k, 1), padding=(k // 2, 0), groups=c, bias=True)
+        self.col_mix = nn.Conv2d(c, c, 1, bias=True)
+        self.row_mix = nn.Conv2d(c, c, 1, bias=True)
+        for conv in (self.col_mix, self.row_mix):
+            nn.init.zeros_(conv.weight)
+            nn.init.zeros_(conv.bias)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        col = self.col_mix(F.gelu(self.col_dw(x.mean(dim=2, keepdim=True))))
+        row = self.row_mix(F.gelu(self.row_dw(x.mean(dim=3, keepdim=True))))
+        return x + col + row
+
+
 class TIDY(nn.Module):
     """TIDY denoiser: ``[B, C, H, W]`` float -> ``[B, C, H, W]`` (any H, W; padded and cropped back).
 
@@ -178,6 +237,9 @@ class TIDY(nn.Module):
         dw_expand, ffn_expand: NAFBlock expansions (2 in NAFNet).
         plain_levels: the first ``plain_levels`` resolution levels (encoder level i and the decoder
             level that mirrors it) use NAFBlocks without LayerNorm (cheaper; 0 = NAFNet everywhere).
+        film_mode: ``"linear"`` (:class:`FiLM`, the paper's) or ``"deep"`` (:class:`DeepFiLM`).
+        strip: add a :class:`StripContext` after FiLM and before the ending conv (full column
+            and row statistics at the first level; off in the paper).
         clamp: clamp the output to [0, 1] (off for training).
     """
 
@@ -195,6 +257,8 @@ class TIDY(nn.Module):
         dw_expand: int = 2,
         ffn_expand: int = 2,
         plain_levels: int = 0,
+        film_mode: str = "linear",
+        strip: bool = False,
         clamp: bool = False,
     ) -> None:
         super().__init__()
@@ -209,6 +273,8 @@ class TIDY(nn.Module):
             raise TidyError("tidy/model.py: in_channels and width must be >= 1 and block counts >= 0")
         if plain_levels < 0:
             raise TidyError(f"tidy/model.py: plain_levels must be >= 0, got {plain_levels}")
+        if film_mode not in ("linear", "deep"):
+            raise TidyError(f"tidy/model.py: film_mode must be 'linear' or 'deep', got {film_mode!r}")
         self.in_channels = in_channels
         self.dwt_levels = dwt_levels
         self.global_residual = global_residual
@@ -218,13 +284,21 @@ class TIDY(nn.Module):
             dec_blocks=dec_blocks, dwt_levels=dwt_levels, film=film, global_residual=global_residual,
             dw_expand=dw_expand, ffn_expand=ffn_expand, plain_levels=plain_levels,
         )
+        # Only non-default options enter the config, so older weight files keep matching it.
+        if film_mode != "linear":
+            self.config["film_mode"] = film_mode
+        if strip:
+            self.config["strip"] = True
         coeff_ch = in_channels * 4**dwt_levels
 
         def block(c: int, level: int) -> NAFBlock:
             return NAFBlock(c=c, dw_expand=dw_expand, ffn_expand=ffn_expand, norm=level >= plain_levels)
 
         self.intro = nn.Conv2d(coeff_ch, width, 3, padding=1, bias=True)
-        self.film = FiLM(in_channels=in_channels, width=width) if film else None
+        film_cls = DeepFiLM if film_mode == "deep" else FiLM
+        self.film = film_cls(in_channels=in_channels, width=width) if film else None
+        self.strip_in = StripContext(c=width) if strip else None
+        self.strip_out = StripContext(c=width) if strip else None
         self.encoders = nn.ModuleList()
         self.downs = nn.ModuleList()
         self.ups = nn.ModuleList()
@@ -261,6 +335,8 @@ class TIDY(nn.Module):
         if self.film is not None:
             gamma, beta = self.film(x)
             f = gamma * f + beta
+        if self.strip_in is not None:
+            f = self.strip_in(f)
         skips = []
         for enc, down in zip(self.encoders, self.downs):
             f = enc(f)
@@ -269,6 +345,8 @@ class TIDY(nn.Module):
         f = self.middle(f)
         for dec, up, skip in zip(self.decoders, self.ups, reversed(skips)):
             f = dec(up(f) + skip)
+        if self.strip_out is not None:
+            f = self.strip_out(f)
         zh = self.ending(f)
         if self.global_residual:
             zh = zh + z

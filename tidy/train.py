@@ -111,7 +111,7 @@ class DataConfig:
     num_workers: int = 0
     """DataLoader worker processes (0: generate in the training process)."""
     val_presets: list[str] = field(default_factory=lambda: ["gaussian15", "stripes", "indoor_severe"])
-    """Benchmark noise presets for validation (tidy.data.BENCHMARK_PRESETS)."""
+    """Noise presets for validation (tidy.data.VALIDATION_PRESETS)."""
     val_crop: int | None = 256
     """Centre crop of the held-out images for periodic validation (null: full images)."""
     val_max_files: int | None = 12
@@ -189,7 +189,7 @@ class TrainConfig:
 
     def validate(self) -> "TrainConfig":
         """Check values once (raises TidyError naming the key)."""
-        from tidy.data import BENCHMARK_PRESETS, NOISE_KINDS
+        from tidy.data import NOISE_KINDS, VALIDATION_PRESETS
         from tidy.losses import MODES
         from tidy.model import PRESETS
 
@@ -209,8 +209,8 @@ class TrainConfig:
         need(d.num_workers >= 0, "data.num_workers must be >= 0")
         bad = sorted(set(d.noise_mix) - set(NOISE_KINDS))
         need(not bad, f"data.noise_mix has unknown kind(s) {bad}; valid: {list(NOISE_KINDS)}")
-        bad = sorted(set(d.val_presets) - set(BENCHMARK_PRESETS))
-        need(not bad, f"data.val_presets has unknown preset(s) {bad}; valid: {list(BENCHMARK_PRESETS)}")
+        bad = sorted(set(d.val_presets) - set(VALIDATION_PRESETS))
+        need(not bad, f"data.val_presets has unknown preset(s) {bad}; valid: {list(VALIDATION_PRESETS)}")
         need(d.tone_source in ("noisy", "clean"), f"data.tone_source {d.tone_source!r}; choose noisy or clean")
         o = self.optim
         need(o.lr > 0 and 0 <= o.eta_min <= o.lr, "optim.lr must be > 0 and 0 <= eta_min <= lr")
