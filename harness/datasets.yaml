@@ -9,7 +9,7 @@
 # Paths expand ${VAR} and ${VAR:-default} and a leading ~.
 #
 # Dataset keys: reader, root, roots, url, description, topics, calibration, T_body_cam, tonemap,
-# fps, sequences, aliases.   Sequence keys: file, folder, gt_csv, split, topics, calibration,
+# fps, sequences, aliases.   Sequence keys: file, folder, gt_csv, gt_bag, split, topics, calibration,
 # T_body_cam, fps, and for synthetic ones scene, trajectory, noise, frames, seed, stereo, depth,
 # width, height.
 
@@ -27,27 +27,51 @@ datasets:
       image: /flir_boson/image_raw
       imu: /imu/data
       gt: /aft_mapped_to_init
-    # Handheld thermal calibration (calibration/Handheld_thermal.txt, Handheld_imu_cam.txt), used
-    # when no calibration text lies beside the bag.
+    # Handheld calibration. The official texts (MAPS-Lab/OdomBeyondVision calibration/) are read
+    # when they lie under the root as calibration/Handheld_*.txt (or <bag stem>_thermal.txt,
+    # _imu_cam.txt, _lidar.txt beside a bag); else the inline values below, which are those files'
+    # numbers put together:
+    # - K, dist: Handheld_thermal.txt, exact.
+    # - T_imu_cam: Kalibr's cam0 (Handheld_imu_cam.txt, f 585 px) is the RGB camera, not the thermal
+    #   one (f 418), so T_imu_thermal = T_ic(cam0 -> imu) @ T_rgb_thermal, with Transformation_RGB_to_Thermal
+    #   ([I | 0.0219 -0.0292 -0.0106]) read as the thermal camera's pose in the RGB frame.
+    # - T_body_cam (on each handheld sequence below, the &handheld_body_cam anchor; a bag registered
+    #   here without it, e.g. a synthetic one, keeps its poses as they are): the GT
+    #   (/aft_mapped_to_init, A-LOAM) is the LiDAR body, T_lidar_thermal =
+    #   inv(Transformation_RGB_to_LiDAR) @ T_rgb_thermal, a 0.19 m lever arm.
+    # The direction of "RGB_to_X" is not documented; both are read as poses (harness.datasets.calib,
+    # EXTRINSIC_CONVENTION), unverified against the data. The -0.0288 s time shift is Kalibr's for cam0.
     calibration:
+      file: calibration/Handheld_thermal.txt
+      imu_cam_file: calibration/Handheld_imu_cam.txt
+      lidar_file: calibration/Handheld_lidar.txt
       K: [[418.36655225, 0.0, 314.46372441], [0.0, 418.24870226, 249.93661988], [0.0, 0.0, 1.0]]
       dist: [-0.447576491, 0.280040449, -0.000433974174, 0.00000313641216, -0.105753128]
       T_imu_cam:
-        - [-0.999272, -0.03814874, -0.00038945, 0.02803435]
-        - [0.00081491, -0.01113781, -0.99993764, -0.06177305]
-        - [0.03814202, -0.99921, 0.01116079, -0.09881003]
+        - [-0.999272, -0.03814874, -0.00038945, 0.00726836]
+        - [0.00081491, -0.01113781, -0.99993764, -0.05083064]
+        - [0.03814202, -0.99921, 0.01116079, -0.06891609]
         - [0.0, 0.0, 0.0, 1.0]
       imu_time_offset_s: -0.0288   # t_imu = t_cam + offset (Kalibr timeshift)
-    # GT (/aft_mapped_to_init) is the A-LOAM body pose, not the camera: leave T_body_cam unset
-    # (trajectory in the LiDAR-odometry body frame) until the LiDAR-camera extrinsic is known.
     tonemap: fieldscale_video
-    # UGV (G_*) and UAV sequences use other GT topics and calibration; add them like
+    # UGV (G_*) and UAV sequences use other GT topics, calibration and T_body_cam (the values above
+    # are the handheld rig's: give each platform its own); UGV /odom is wheel odometry. Add them like
     #   G_some_sequence: {file: <start time>.bag, topics: {gt: /odom}, calibration: {file: calibration/UGV_thermal.txt}}
     #   U_some_sequence: {file: <start time>.bag, topics: {gt: /vrpn_client_node/X500_pglite/pose}, calibration: {...}}
+    # The handheld GT may lie in a separate bag, Rosbags/Handheld/gt/gt_<N>.bag, N the sequence
+    # number of the official list (third-party readers of the real files; see the notes), read
+    # when the sensor bag has no GT topic.
     sequences:
-      H_atrium_circle_bright_2: {file: 2020-02-07-17-11-56.bag}
-      H_hallway_circle_bright_2: {file: 2020-02-07-16-09-47.bag}
-      H_viconcorridor_circle_bright_1: {file: 2020-01-28-11-50-54.bag}
+      H_atrium_circle_bright_2:
+        file: 2020-02-07-17-11-56.bag
+        gt_bag: gt/gt_44.bag
+        T_body_cam: &handheld_body_cam
+          - [0.999376, -0.0359505, 0.00664663, -0.02166616]
+          - [0.03551557, 0.99775226, 0.05630307, 0.19298114]
+          - [-0.00868432, -0.05600434, 0.99837129, -0.00829752]
+          - [0.0, 0.0, 0.0, 1.0]
+      H_hallway_circle_bright_2: {file: 2020-02-07-16-09-47.bag, gt_bag: gt/gt_34.bag, T_body_cam: *handheld_body_cam}
+      H_viconcorridor_circle_bright_1: {file: 2020-01-28-11-50-54.bag, gt_bag: gt/gt_14.bag, T_body_cam: *handheld_body_cam}
     aliases:
       H_atrium: H_atrium_circle_bright_2
       H_hallway: H_hallway_circle_bright_2
@@ -61,7 +85,13 @@ datasets:
     topics:
       image: /thermal/image_raw   # handheld topic name not confirmed: change it here if needed
     tonemap: fieldscale_video
-    # no calibration shipped here: without one the camera is a nominal pinhole (odometry needs a real one)
+    # Intrinsics: an inline calibration {K, dist} here wins; else the official calibration_results.zip
+    # is read when it lies beside the bags, one folder up, or at the root (member names and keys
+    # assumed, unverified: see harness/datasets/vivid.py); else a nominal pinhole (odometry needs a real one).
+    # GT is Vicon, in the Vicon body frame: give the thermal camera in that frame to get camera poses,
+    #   T_body_cam: [[r, r, r, tx], [r, r, r, ty], [r, r, r, tz], [0, 0, 0, 1]]
+    # (not known here; without it GT stays body poses, gt_frame "vicon_body").
+    # The aggressive bags and GT CSVs are spelled "aggresive" (one s) by the dataset; both spellings accepted.
     sequences:
       indoor_robust_dark: {file: dark_robust.bag, gt_csv: pose/indoor_robust_dark_gt.csv}
       indoor_robust_global: {file: global_robust.bag, gt_csv: pose/indoor_robust_global_gt.csv}
@@ -70,32 +100,55 @@ datasets:
       indoor_unstable_dark: {file: dark_unstable.bag, gt_csv: pose/indoor_unstable_dark_gt.csv}
       indoor_unstable_global: {file: global_unstable.bag, gt_csv: pose/indoor_unstable_global_gt.csv}
       indoor_unstable_local: {file: local_unstable.bag, gt_csv: pose/indoor_unstable_local_gt.csv}
-      indoor_aggressive_dark: {file: [dark_aggressive.bag, dark_aggresive.bag], gt_csv: pose/indoor_aggressive_dark_gt.csv}
-      indoor_aggressive_global: {file: [global_aggressive.bag, global_aggresive.bag], gt_csv: pose/indoor_aggressive_global_gt.csv}
-      indoor_aggressive_local: {file: [local_aggressive.bag, local_aggresive.bag], gt_csv: pose/indoor_aggressive_local_gt.csv}
+      indoor_aggresive_dark: {file: [dark_aggresive.bag, dark_aggressive.bag], gt_csv: pose/indoor_aggresive_dark_gt.csv}
+      indoor_aggresive_global: {file: [global_aggresive.bag, global_aggressive.bag], gt_csv: pose/indoor_aggresive_global_gt.csv}
+      indoor_aggresive_local: {file: [local_aggresive.bag, local_aggressive.bag], gt_csv: pose/indoor_aggresive_local_gt.csv}
     aliases:
-      indoor_aggresive_dark: indoor_aggressive_dark
-      indoor_aggresive_global: indoor_aggressive_global
-      indoor_aggresive_local: indoor_aggressive_local
+      indoor_aggressive_dark: indoor_aggresive_dark
+      indoor_aggressive_global: indoor_aggresive_global
+      indoor_aggressive_local: indoor_aggresive_local
 
   vivid_shin:
     reader: vivid_folder
-    description: ViViD as preprocessed by Shin et al. (Thermal/%06d.png 320x256, Depth_T, poses_T.txt); no stamps, fps assumed
+    description: ViViD as preprocessed by Shin et al. (<seq>/Thermal/%06d.png 320x256, Depth_T, poses_T.txt); stamps (number - 1) / fps
     url: https://github.com/UkcheolShin/ThermalMonoDepth
     root: ${TIDY_DATA:-~/datasets}/ViViD
-    fps: 30.0
+    fps: 30.0   # the raw frame rate (unverified); file numbers keep the raw 1-based index of speed-subsampled frames
     tonemap: percentile
+    # Folder names and splits as common/data_prepare/VIVID_raw_loader.py lists them (indoor_test_list,
+    # indoor_train_list, outdoor_*_list); "aggresive" is the dataset's spelling, "aggressive" an alias.
     sequences:
-      robust_dark: {split: test}
-      robust_varying: {split: test}
-      aggresive_dark: {split: test}
-      unstable_dark: {split: test}
-      aggresive_local: {split: test}
-      aggresive_global: {split: train}
-      unstable_local: {split: train}
-      robust_global: {split: train}
-      robust_local: {split: train}
-      unstable_global: {split: train}
+      indoor_robust_dark: {split: test}
+      indoor_robust_varying: {split: test}
+      indoor_aggresive_dark: {split: test}
+      indoor_unstable_dark: {split: test}
+      indoor_aggresive_local: {split: test}
+      indoor_aggresive_global: {split: train}
+      indoor_unstable_local: {split: train}
+      indoor_robust_global: {split: train}
+      indoor_robust_local: {split: train}
+      indoor_unstable_global: {split: train}
+      outdoor_robust_day1: {split: train}
+      outdoor_robust_day2: {split: train}
+      outdoor_robust_night1: {split: test}
+      outdoor_robust_night2: {split: test}
+    aliases:
+      robust_dark: indoor_robust_dark
+      robust_varying: indoor_robust_varying
+      unstable_dark: indoor_unstable_dark
+      unstable_local: indoor_unstable_local
+      unstable_global: indoor_unstable_global
+      robust_global: indoor_robust_global
+      robust_local: indoor_robust_local
+      aggresive_dark: indoor_aggresive_dark
+      aggresive_local: indoor_aggresive_local
+      aggresive_global: indoor_aggresive_global
+      aggressive_dark: indoor_aggresive_dark
+      aggressive_local: indoor_aggresive_local
+      aggressive_global: indoor_aggresive_global
+      indoor_aggressive_dark: indoor_aggresive_dark
+      indoor_aggressive_local: indoor_aggresive_local
+      indoor_aggressive_global: indoor_aggresive_global
 
   ms2:
     reader: ms2
@@ -128,12 +181,14 @@ datasets:
 
   scantir:
     reader: scantir_raw
-    description: SCaN-TIR (TIDY authors) 14-bit raw test folders; training pairs in left_clean/ right_noisy/
-    url: https://github.com/ (not public at the time of writing)
+    description: SCaN-TIR (TIDY authors); per sequence left_clean/ right_noisy/ (8-bit pairs) and thermal_14bit_{left,right}_image_raw/
+    url: https://huggingface.co/datasets/williamrhee/SCaN-TIR (layout from github.com/williamrheeth/TIDY README)
     root: ${TIDY_DATA:-~/datasets}/SCaN-TIR
     tonemap: fieldscale_video
     sequences:
       303_floor7: {folder: 303_floor7}
+      test_300: {folder: test_300, split: test}
+      test_303: {folder: test_303, split: test}
 
   synthetic:
     reader: synthetic

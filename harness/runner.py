@@ -76,6 +76,8 @@ class RunResult:
     wall_s: float = 0.0
     gt_length_m: float | None = None
     """Ground-truth path length over the processed frames (``None`` without ground truth)."""
+    gt_missing: str | None = None
+    """Why there is no ground truth (the reader's ``gt_missing_reason``), when there is none."""
 
     def metrics(self) -> dict[str, Any]:
         """The content of ``metrics.json``."""
@@ -85,6 +87,7 @@ class RunResult:
             "sequence": self.sequence,
             "frames": self.n_frames,
             "gt_length_m": self.gt_length_m,
+            "gt_missing": self.gt_missing,
             "warnings": dict(self.warnings),
             "wall_s": self.wall_s,
             "variants": {k: {"denoiser": v.denoiser, **v.metrics, "trials": v.trials} for k, v in self.variants.items()},
@@ -232,6 +235,7 @@ def run(
     seed: int | None = None,
     sequence_options: dict[str, Any] | None = None,
     prefetch: bool = True,
+    require_gt: bool = False,
 ) -> RunResult:
     """Run ``pipeline`` on ``seq`` and compare ``variants``; see the module docstring.
 
@@ -241,7 +245,7 @@ def run(
     (same results; about 1.3x the frames/s on 2 cores, bench/README.md).
     """
     plan = plan_run(pipeline, seq, dataset=dataset, root=root, variants=variants, max_frames=max_frames,
-                    trials=trials, seed=seed, sequence_options=sequence_options)  # fmt: skip
+                    trials=trials, seed=seed, sequence_options=sequence_options, require_gt=require_gt)  # fmt: skip
     t_start = time.perf_counter()
     denoisers = build_denoisers(plan)
     out_dir = _run_dir(Path(out), plan.cfg, plan.sequence) if out is not None else None
@@ -267,8 +271,11 @@ def run(
 def plan_run(pipeline: str | Path | PipelineConfig, seq: str | Sequence | None, *, dataset: str | None = None,
              root: str | Path | None = None, variants: list[str] | None = None, max_frames: int | None = None,
              trials: int | None = None, seed: int | None = None,
-             sequence_options: dict[str, Any] | None = None) -> RunPlan:  # fmt: skip
-    """Load and check everything a run needs; raises :class:`HarnessError` on the first problem."""
+             sequence_options: dict[str, Any] | None = None, require_gt: bool = False) -> RunPlan:  # fmt: skip
+    """Load and check everything a run needs; raises :class:`HarnessError` on the first problem.
+
+    ``require_gt``: fail (naming the reason the reader gives) when the sequence has no ground truth.
+    """
     cfg = pipeline if isinstance(pipeline, PipelineConfig) else load_pipeline(pipeline)
     variant_names = list(variants) if variants else list(cfg.default_variants)
     if not variant_names:
@@ -283,6 +290,9 @@ def plan_run(pipeline: str | Path | PipelineConfig, seq: str | Sequence | None, 
         raise HarnessError(f"--max-frames must be >= 1, got {max_frames}")
     sequence = _open_sequence(seq, dataset, root, **(sequence_options or {}))
     gt = sequence.ground_truth()
+    if require_gt and (gt is None or len(gt) < 2):
+        why = getattr(sequence, "gt_missing_reason", None) or "the reader has no ground truth"
+        raise HarnessError(f"{sequence.dataset}/{sequence.name}: no ground truth ({why}); this run needs it")
     where = cfg.source or cfg.name
     stage_classes = [(spec, get_stage_class(spec.name, where)) for spec in cfg.stages]
     stage_cfgs = [from_dict(cls.Config, spec.params, f"{cfg.name}: stages.{spec.name}.params") for spec, cls in stage_classes]
@@ -517,6 +527,8 @@ def summarise(plan: RunPlan, branches: Branches, streamed: Streamed, out_dir: Pa
         pipeline=plan.cfg.name, dataset=plan.sequence.dataset, sequence=plan.sequence.name,
         n_frames=streamed.n_frames, variants=results, ground_truth=gt, out_dir=out_dir,
         warnings=dict(warnings), config=resolved, wall_s=wall_s, gt_length_m=gt_len,
+        gt_missing=None if gt is not None and len(gt) >= 2 else (
+            getattr(plan.sequence, "gt_missing_reason", None) or "the reader has no ground truth"),
     )  # fmt: skip
 
 

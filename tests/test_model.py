@@ -216,7 +216,7 @@ def test_errors_are_one_line_tidy_errors():
 
 def test_presets_are_plain_data(big_models):
     for name, kw in PRESETS.items():
-        assert all(isinstance(v, (int, bool, list)) for v in kw.values()), name
+        assert all(isinstance(v, (int, bool, list, str)) for v in kw.values()), name
         net = big_models[name] if name in big_models else build_model(name)
         assert {k: net.config[k] for k in kw} == kw
 

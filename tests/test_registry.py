@@ -45,7 +45,11 @@ def test_package_registry(tmp_path):
     assert reg.resolve("H_hallway")[1].file == ["2020-02-07-16-09-47.bag"]
     assert reg.resolve("H_viconcorridor_circle_bright_1")[1].file == ["2020-01-28-11-50-54.bag"]
     assert reg.resolve("synthetic/corridor_circle")[1].params["scene"] == "corridor"
-    assert reg.resolve("indoor_aggresive_dark")[1].name == "indoor_aggressive_dark"
+    assert reg.resolve("indoor_aggresive_dark", "vivid")[1].name == "indoor_aggresive_dark"  # the dataset's spelling
+    assert reg.resolve("indoor_aggressive_dark", "vivid")[1].name == "indoor_aggresive_dark"  # and the other one
+    with pytest.raises(HarnessError, match="'indoor_aggresive_dark' is ambiguous: candidates vivid/indoor_aggresive_dark, "
+                                           "vivid_shin/indoor_aggresive_dark"):
+        reg.resolve("indoor_aggresive_dark")
     assert reg.datasets["obv"].tonemap.name == "fieldscale_video"
     assert reg.datasets["obv"].calibration.imu_time_offset_s == -0.0288
     with pytest.raises(HarnessError, match=r"'H_' is ambiguous: candidates obv/H_atrium_circle_bright_2, obv/H_hallway"):
@@ -162,13 +166,16 @@ def test_root_override_and_user_roots(tmp_path, monkeypatch):
 def test_open_path_directly(tmp_path):
     bag = write_ros1(tmp_path / "any.bag", obv_messages(2, with_gt=False))
     assert len(list(open_sequence(str(bag)).frames())) == 2  # the only image topic
-    msgs = obv_messages(2, with_gt=False)
+    msgs = [("/cam_a" if m[0] == "/flir_boson/image_raw" else m[0], *m[1:]) for m in obv_messages(2, with_gt=False)]
     msgs.append(("/rgb", "sensor_msgs/msg/Image", T0, msgs[3][3]))
     bag2 = write_ros1(tmp_path / "two.bag", msgs)
-    with pytest.raises(HarnessError, match=r"two\.bag: give the image topic \(--topic\); image topics there: /flir_boson/image_raw, /rgb"):
+    with pytest.raises(HarnessError, match=r"two\.bag: give the image topic \(--topic\); image topics there: /cam_a, /rgb"):
         open_sequence(str(bag2))
-    seq = open_sequence(str(bag2), image_topic="/flir_boson/image_raw")
+    seq = open_sequence(str(bag2), image_topic="/cam_a")
     assert len(list(seq.frames())) == 2
+    # a bag with OBV's thermal topic is read as OBV, whatever else it holds (tests/test_readers_layouts.py)
+    msgs = obv_messages(2, with_gt=False) + [("/rgb", "sensor_msgs/msg/Image", T0, msgs[3][3])]
+    assert type(open_sequence(str(write_ros1(tmp_path / "obv.bag", msgs)))).__name__ == "ObvBagSequence"
     with pytest.raises(HarnessError, match=r"unknown option\(s\) \['colour'\]"):
         open_sequence("x", colour=1)
 

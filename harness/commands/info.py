@@ -39,7 +39,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"  resolution  {info.width}x{info.height}, {info.bit_depth}-bit")
     print(f"  duration    {f(info.duration_s)} s")
     print(f"  intrinsics  fx {cam.fx:.2f} fy {cam.fy:.2f} cx {cam.cx:.2f} cy {cam.cy:.2f} dist {list(map(float, cam.dist))}")
-    print(f"  GT          {info.gt_poses} poses, {f(info.gt_length_m)} m" + (f" (poses of: {d['gt_frame']})" if info.gt_poses else ""))
+    if info.gt_poses:
+        src = getattr(seq, "gt_source", None)
+        print(f"  GT          {info.gt_poses} poses, {f(info.gt_length_m)} m (poses of: {d['gt_frame']})"
+              + (f" from {src}" if src and src != str(info.source) else ""))
+    else:
+        print(f"  GT          no GT: {info.gt_missing or 'the reader has no ground truth'}")
     print(f"  IMU         {f(info.imu_rate_hz, '{:.1f}')} Hz")
     print(f"  depth GT    {'yes' if info.has_depth else 'no'}; stereo {'yes' if info.has_stereo else 'no'}")
     return 0

@@ -10,6 +10,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dataset", help="only this dataset")
     p.add_argument("--root", help="look for the data under DIR instead of the configured roots")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--no-gt-check", action="store_true",
+                   help="do not open present sequences to check their ground truth (faster on big bags)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -25,10 +27,11 @@ def run(args: argparse.Namespace) -> int:
             for t in ts:
                 aliases.setdefault(t, []).append(a)
         for s in ds.sequences.values():
+            present = reg.present(ds, s, args.root)
             rows.append({
                 "dataset": ds.name, "sequence": s.name, "aliases": aliases.get(s.name, []),
-                "present": reg.present(ds, s, args.root), "split": s.split,
-                "file": s.file[0] if s.file else None,
+                "present": present, "split": s.split, "file": s.file[0] if s.file else None,
+                "gt": _gt_status(reg, ds, s, args.root) if present and not args.no_gt_check else None,
             })
     if args.json:
         out = {"registry": [str(f) for f in reg.files], "datasets": {
@@ -54,7 +57,26 @@ def run(args: argparse.Namespace) -> int:
                 extra.append(r["file"])
             if r["split"]:
                 extra.append(r["split"])
+            if r["gt"] is not None:
+                extra.append(r["gt"])
             mark = "x" if r["present"] else " "
             cached = " (generated on first use)" if ds.reader == "synthetic" and not r["present"] else ""
             print(f"  [{mark}] {r['sequence']:<34} {'; '.join(extra)}{cached}")
     return 0
+
+
+def _gt_status(reg, ds, seq, root) -> str:
+    """``"GT"`` or ``"no GT: <why>"`` for a sequence on disk (synthetic ones always carry GT)."""
+    from harness.datasets.registry import open_sequence
+    from harness.errors import HarnessError
+
+    if ds.reader == "synthetic":
+        return "GT"
+    try:
+        s = open_sequence(seq.name, dataset=ds.name, root=root, registry=reg)
+        gt = s.ground_truth()
+    except HarnessError as exc:
+        return f"unreadable: {exc}"
+    if gt is not None and len(gt) >= 2:
+        return "GT"
+    return f"no GT: {getattr(s, 'gt_missing_reason', None) or 'the reader has no ground truth'}"

@@ -13,6 +13,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "with indoor_severe noise, synthetic/corridor_circle)")
     p.add_argument("--dataset", default=None, help="dataset name, when the sequence name is ambiguous")
     p.add_argument("--root", default=None, help="dataset root folder (overrides datasets.yaml)")
+    p.add_argument("--topic", default=None, help="image topic of a generic bag given by path")
+    p.add_argument("--require-gt", action="store_true",
+                   help="fail at once (saying why) when the sequence has no ground truth")
     p.add_argument("--variants", default=None,
                    help="comma-separated variants to compare (default: the pipeline's, e.g. none,tidy)")
     p.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
@@ -50,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
         cfg, args.seq, dataset=args.dataset, root=args.root, variants=variants, max_frames=args.max_frames,
         trials=args.trials, out=args.out, sinks=sinks, sink_params=sink_params,
         progress=not args.no_progress and sys.stderr.isatty(), seed=args.seed, prefetch=not args.no_prefetch,
+        sequence_options={"image_topic": args.topic} if args.topic else None, require_gt=args.require_gt,
     )
     print(result.table())
     if result.warnings:

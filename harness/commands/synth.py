@@ -108,4 +108,7 @@ def run(args: argparse.Namespace) -> int:
     gt = seq.ground_truth()
     print(f"wrote {path}: {len(seq)} frames {args.width}x{args.height}, {gt.length_m:.1f} m path, "
           f"noise {args.noise} (pattern x{args.pattern_gain:g}), seed {args.seed}, {len(seq) / dt:.1f} frames/s")  # fmt: skip
+    if args.format != "pairs":  # training pairs are not a sequence to run
+        pipe = "depth" if args.stereo and args.format in ("ms2", "obv") else "tio"
+        print(f"run it:  harness run {pipe} --seq {path}")
     return 0

@@ -249,6 +249,8 @@ class SequenceInfo:
     has_depth: bool
     has_stereo: bool
     source: str
+    gt_missing: str | None = None
+    """Why there is no ground truth (``Sequence.gt_missing_reason``), when there is none."""
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -270,6 +272,10 @@ class Sequence(abc.ABC):
     has_imu: bool = False
     has_depth: bool = False
     source: str = ""  # the file or folder it reads, for messages
+    gt_missing_reason: str | None = None
+    """Why :meth:`ground_truth` is ``None`` (e.g. "no /aft_mapped_to_init topic in X.bag and no
+    gt/gt_44.bag beside it"), so that ``harness list``/``info`` and a run that needs GT can say
+    so; readers set it. ``None`` while GT exists (or when the reader cannot tell)."""
 
     @abc.abstractmethod
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
@@ -317,4 +323,5 @@ class Sequence(abc.ABC):
             has_depth=depth,
             has_stereo=self.stereo is not None,
             source=str(self.source),
+            gt_missing=None if gt is not None else (self.gt_missing_reason or "the reader has no ground truth"),
         )

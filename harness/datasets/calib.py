@@ -31,6 +31,8 @@ class ThermalCalibration:
     source: str = ""
     stereo_R: np.ndarray | None = None  # [3, 3] right from left (X_right = R X_left + t)
     stereo_t: np.ndarray | None = None  # [3] metres
+    T_rgb_cam: np.ndarray | None = None  # [4, 4] pose of the thermal camera in the RGB camera's frame (OBV)
+    notes: tuple[str, ...] = ()  # how the extrinsics were put together, for `harness info`
 
 
 def array_blocks(text: str) -> list[tuple[str, np.ndarray]]:
@@ -99,10 +101,67 @@ def parse_thermal_txt(path: str | Path) -> ThermalCalibration:
         imu = parse_kalibr_report(path)
     except HarnessError:
         pass
+    T_rgb = parse_rgb_to(path, "thermal", text=text)
     return ThermalCalibration(
         K=K, dist=dist, T_imu_cam=None if imu is None else imu[0],
         imu_time_offset_s=0.0 if imu is None else imu[1], source=str(path), stereo_R=sR, stereo_t=st,
+        T_rgb_cam=None if T_rgb is None else rgb_extrinsic_as_pose(T_rgb),
     )
+
+
+EXTRINSIC_CONVENTION = "pose"
+"""How OBV's ``Transformation_RGB_to_<X>`` is read (the dataset does not say): ``"pose"`` = the
+pose of sensor X in the RGB camera's frame (it maps X-frame points into the RGB frame), the reading
+that the thermal file's own comment, "Thermal camera's orientation (quaternion) in rgb camera's
+system", suggests; ``"points"`` = it maps RGB-frame points into X's frame. Unverified against the
+data (the rotations are nearly the identity, so only the translations' signs differ)."""
+
+
+def parse_rgb_to(path: str | Path, target: str, text: str | None = None) -> np.ndarray | None:
+    """OBV's ``Transformation_RGB_to_<target>`` array (3x4 or 4x4) as written, as a 4x4; None when absent.
+
+    ``calibration/Handheld_thermal.txt`` holds ``Transformation_RGB_to_Thermal [m]`` (3x4) and
+    ``Handheld_lidar.txt`` ``Transformation_RGB_to_LiDAR [m]`` (4x4) (MAPS-Lab/OdomBeyondVision).
+    """
+    path = Path(path)
+    if text is None:
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise HarnessError(f"{path}: cannot read calibration: {exc.strerror}") from None
+    m = re.search(rf"rgb_to_{re.escape(target)}", text, flags=re.IGNORECASE)
+    if m is None:
+        return None
+    rest = re.sub(r"\[\s*[a-zA-Z]+\s*\]", "", text[m.end():])  # units such as "[m]" are not arrays
+    blocks = array_blocks(rest)
+    if not blocks:
+        raise HarnessError(f"{path}: Transformation_RGB_to_{target} has no array after it")
+    arr = blocks[0][1]
+    if arr.shape == (3, 4):
+        arr = np.vstack([arr, [0.0, 0.0, 0.0, 1.0]])
+    if arr.shape != (4, 4):
+        raise HarnessError(f"{path}: Transformation_RGB_to_{target} is {arr.shape}, expected 3x4 or 4x4")
+    return arr.astype(np.float64)
+
+
+def rgb_extrinsic_as_pose(T: np.ndarray, convention: str = EXTRINSIC_CONVENTION) -> np.ndarray:
+    """``T_rgb_x`` (pose of X in the RGB frame) from OBV's ``Transformation_RGB_to_X`` (see
+    :data:`EXTRINSIC_CONVENTION`)."""
+    if convention == "pose":
+        return np.asarray(T, dtype=np.float64)
+    if convention == "points":
+        return np.linalg.inv(T)
+    raise HarnessError(f"extrinsic convention must be 'pose' or 'points', got {convention!r}")
+
+
+def kalibr_cam0_focal(path: str | Path) -> float | None:
+    """The mean focal length of cam0 in a Kalibr report (``Focal length: [fx, fy]``); None when absent."""
+    try:
+        text = Path(path).read_text()
+    except OSError:
+        return None
+    m = re.search(r"Focal length:\s*\[\s*(" + _NUM + r")\s*,\s*(" + _NUM + r")", text)
+    return None if m is None else 0.5 * (float(m.group(1)) + float(m.group(2)))
 
 
 def parse_kalibr_report(path: str | Path) -> tuple[np.ndarray, float]:

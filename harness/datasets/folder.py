@@ -35,10 +35,24 @@ def stamp_to_ns(text: str) -> int:
 
 
 def read_timestamps(path: Path, n: int) -> np.ndarray:
-    """``[n]`` int64 ns from a text file with one stamp per line (last column; see :func:`stamp_to_ns`)."""
+    """``[n]`` int64 ns from a text file with one stamp per line (last column; see :func:`stamp_to_ns`).
+
+    A file of integers only whose steps are more than 1000 holds nanoseconds even when the values
+    are small (stamps counted from 0, as our writers write synthetic ones): integer seconds would
+    step by 0 or 1 per frame.
+    """
     try:
         lines = [ln.split() for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-        t = np.array([stamp_to_ns(ln[-1]) for ln in lines], dtype=np.int64)
+        raw = [ln[-1] for ln in lines]
+        if raw and all(r.lstrip("-").isdigit() for r in raw):
+            v = np.array([int(r) for r in raw], dtype=np.int64)
+            steps = np.diff(v)
+            if v.max() >= 10**12 or (len(steps) and float(np.median(steps)) > 1000):
+                t = v
+            else:
+                t = np.array([stamp_to_ns(r) for r in raw], dtype=np.int64)
+        else:
+            t = np.array([stamp_to_ns(r) for r in raw], dtype=np.int64)
     except (OSError, ValueError) as exc:
         raise HarnessError(f"{path}: cannot read timestamps: {exc}") from None
     if len(t) != n:
@@ -58,6 +72,8 @@ def list_images(folder: Path) -> list[Path]:
 
 class FolderSequence(Sequence):
     """Sorted images of one folder; 8-bit or 16-bit PNG/TIFF, optional stamps and calibration."""
+
+    gt_missing_reason = "an image folder carries no ground truth"
 
     def __init__(self, folder: str | Path, camera: CameraModel | None = None, timestamps: str | Path | None = None,
                  fps: float = 30.0, bit_depth: int | None = None, name: str | None = None, dataset: str = "folder"):

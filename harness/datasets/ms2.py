@@ -205,7 +205,8 @@ def write_ms2(seq: Sequence, root: str | Path, seq_name: str, progress: Callable
                 progress(n, max(total, n))
         if n == 0:
             raise HarnessError(f"{root}: sequence {seq.name!r} yielded no frames; nothing written")
-        (tmps["sync"] / "thr" / "img_left_timestamp.txt").write_text("".join(f"{t // 10**9}.{t % 10**9:09d}\n" for t in stamps))
+        # integer nanoseconds, one per line, as the real files hold them (the reader takes seconds too)
+        (tmps["sync"] / "thr" / "img_left_timestamp.txt").write_text("".join(f"{int(t)}\n" for t in stamps))
         cal = {"K_thrL": np.asarray(seq.camera.K, np.float64)}
         st = getattr(seq, "stereo", None)
         if st is not None:

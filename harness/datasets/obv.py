@@ -26,6 +26,7 @@ PoseStamped columns ``x,y,z`` (position) then ``x.1,y.1,z.1,w``; IMU ``x,y,z,w``
 from __future__ import annotations
 
 import csv
+import dataclasses
 import os
 from collections import deque
 from dataclasses import dataclass
@@ -91,9 +92,42 @@ def load_calibration(bag: Path, calib_file: str | Path | None, imu_cam_file: str
     for f in imu_files:
         if f.is_file():
             T, shift = parse_kalibr_report(f)
-            cal = ThermalCalibration(cal.K, cal.dist, T, shift, cal.source, cal.stereo_R, cal.stereo_t)
+            cal = dataclasses.replace(cal, T_imu_cam=T, imu_time_offset_s=shift,
+                                      notes=cal.notes + (f"T_imu_cam from {f.name}",))
+            cal = _thermal_in_imu(cal, f)
             break
     return cal
+
+
+def _thermal_in_imu(cal: ThermalCalibration, kalibr: Path) -> ThermalCalibration:
+    """Kalibr's cam0 in OBV's ``Handheld_imu_cam.txt`` has f ~585 px: the RGB camera, not the thermal
+    one (f ~418). When its focal length differs from the thermal K by more than 10 % and the thermal
+    calibration gives the RGB->thermal transform, compose: ``T_imu_thermal = T_imu_rgb T_rgb_thermal``."""
+    from harness.datasets.calib import kalibr_cam0_focal
+
+    f0 = kalibr_cam0_focal(kalibr)
+    fx = 0.5 * (float(cal.K[0, 0]) + float(cal.K[1, 1]))
+    if f0 is None or abs(f0 - fx) <= 0.1 * fx:
+        return cal  # cam0 is the thermal camera (or the report does not say)
+    if cal.T_rgb_cam is None:
+        return dataclasses.replace(cal, notes=cal.notes + (
+            f"{kalibr.name}: cam0 (f {f0:.0f} px) is not the thermal camera (f {fx:.0f} px) and no "
+            f"RGB->thermal transform was found: T_imu_cam is cam0's",))
+    return dataclasses.replace(cal, T_imu_cam=cal.T_imu_cam @ cal.T_rgb_cam, notes=cal.notes + (
+        f"{kalibr.name}: cam0 (f {f0:.0f} px) is the RGB camera; T_imu_cam = T_imu_rgb T_rgb_thermal",))
+
+
+def body_cam_from_lidar(lidar_txt: Path, cal: ThermalCalibration) -> np.ndarray | None:
+    """``T_body_cam`` for the handheld GT (the A-LOAM body is the LiDAR): ``T_lidar_rgb T_rgb_thermal``
+    from ``Handheld_lidar.txt``'s RGB->LiDAR and the thermal text's RGB->thermal; None without both."""
+    from harness.datasets.calib import parse_rgb_to, rgb_extrinsic_as_pose
+
+    if cal.T_rgb_cam is None or not lidar_txt.is_file():
+        return None
+    T = parse_rgb_to(lidar_txt, "lidar")
+    if T is None:
+        return None
+    return np.linalg.inv(rgb_extrinsic_as_pose(T)) @ cal.T_rgb_cam
 
 
 def interpolate_pose(gt: Trajectory, t_ns: int) -> Pose | None:
@@ -116,6 +150,33 @@ def interpolate_pose(gt: Trajectory, t_ns: int) -> Pose | None:
         th = np.arccos(dot)
         q = (np.sin((1 - a) * th) * q0 + np.sin(a * th) * q1) / np.sin(th)
     return Pose(int(t_ns), p, q / np.linalg.norm(q))
+
+
+def _gt_frame(topic: str | None, T_body_cam) -> str:
+    """What the GT poses are poses of, as ``harness info`` says it. The UGV's ``/odom`` is wheel
+    odometry (the dataset's README), not ground truth."""
+    if topic == "/odom":
+        return "wheel_odometry (UGV /odom: not ground truth)"
+    return "camera" if T_body_cam is not None else "lidar_odometry_body"
+
+
+def read_gt_bag(bag: Path, topic: str, use_header: bool = True) -> Trajectory | None:
+    """The poses of ``topic`` (Odometry or PoseStamped) in ``bag``, time-sorted; None when it has none.
+
+    Raises :class:`HarnessError` naming the bag and its topics when ``topic`` is not in it.
+    """
+    t, pos, quat = [], [], []
+    with rb.open_bag(bag) as reader:
+        conns = rb.connections_for(reader, bag, topic)
+        for _c, bt, msg in rb.iter_messages(reader, bag, conns):
+            p, q = rb.pose_of(msg)
+            t.append(rb.message_time(msg, bt, use_header))
+            pos.append(p)
+            quat.append(q)
+    if not t:
+        return None
+    order = np.argsort(np.asarray(t), kind="stable")
+    return Trajectory(np.asarray(t)[order], np.asarray(pos)[order], np.asarray(quat)[order])
 
 
 def _apply_body_cam(traj: Trajectory, T_body_cam: np.ndarray | None) -> Trajectory:
@@ -142,14 +203,18 @@ class ObvBagSequence(Sequence):
     def __init__(self, path: str | Path, calibration: ThermalCalibration, topics: ObvTopics | None = None,
                  name: str | None = None, dataset: str = "obv", T_body_cam: np.ndarray | None = None,
                  use_header_stamps: bool = True, bit_depth: int | None = None, aux_lag_s: float = 0.5,
-                 gt_frame: str | None = None):
+                 gt_frame: str | None = None, gt_bag: str | Path | None = None, gt_bag_looked: list[str] | None = None):
         self.path = Path(path)
-        #: what the GT poses are poses of: "camera", or the LiDAR-odometry body when T_body_cam is unknown
-        self.gt_frame = gt_frame or ("camera" if T_body_cam is not None else "lidar_odometry_body")
+        #: a separate GT bag (OBV handheld: gt/gt_<N>.bag), read when this bag has no GT topic
+        self.gt_bag = None if gt_bag is None else Path(gt_bag)
+        self._gt_bag_looked = list(gt_bag_looked or [])
+        self.topics = topics or ObvTopics()
+        #: what the GT poses are poses of: "camera", the LiDAR-odometry body when T_body_cam is
+        #: unknown, or wheel odometry (UGV /odom)
+        self.gt_frame = gt_frame or _gt_frame(self.topics.gt, T_body_cam)
         self.source = str(self.path)
         self.name = name or self.path.stem
         self.dataset = dataset
-        self.topics = topics or ObvTopics()
         self.calibration = calibration
         self.T_body_cam = None if T_body_cam is None else np.asarray(T_body_cam, dtype=np.float64)
         self.use_header = use_header_stamps
@@ -193,20 +258,23 @@ class ObvBagSequence(Sequence):
         return self._gt  # type: ignore[return-value]
 
     def _read_gt(self) -> Trajectory | None:
-        if "gt" not in self._present:
+        topic = self.topics.gt
+        if not topic:
+            self.gt_missing_reason = "no GT topic configured for this sequence"
             return None
-        t, pos, quat = [], [], []
-        with rb.open_bag(self.path) as reader:
-            conns = rb.connections_for(reader, self.path, self._present["gt"])
-            for _c, bt, msg in rb.iter_messages(reader, self.path, conns):
-                p, q = rb.pose_of(msg)
-                t.append(rb.message_time(msg, bt, self.use_header))
-                pos.append(p)
-                quat.append(q)
-        if not t:
+        if "gt" in self._present:
+            bag = self.path
+        elif self.gt_bag is not None:
+            bag = self.gt_bag
+        else:
+            where = f" and no separate GT bag (looked for {'; '.join(self._gt_bag_looked)})" if self._gt_bag_looked else ""
+            self.gt_missing_reason = f"no {topic} topic in {self.path.name}{where}"
             return None
-        order = np.argsort(np.asarray(t), kind="stable")
-        traj = Trajectory(np.asarray(t)[order], np.asarray(pos)[order], np.asarray(quat)[order])
+        traj = read_gt_bag(bag, topic, self.use_header)
+        if traj is None:
+            self.gt_missing_reason = f"{bag}: no {topic} messages"
+            return None
+        self.gt_source = str(bag)
         return _apply_body_cam(traj, self.T_body_cam)
 
     # -- frames ------------------------------------------------------------------------------
@@ -326,6 +394,7 @@ class ObvBagSequence(Sequence):
             gt_poses=0 if gt is None else len(gt), gt_length_m=None if gt is None else gt.length_m,
             imu_rate_hz=(imu_n - 1) / ((it1 - it0) * 1e-9) if imu_n > 1 and it1 > it0 else None,
             has_depth=self.has_depth, has_stereo=self.stereo is not None, source=self.source,
+            gt_missing=None if gt is not None else self.gt_missing_reason,
         )
 
 
@@ -395,11 +464,13 @@ class ObvExtractedSequence(Sequence):
 
     def __init__(self, folder: str | Path, calibration: ThermalCalibration, topics: ObvTopics | None = None,
                  name: str | None = None, dataset: str = "obv", T_body_cam: np.ndarray | None = None,
-                 bit_depth: int | None = None):
+                 bit_depth: int | None = None, gt_bag: str | Path | None = None, gt_bag_looked: list[str] | None = None):
         import cv2
 
         self.folder = Path(folder)
-        self.gt_frame = "camera" if T_body_cam is not None else "lidar_odometry_body"
+        self.gt_bag = None if gt_bag is None else Path(gt_bag)
+        self._gt_bag_looked = list(gt_bag_looked or [])
+        self.gt_frame = _gt_frame((topics or ObvTopics()).gt, T_body_cam)
         self.source = str(self.folder)
         self.name = name or self.folder.name
         self.dataset = dataset
@@ -431,10 +502,21 @@ class ObvExtractedSequence(Sequence):
         return len(self._files)
 
     def ground_truth(self) -> Trajectory | None:
+        """The GT topic's CSV in the folder, else the separate GT bag (``gt_bag``), else None with
+        :attr:`gt_missing_reason` saying where it looked."""
         if not self.topics.gt:
+            self.gt_missing_reason = "no GT topic configured for this sequence"
             return None
         path = self.folder / topic_csv_name(self.topics.gt)
         if not path.is_file():
+            if self.gt_bag is not None:
+                traj = read_gt_bag(self.gt_bag, self.topics.gt)
+                if traj is not None:
+                    return _apply_body_cam(traj, self.T_body_cam)
+                self.gt_missing_reason = f"{self.gt_bag}: no {self.topics.gt} messages"
+                return None
+            where = f", and no separate GT bag (looked for {'; '.join(self._gt_bag_looked)})" if self._gt_bag_looked else ""
+            self.gt_missing_reason = f"no {path.name} in {self.folder}{where}"
             return None
         names, data = read_topic_csv(path)
         t = csv_stamps(path)

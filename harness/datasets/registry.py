@@ -65,6 +65,7 @@ class CalibrationConfig:
     imu_time_offset_s: float = 0.0  #: t_imu = t_cam + offset
     file: str | None = None  #: numpy-dump calibration text
     imu_cam_file: str | None = None  #: Kalibr results-imucam report
+    lidar_file: str | None = None  #: OBV ``Handheld_lidar.txt`` (RGB->LiDAR): T_body_cam when not given
 
 
 @dataclass
@@ -81,6 +82,7 @@ class SequenceConfig:
     file: list[str] = field(default_factory=list)  #: bag file names (any one found under a root)
     folder: str | None = None  #: folder relative to the root
     gt_csv: str | None = None  #: ground-truth CSV relative to the bag's folder or the root
+    gt_bag: str | None = None  #: OBV: a separate ground-truth bag (``gt/gt_<N>.bag``), used when the sensor bag has no GT topic
     split: str | None = None
     topics: dict = field(default_factory=dict)
     calibration: CalibrationConfig | None = None
@@ -114,7 +116,7 @@ class DatasetConfig:
 
 SYNTH_PARAMS = ("scene", "trajectory", "noise", "frames", "seed", "stereo", "depth", "width", "height",
                 "fps", "imu_rate_hz")
-_SEQ_KEYS = ("file", "folder", "gt_csv", "split", "topics", "calibration", "T_body_cam", "fps")
+_SEQ_KEYS = ("file", "folder", "gt_csv", "gt_bag", "split", "topics", "calibration", "T_body_cam", "fps")
 _TOPIC_KEYS = ("image", "imu", "gt", "clean", "right", "clean_right", "depth")
 
 
@@ -171,7 +173,8 @@ def _sequence(name: str, d: dict | None, reader: str, where: str) -> SequenceCon
     f = d.pop("file", None)
     files = [] if f is None else ([f] if isinstance(f, str) else list(f))
     return SequenceConfig(
-        name=name, file=files, folder=d.get("folder"), gt_csv=d.get("gt_csv"), split=d.get("split"),
+        name=name, file=files, folder=d.get("folder"), gt_csv=d.get("gt_csv"), gt_bag=d.get("gt_bag"),
+        split=d.get("split"),
         topics=_topics(d.get("topics"), f"{where}.topics"),
         calibration=_calibration(d.get("calibration"), f"{where}.calibration"),
         T_body_cam=d.get("T_body_cam"), fps=d.get("fps"), params=params,
@@ -237,13 +240,17 @@ class Registry:
 
     # -- names --------------------------------------------------------------------------------
     def dataset(self, name: str) -> DatasetConfig:
-        if name not in self.datasets:
-            raise HarnessError(f"unknown dataset {name!r}; valid: {', '.join(self.datasets)}")
-        return self.datasets[name]
+        """A dataset by name; case does not matter where that is unambiguous (``MS2`` = ``ms2``)."""
+        if name in self.datasets:
+            return self.datasets[name]
+        folded = [d for d in self.datasets if d.lower() == name.lower()]
+        if len(folded) == 1:
+            return self.datasets[folded[0]]
+        raise HarnessError(f"unknown dataset {name!r}; valid: {', '.join(self.datasets)}")
 
     def resolve(self, name: str, dataset: str | None = None) -> tuple[DatasetConfig, SequenceConfig]:
         """``(dataset, sequence)`` for ``name`` (see the module docstring for the rules)."""
-        if dataset is None and "/" in name and name.split("/", 1)[0] in self.datasets:
+        if dataset is None and "/" in name and name.split("/", 1)[0].lower() in {d.lower() for d in self.datasets}:
             dataset, name = name.split("/", 1)
         pool = [self.dataset(dataset)] if dataset else list(self.datasets.values())
         exact = [(d, d.sequences[name]) for d in pool if name in d.sequences]
@@ -251,8 +258,15 @@ class Registry:
             for d in pool:
                 for t in d.aliases.get(name, []):
                     exact.append((d, d.sequences[t]))
+        if not exact:  # the same, ignoring case (names and aliases)
+            low = name.lower()
+            exact = [(d, s) for d in pool for s in d.sequences.values() if s.name.lower() == low]
+            exact += [(d, d.sequences[t]) for d in pool for a, ts in d.aliases.items() if a.lower() == low
+                      for t in ts if (d, d.sequences[t]) not in exact]
         if not exact:
             exact = [(d, s) for d in pool for s in d.sequences.values() if s.name.startswith(name)]
+        if not exact:
+            exact = [(d, s) for d in pool for s in d.sequences.values() if s.name.lower().startswith(name.lower())]
         if len(exact) == 1:
             return exact[0]
         if len(exact) > 1:
@@ -383,19 +397,60 @@ def _root_of(ds: DatasetConfig, path: Path, root) -> Path:
 
 
 def _open_obv(reg: Registry, ds: DatasetConfig, seq: SequenceConfig, root, opts: dict) -> Sequence:
-    from harness.datasets.obv import ObvBagSequence, ObvExtractedSequence, ObvTopics, load_calibration
+    from harness.datasets.obv import (
+        ObvBagSequence, ObvExtractedSequence, ObvTopics, body_cam_from_lidar, load_calibration,
+    )
 
     loc = reg.locate(ds, seq, root)
     topics = ObvTopics(**{**ds.topics, **seq.topics})
     f, g, inline = _thermal_calibration(ds, seq, _root_of(ds, loc, root))
-    T_bc = seq.T_body_cam if seq.T_body_cam is not None else ds.T_body_cam
+    gt_bag, looked = find_gt_bag(seq.gt_bag, loc, _root_of(ds, loc, root))
+    lidar = _lidar_file(ds, seq, loc, _root_of(ds, loc, root))
+    # calibration text beside an extracted folder: <folder>_thermal.txt / <folder>_imu_cam.txt
+    cal = load_calibration(loc.parent / f"{loc.name}.bag" if loc.is_dir() else loc, f, g, inline)
+    # T_body_cam: the sequence's own, else composed from an RGB->LiDAR text, else the dataset's inline one
+    T_bc = seq.T_body_cam
+    if T_bc is None and lidar is not None:
+        T_bc = body_cam_from_lidar(lidar, cal)
+    if T_bc is None:
+        T_bc = ds.T_body_cam
     T_bc = None if T_bc is None else np.asarray(T_bc, dtype=np.float64)
-    if loc.is_dir():
-        # calibration text beside the folder: <folder>_thermal.txt / <folder>_imu_cam.txt
-        cal = load_calibration(loc.parent / f"{loc.name}.bag", f, g, inline)
-        return ObvExtractedSequence(loc, cal, topics, name=seq.name, dataset=ds.name, T_body_cam=T_bc)
-    cal = load_calibration(loc, f, g, inline)
-    return ObvBagSequence(loc, cal, topics, name=seq.name, dataset=ds.name, T_body_cam=T_bc)
+    kind = ObvExtractedSequence if loc.is_dir() else ObvBagSequence
+    return kind(loc, cal, topics, name=seq.name, dataset=ds.name, T_body_cam=T_bc, gt_bag=gt_bag, gt_bag_looked=looked)
+
+
+def _lidar_file(ds: DatasetConfig, seq: SequenceConfig, loc: Path, root: Path) -> Path | None:
+    """The RGB->LiDAR text: ``calibration.lidar_file`` (relative to the root), else ``<stem>_lidar.txt`` beside."""
+    cal = seq.calibration or ds.calibration
+    cands = []
+    if cal is not None and cal.lidar_file:
+        p = Path(expand(cal.lidar_file))
+        cands.append(p if p.is_absolute() else root / p)
+    stem = loc.name if loc.is_dir() else loc.stem
+    cands.append(loc.parent / f"{stem}_lidar.txt")
+    return next((c for c in cands if c.is_file()), None)
+
+
+def find_gt_bag(rel: str | None, loc: Path, root: Path) -> tuple[Path | None, list[str]]:
+    """A sequence's separate GT bag (``gt/gt_<N>.bag``; OBV handheld), and the places looked.
+
+    Looked for beside the sensor bag (or extracted folder), one folder up (``Rosbags/Handheld/gt/``
+    next to ``Rosbags/Handheld/<platform>/``), under the dataset root, and by file name anywhere
+    under the root.
+    """
+    if not rel:
+        return None, []
+    here = loc.parent
+    cands = [here / rel, here.parent / rel, root / rel]
+    looked = []
+    for c in cands:
+        if str(c) not in looked:
+            looked.append(str(c))
+        if c.is_file():
+            return c, looked
+    hits = bag_index(root).get(Path(rel).name, []) if root.is_dir() else []
+    looked.append(f"{Path(rel).name} anywhere under {root}")
+    return (hits[0] if hits else None), looked
 
 
 def _camera_from(cal: CalibrationConfig | None, width: int, height: int) -> CameraModel | None:
@@ -406,22 +461,32 @@ def _camera_from(cal: CalibrationConfig | None, width: int, height: int) -> Came
 
 def _open_vivid_bag(reg: Registry, ds: DatasetConfig, seq: SequenceConfig, root, opts: dict) -> Sequence:
     from harness.datasets.rosbag import scan_image_topic
-    from harness.datasets.vivid import VividBagSequence
+    from harness.datasets.vivid import VividBagSequence, find_calibration_zip, read_calibration_zip
 
     loc = reg.locate(ds, seq, root)
     topic = opts.get("image_topic") or seq.topics.get("image") or ds.topics.get("image")
     if not topic:
         raise HarnessError(f"{ds.name}: no thermal topic configured (topics.image in datasets.yaml)")
-    gt = None
+    base = _root_of(ds, loc, root)
+    gt, gt_why = None, f"no gt_csv for {ds.name}/{seq.name} in datasets.yaml"
     if seq.gt_csv:
-        cands = [loc.parent / seq.gt_csv, _root_of(ds, loc, root) / seq.gt_csv]
+        cands = list(dict.fromkeys([loc.parent / seq.gt_csv, base / seq.gt_csv]))
         gt = next((c for c in cands if c.is_file()), None)
-    camera = None
+        gt_why = f"ground-truth CSV not found (looked for {'; '.join(map(str, cands))})"
+    # intrinsics: inline datasets.yaml, else the official calibration_results.zip, else nominal
+    camera, cal_src = None, None
     cal = seq.calibration or ds.calibration
-    if cal is not None and cal.K is not None:
+    zpath = None if cal is not None and cal.K is not None else find_calibration_zip(loc, base)
+    if cal is not None and cal.K is not None or zpath is not None:
         _n, w, h, _d = scan_image_topic(loc, topic)
-        camera = _camera_from(cal, w, h)
-    return VividBagSequence(loc, topic, camera=camera, gt_csv=gt, name=seq.name, dataset=ds.name)
+        if zpath is None:
+            camera, cal_src = _camera_from(cal, w, h), "datasets.yaml"
+        else:
+            zc = read_calibration_zip(zpath, image_topic=topic, size=(w, h))
+            camera, cal_src = CameraModel(w, h, zc.K, zc.dist), zc.source
+    T_bc = seq.T_body_cam if seq.T_body_cam is not None else ds.T_body_cam
+    return VividBagSequence(loc, topic, camera=camera, gt_csv=gt, name=seq.name, dataset=ds.name, T_body_cam=T_bc,
+                            gt_missing_reason=gt_why, calibration_source=cal_src)
 
 
 def _open_vivid_folder(reg: Registry, ds: DatasetConfig, seq: SequenceConfig, root, opts: dict) -> Sequence:
@@ -527,12 +592,72 @@ def _open_synthetic(reg: Registry, ds: DatasetConfig, seq: SequenceConfig, root,
     return ObvBagSequence(bag, cal, ObvTopics(), name=seq.name, dataset=ds.name, T_body_cam=None, gt_frame="camera")
 
 
-def _open_path(path: Path, opts: dict) -> Sequence:
+def recognise_layout(path: Path) -> str | None:
+    """Which reader's on-disk layout ``path`` has: ``"obv"`` (a bag with the OBV thermal topic,
+    or a folder with ``thermal/<ns>.png``), ``"ms2"`` (``sync_data/<seq>`` with ``thr/img_left``),
+    ``"vivid_folder"`` (Shin et al.: ``Thermal/`` and ``poses_T.txt``), ``"scantir_raw"``
+    (``thermal_14bit_left_image_raw/``); None for anything else (a generic bag or image folder)."""
+    from harness.datasets.obv import ObvTopics
+    from harness.datasets.rosbag import open_bag
+
+    if path.is_file() and path.suffix == ".bag" or path.is_dir() and (path / "metadata.yaml").is_file():
+        try:
+            with open_bag(path) as r:
+                topics = {c.topic for c in r.connections}
+        except HarnessError:
+            return None
+        return "obv" if ObvTopics().image in topics else None
+    if not path.is_dir():
+        return None
+    if (path / "thermal").is_dir() and any((path / "thermal").glob("*.png")):
+        return "obv"
+    if (path / "thr" / "img_left").is_dir() and path.parent.name == "sync_data":
+        return "ms2"
+    if (path / "Thermal").is_dir() and (path / "poses_T.txt").is_file():
+        return "vivid_folder"
+    if (path / "thermal_14bit_left_image_raw").is_dir():
+        return "scantir_raw"
+    return None
+
+
+def _open_path(path: Path, opts: dict, reader: str | None = None, reg: "Registry | None" = None) -> Sequence:
+    """A bag or folder given by path, read by the reader its layout calls for (or ``reader``):
+    with an OBV bag come the calibration texts beside it, its IMU and its GT topic."""
     from harness.datasets.folder import FolderSequence
     from harness.datasets.rosbag import BagSequence, open_bag
 
+    topic = opts.get("image_topic")
+    kind = reader or recognise_layout(path)
+    if kind == "obv" and not (topic and topic != "/flir_boson/image_raw"):
+        from harness.datasets.obv import ObvBagSequence, ObvExtractedSequence, ObvTopics, load_calibration
+
+        reg = reg or load_registry()
+        ds = next((d for d in reg.datasets.values() if d.reader == "obv"), None)
+        inline = None
+        if ds is not None:
+            inline = _thermal_calibration(ds, SequenceConfig(name=path.stem), path.parent)[2]
+        topics = ObvTopics(**(ds.topics if ds is not None else {}))
+        name = path.stem if path.is_file() else path.name
+        if path.is_dir() and not (path / "metadata.yaml").is_file():
+            cal = load_calibration(path.parent / f"{path.name}.bag", None, None, inline)
+            return ObvExtractedSequence(path, cal, topics, name=name, dataset="obv")
+        cal = load_calibration(path, None, None, inline)
+        return ObvBagSequence(path, cal, topics, name=name, dataset="obv")
+    if kind == "ms2":
+        from harness.datasets.ms2 import MS2Sequence
+
+        return MS2Sequence(path.parent.parent, path.name, fps=opts.get("fps") or 15.0)
+    if kind == "vivid_folder":
+        from harness.datasets.vivid import DEFAULT_FPS, ShinVividSequence
+
+        return ShinVividSequence(path, fps=opts.get("fps") or DEFAULT_FPS)
+    if kind == "scantir_raw":
+        from harness.datasets.scantir import ScanTirRawSequence
+
+        return ScanTirRawSequence(path, fps=opts.get("fps") or 30.0)
+    if kind not in (None, "obv"):
+        raise HarnessError(f"{path}: --dataset with reader {kind!r} cannot read a path; give a registered sequence name")
     if path.is_file() and path.suffix == ".bag" or path.is_dir() and (path / "metadata.yaml").is_file():
-        topic = opts.get("image_topic")
         if not topic:
             with open_bag(path) as r:
                 imgs = sorted({c.topic for c in r.connections if c.msgtype == "sensor_msgs/msg/Image"})
@@ -568,8 +693,11 @@ def open_sequence(name: str, dataset: str | None = None, root: str | Path | None
         raise HarnessError(f"open_sequence: unknown option(s) {bad}; valid: {', '.join(OPEN_OPTIONS)}")
     reg = opts.pop("registry", None)
     p = Path(expand(name))
-    if dataset is None and ("/" in name or name.endswith(".bag")) and p.exists():
-        return _open_path(p, opts)
+    if ("/" in name or name.endswith(".bag")) and p.exists():
+        if dataset is None:
+            return _open_path(p, opts, reg=reg)
+        reg = reg or load_registry()
+        return _open_path(p, opts, reader=reg.dataset(dataset).reader, reg=reg)  # --dataset forces the reader
     reg = reg or load_registry()
     ds, seq = reg.resolve(name, dataset)
     out = READERS[ds.reader](reg, ds, seq, root, opts)

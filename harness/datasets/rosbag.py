@@ -234,6 +234,9 @@ def scan_image_topic(path: Path, topic: str) -> tuple[int, int, int, np.dtype]:
 class BagSequence(Sequence):
     """Any ROS1/ROS2 bag's image topic as a sequence (no IMU, no ground truth)."""
 
+    gt_missing_reason = ("a bag read by its image topic alone carries no ground truth; register it in "
+                         "datasets.yaml (topics: gt) to read one")
+
     def __init__(self, path: str | Path, image_topic: str, camera: CameraModel | None = None,
                  name: str | None = None, dataset: str = "rosbag", use_header_stamps: bool = True,
                  bit_depth: int | None = None):

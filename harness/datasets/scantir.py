@@ -1,9 +1,20 @@
 """SCaN-TIR (the TIDY authors' data): 8-bit clean/noisy training pairs and 14-bit raw folders.
 
-Pairs: ``<root>/left_clean/<name>`` and ``<root>/right_noisy/<name>`` 8-bit PNGs with equal names
-(:class:`PairDataset` yields ``(clean, noisy, name)``; training uses it). Test sequences such as
-``303_floor7`` are folders of 14-bit raw images, read with :class:`ScanTirRawSequence`.
-:func:`write_pairs` writes a sequence's clean and noisy frames in the pair layout.
+The layout as the TIDY authors' README describes it (williamrheeth/TIDY, HEAD 408d326; the data
+are public as the Hugging Face dataset williamrhee/SCaN-TIR)::
+
+    <root>/<seq>/left_clean/frame_00000.png                    8-bit clean target
+    <root>/<seq>/right_noisy/frame_00000.png                   8-bit noisy input
+    <root>/<seq>/thermal_14bit_left_image_raw/frame_00000.png  14-bit counts in uint16
+    <root>/<seq>/thermal_14bit_right_image_raw/frame_00000.png
+
+Every sequence (``303_floor7`` included) has that shape; the test sets are ``test_300`` and
+``test_303``. Pairs: ``<seq>/left_clean/<name>`` and ``<seq>/right_noisy/<name>`` with equal names
+(:class:`PairDataset` yields ``(clean, noisy, name)``; training uses it). The raw frames of one
+camera are read as a sequence with :class:`ScanTirRawSequence` (a folder of raw images directly,
+the older guess, is still accepted). :func:`write_pairs` writes a sequence's clean and noisy
+frames in the pair layout. Not verified against the real files: the frame rate (30 frames/s is
+assumed; the README gives none) and that the raw PNGs hold the 14-bit counts unshifted.
 """
 
 from __future__ import annotations
@@ -71,13 +82,41 @@ class PairDataset:
             yield self[i]
 
 
-class ScanTirRawSequence(FolderSequence):
-    """A SCaN-TIR raw test folder (14-bit counts in uint16 images)."""
+RAW_DIRS = {"left": "thermal_14bit_left_image_raw", "right": "thermal_14bit_right_image_raw"}
 
-    def __init__(self, folder: str | Path, **kw):
+
+def raw_folder(folder: str | Path, camera: str = "left") -> Path:
+    """The folder of one camera's raw frames in a SCaN-TIR sequence folder (see the module doc)."""
+    folder = Path(folder)
+    if camera not in RAW_DIRS:
+        raise HarnessError(f"{folder}: SCaN-TIR camera must be one of {sorted(RAW_DIRS)}, got {camera!r}")
+    sub = folder / RAW_DIRS[camera]
+    if sub.is_dir():
+        return sub
+    if folder.is_dir() and list_images(folder):
+        return folder  # raw images at the sequence root (the layout this reader first assumed)
+    if not folder.is_dir():
+        raise HarnessError(f"{folder}: SCaN-TIR sequence folder not found")
+    found = sorted(p.name for p in folder.iterdir() if p.is_dir())
+    raise HarnessError(f"{folder}: no {RAW_DIRS[camera]}/ in this SCaN-TIR sequence folder "
+                       f"(found {', '.join(found) or 'no sub-folders'})")
+
+
+class ScanTirRawSequence(FolderSequence):
+    """One camera's raw frames of a SCaN-TIR sequence (14-bit counts in uint16 images).
+
+    ``folder``: the sequence folder (``<root>/<seq>``, holding ``thermal_14bit_left_image_raw/``
+    etc.) or a folder of raw images itself. ``camera``: ``"left"`` (default) or ``"right"``.
+    """
+
+    gt_missing_reason = "SCaN-TIR has no pose ground truth"
+
+    def __init__(self, folder: str | Path, camera: str = "left", **kw):
         kw.setdefault("bit_depth", 14)
         kw.setdefault("dataset", "scantir")
-        super().__init__(folder, **kw)
+        kw.setdefault("name", Path(folder).name)
+        super().__init__(raw_folder(folder, camera), **kw)
+        self.source = str(Path(folder))
 
 
 def to_8bit_pair(clean: np.ndarray, noisy: np.ndarray, lo_pct: float = 0.5, hi_pct: float = 99.5) -> tuple[np.ndarray, np.ndarray]:

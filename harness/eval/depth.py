@@ -103,6 +103,39 @@ def _check_pair(pred: np.ndarray, gt: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return pred, gt
 
 
+def resize_depth_prediction(pred: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """A prediction ``[h, w]`` resized to the ground truth's ``shape = (H, W)``, as ThermalMonoDepth's
+    ``eval_vivid/eval_depth.py`` does before scoring (ground truth stays at its own size).
+
+    As there, the **inverse** depth is resized bilinearly (``cv2.resize(1 / pred, (W, H))``) and
+    inverted back; unlike there (which adds 1e-6 and has no holes), invalid pixels (``<= 0``, nan)
+    are left out of the interpolation (normalised by the resized valid mask) and stay invalid
+    (``0``) where the nearest source pixel is invalid. Returns float32 ``[H, W]``; unchanged shape
+    when it already matches.
+
+    Example:
+        >>> p = np.array([[1.0, 4.0]], np.float32)      # inverse depths 1 and 0.25
+        >>> round(float(resize_depth_prediction(p, (1, 1))[0, 0]), 6)  # 1 / mean(1, 0.25)
+        1.6
+    """
+    import cv2
+
+    pred = np.asarray(pred, dtype=np.float32)
+    if pred.ndim != 2 or len(shape) != 2:
+        raise HarnessError(f"depth resize: expected a [H, W] prediction and an (H, W) size, got {list(pred.shape)}, {shape}")
+    h, w = int(shape[0]), int(shape[1])
+    if pred.shape == (h, w):
+        return pred
+    valid = np.isfinite(pred) & (pred > 0)
+    inv = np.where(valid, 1.0 / np.where(valid, pred, 1.0), 0.0).astype(np.float32)
+    num = cv2.resize(inv, (w, h), interpolation=cv2.INTER_LINEAR)
+    den = cv2.resize(valid.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
+    keep = cv2.resize(valid.astype(np.uint8), (w, h), interpolation=cv2.INTER_NEAREST).astype(bool) & (den > 0) & (num > 0)
+    out = np.zeros((h, w), np.float32)
+    out[keep] = den[keep] / num[keep]
+    return out
+
+
 def fill_holes(depth: np.ndarray, fill_value: float) -> np.ndarray:
     """KITTI-devkit style background fill of invalid pixels (``<= 0`` or non-finite), per row.
 

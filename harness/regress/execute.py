@@ -177,9 +177,16 @@ def _run_sequences(res: SuiteResult, run: RunSpec, cfg, runnable: list[str], tol
             progress(f"{cfg.name} on {s.key}: {', '.join(runnable)}")
         seq = s.open()
         rr = run_pipeline(cfg, seq, variants=runnable, max_frames=s.max_frames, trials=run.trials,
-                          seed=run.seed, sinks=False, out=None)
+                          seed=run.seed, sinks=False, out=None, require_gt=_needs_gt(cfg))
         if rr.warnings:
             res.warnings[f"{cfg.name}/{s.key}"] = dict(rr.warnings)
         for v in runnable:
             oracle = cfg.variant(v).denoiser == "oracle_clean"
             res.rows[f"{cfg.name}/{s.key}/{v}"] = _row_metrics(rr.variants[v].metrics, tolerances, oracle=oracle)
+
+
+def _needs_gt(cfg) -> bool:
+    """Whether a pipeline has a stage evaluated against the ground-truth trajectory."""
+    from harness.stages.registry import get_stage_class
+
+    return any(getattr(get_stage_class(spec.name, cfg.name), "needs_ground_truth", False) for spec in cfg.stages)

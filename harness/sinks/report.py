@@ -331,6 +331,9 @@ def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> s
     title = f"{result.pipeline} on {result.dataset}/{result.sequence}: {result.n_frames} frames"
     if gt_len is not None:
         title += f", ground-truth path {gt_len:.2f} m"
+    missing = getattr(result, "gt_missing", None)
+    if missing:
+        title += f"; no GT ({missing}): nothing evaluated against it"
     out = [title, line(header), line(["-" * w for w in widths])] + [line(r) for r in rows]
     if spread:
         out.append(_spread_note(metrics, overlaps, marks))

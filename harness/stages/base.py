@@ -42,6 +42,9 @@ class Stage(abc.ABC):
     trials are meant to vary): the runner then builds it once per variant, runs it in trial 0 only and
     hands its per-frame output to the other trials (``tio``: the KLT tracker, a quarter of the frame
     time; trials then differ in the odometry's RANSAC seeds)."""
+    needs_ground_truth: ClassVar[bool] = False
+    """True for a stage whose metrics are computed against the ground-truth trajectory (odometry):
+    ``harness regress`` then refuses a sequence without one, with the reader's reason."""
     needs_right: ClassVar[bool] = False
     """True when the stage reads ``FrameData.right8``: the runner then tone-maps each frame's right
     image (sharing the left's range) and denoises it with the variant's own denoiser. A stage whose

@@ -5,7 +5,9 @@ the variant's denoised left and right images, or a monocular model on the left o
 :class:`DepthFrame` into ``fd.outputs["depth"]`` (sinks may log the map) and, when the frame carries
 ``gt_depth``, scores it with :func:`harness.eval.depth.depth_metrics` (MS2/ViViD protocol: cap per
 dataset, median scaling only for non-metric estimators, invalid ground truth masked, stereo holes
-masked and reported as ``density``, or filled with ``holes: fill``).
+masked and reported as ``density``, or filled with ``holes: fill``). A sequence whose depth ground
+truth has its own size (``resize_depth_prediction_to_gt``, ViViD as Shin et al. prepared it) is
+scored at that size: the prediction is resized to it (:func:`harness.eval.depth.resize_depth_prediction`).
 
 ``summary()``: the image-averaged ``abs_rel, sq_rel, rmse, rmse_log, a1, a2, a3``, ``density``,
 ``depth_frames`` (frames scored), ``depth_skipped`` (frames with nothing to score), ``max_depth``,
@@ -25,7 +27,8 @@ import numpy as np
 
 from harness.depth.base import make_estimator
 from harness.errors import HarnessError
-from harness.eval.depth import HOLE_MODES, MIN_DEPTH, DepthAccumulator, DepthMetrics, default_max_depth, depth_metrics
+from harness.eval.depth import (HOLE_MODES, MIN_DEPTH, DepthAccumulator, DepthMetrics, default_max_depth, depth_metrics,
+                                 resize_depth_prediction)
 from harness.eval.temporal import FlickerAccumulator
 from harness.core.run_types import FrameData
 from harness.stages.base import Stage, StageContext
@@ -119,7 +122,11 @@ class DepthStage(Stage):
             )
         metrics = None
         if fd.frame.gt_depth is not None:
-            metrics = depth_metrics(depth, fd.frame.gt_depth, max_depth=self.max_depth, min_depth=self.config.min_depth,
+            scored = depth
+            if fd.frame.gt_depth.shape != depth.shape and getattr(seq, "resize_depth_prediction_to_gt", False):
+                # ViViD (Shin et al.): GT depth at its own size; score at it, as eval_depth.py does
+                scored = resize_depth_prediction(depth, fd.frame.gt_depth.shape)
+            metrics = depth_metrics(scored, fd.frame.gt_depth, max_depth=self.max_depth, min_depth=self.config.min_depth,
                                     median_scaling=self.median_scaling, holes=self.config.holes)  # fmt: skip
             self.acc.add(metrics)
             self.abs_rel_per_frame.append(metrics.abs_rel)

@@ -124,6 +124,7 @@ _TM_FIELDS = {f.name for f in dataclasses.fields(TrajectoryMetrics)}
 
 class OdometryStage(Stage):
     name = "odometry"
+    needs_ground_truth = True
     Config = OdometryStageConfig
 
     def __init__(self, config: OdometryStageConfig, ctx: StageContext) -> None:
@@ -163,7 +164,8 @@ class OdometryStage(Stage):
             pad = int(self.config.max_diff_s * 1e9)
             gt = gt.between(self._t_span[0] - pad, self._t_span[1] + pad)
         if gt is None or len(gt) < 2:
-            tm = TrajectoryMetrics(failed=False, reason="no ground truth")
+            why = getattr(self.ctx.sequence, "gt_missing_reason", None)
+            tm = TrajectoryMetrics(failed=False, reason=f"no ground truth ({why})" if why else "no ground truth")
             out.update(tm.as_dict())
             out["evaluated"] = False
             return out
