@@ -78,6 +78,8 @@ class RunResult:
     """Ground-truth path length over the processed frames (``None`` without ground truth)."""
     gt_missing: str | None = None
     """Why there is no ground truth (the reader's ``gt_missing_reason``), when there is none."""
+    image_size: tuple[int, int] | None = None
+    """The frames' ``(width, height)``."""
 
     def metrics(self) -> dict[str, Any]:
         """The content of ``metrics.json``."""
@@ -88,6 +90,7 @@ class RunResult:
             "frames": self.n_frames,
             "gt_length_m": self.gt_length_m,
             "gt_missing": self.gt_missing,
+            "image_size": None if self.image_size is None else list(self.image_size),
             "warnings": dict(self.warnings),
             "wall_s": self.wall_s,
             "variants": {k: {"denoiser": v.denoiser, **v.metrics, "trials": v.trials} for k, v in self.variants.items()},
@@ -527,6 +530,7 @@ def summarise(plan: RunPlan, branches: Branches, streamed: Streamed, out_dir: Pa
         pipeline=plan.cfg.name, dataset=plan.sequence.dataset, sequence=plan.sequence.name,
         n_frames=streamed.n_frames, variants=results, ground_truth=gt, out_dir=out_dir,
         warnings=dict(warnings), config=resolved, wall_s=wall_s, gt_length_m=gt_len,
+        image_size=(int(plan.sequence.camera.width), int(plan.sequence.camera.height)),
         gt_missing=None if gt is not None and len(gt) >= 2 else (
             getattr(plan.sequence, "gt_missing_reason", None) or "the reader has no ground truth"),
     )  # fmt: skip

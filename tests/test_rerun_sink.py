@@ -68,7 +68,7 @@ def test_rrd_entities_blueprint_and_frames(tio_run):
     assert "rerun.archetypes.Image" not in arch  # JPEG by default
     assert "/summary" in paths and "rerun.archetypes.TextDocument" in arch  # the run's table at the end
     text = columns(store, "/summary", "TextDocument:text")
-    assert len(text) == 1 and str(text[0][1][0]).splitlines()[0] == res.table().splitlines()[0]
+    assert len(text) == 1 and str(text[0][1][0]).splitlines()[1] == res.table().splitlines()[0]  # after the ``` fence
     for v in VARIANTS:
         assert frames_of(store, f"/{v}/image", "EncodedImage:media_type") == list(range(N_FRAMES))
     assert frames_of(store, "/world/camera", "Transform3D:translation") == list(range(N_FRAMES))
@@ -236,6 +236,35 @@ def test_depth_maps_get_their_own_views(tmp_path):
     assert [x[0] for _, x in columns(store, "/metrics/abs_rel/none", "Scalars:scalars")] == [pytest.approx(0.1)] * 3
 
 
+def test_depth_views_share_one_range_with_the_ground_truth_and_show_the_error(tmp_path):
+    import dataclasses
+
+    n = 2
+    ctx = fake_context(tmp_path, n, ["none", "tidy"])
+    sink = RerunSink(RerunSinkConfig(), ctx)
+    for fr, per in fake_frames(n, ctx.variants):
+        gt = np.full(next(iter(per.values())).image8.shape, 2.0, np.float32)
+        fr2 = dataclasses.replace(fr, gt_depth=gt)
+        for k, fd in enumerate(per.values()):
+            fd.frame = fr2
+            fd.outputs["depth"] = SimpleNamespace(depth=np.full(gt.shape, 2.0 + k, np.float32), max_depth=None,
+                                                  metrics=SimpleNamespace(abs_rel=0.5 * k))  # fmt: skip
+        sink.observe(fr2, per)
+    sink.close(None)
+    store = RrdReader(str(tmp_path / "recording.rrd")).store()
+    ranges = {e: columns(store, e, "DepthImage:depth_range")[0][1] for e in ("/none/depth", "/tidy/depth", "/depth_gt")}
+    assert len({str(r) for r in ranges.values()}) == 1  # one range for every view
+    err = columns(store, "/tidy/depth_error", "Image:buffer")
+    assert frames_of(store, "/none/depth_error", "Image:buffer") == [0, 1]
+    px = np.frombuffer(bytes(err[0][1][0]), np.uint8).reshape(-1, 3)
+    assert (px == px[0]).all() and px[0].sum() > 300  # |3 - 2| / 2 = 0.5: the top of the colour map
+    zero = np.frombuffer(bytes(columns(store, "/none/depth_error", "Image:buffer")[0][1][0]), np.uint8).reshape(-1, 3)
+    assert (zero == zero[0]).all() and zero[0].sum() < 100  # no error: the bottom of the map
+    views = blueprint_views(RrdReader(str(tmp_path / "recording.rrd")))
+    assert {"none depth", "tidy depth", "ground-truth depth", "tidy |error|/depth", "depth AbsRel"} <= set(views)
+    assert "features [count]" not in views  # a depth run tracks nothing
+
+
 def test_tio_preset_records_rerun_and_mcap():
     from harness.config import from_dict
     from harness.pipeline import load_pipeline
@@ -244,3 +273,64 @@ def test_tio_preset_records_rerun_and_mcap():
     assert list(sinks) == ["rerun", "mcap"]
     cfg = from_dict(RerunSinkConfig, {**sinks["rerun"], "spawn": False, "lossless": True}, "tio")  # what `harness run` adds
     assert cfg.lossless and not cfg.spawn and cfg.jpeg_quality == 75
+
+
+# ------------------------------------------------------------------ the blueprint, read back (issue 17)
+
+
+def blueprint_views(reader) -> dict[str, dict]:
+    """``view name -> {component column: value}`` of the recording's blueprint store."""
+    store = reader.store(store=reader.blueprints()[0])
+    by_id: dict[str, dict] = {}
+    for chunk in store.stream().to_chunks():
+        path = str(chunk.entity_path)
+        if not path.startswith("/view/"):
+            continue
+        vid = path.split("/")[2]
+        rb = chunk.to_record_batch()
+        for n in rb.schema.names:
+            if ":" in n:
+                by_id.setdefault(vid, {})[n] = rb.column(n).to_pylist()[-1]
+    return {str(d["ViewBlueprint:display_name"][0]): d for d in by_id.values() if "ViewBlueprint:display_name" in d}
+
+
+def test_blueprint_frames_every_image_view_identically(tio_run):
+    """Fixed 2D bounds (the image size) on every variant's view, so noisy and denoised are
+    pixel-comparable; the 3D eye looks at the ground-truth path's centre; short plot titles."""
+    res, reader, _ = tio_run
+    views = blueprint_views(reader)
+    w, h = res.image_size
+    for v in VARIANTS:
+        rng = views[v]["VisualBounds2D:range"][0]
+        assert rng == {"x_range": [0.0, float(w)], "y_range": [0.0, float(h)]}, v
+    eye = views["trajectories"]
+    gt = res.ground_truth.positions
+    np.testing.assert_allclose(eye["EyeControls3D:look_target"][0], 0.5 * (gt.min(0) + gt.max(0)), atol=1e-5)
+    assert {"features [count]", "static ratio", "WE (random noise)", "WDSI (stripes)", "flicker [grey]",
+            "denoise [ms]", "status", "results"} <= set(views)  # fmt: skip
+    assert all(len(n) <= 18 for n in views)  # titles that fit a 1920-px grid of three plots
+
+
+def test_status_panel_says_when_a_variant_has_no_pose(tmp_path):
+    """Before the estimate initialises the status reads "not initialised" and a labelled marker
+    sits at the camera; after, "tracking (since frame k)"; the synthetic clock is seconds from 0."""
+    n = 8
+    sink, ctx, frames = _feed(tmp_path, n)
+    sink.close(None)
+    store = RrdReader(str(tmp_path / "recording.rrd")).store()
+    status = columns(store, "/status", "TextDocument:text")
+    first, last = str(status[0][1][0]), str(status[-1][1][0])
+    assert "| tidy | blue | not initialised |" in first
+    assert f"| tidy | blue | tracking (since frame {INIT_FRAME}) |" in last
+    assert "green = persistent, red = new, purple = outlier" in last
+    marks = columns(store, "/world/tidy/state", "Points3D:labels")
+    assert marks and all(str(m[1][0]) == "tidy: not initialised" for m in marks) and marks[-1][0] < INIT_FRAME
+    heads = columns(store, "/world/tidy/head", "Points3D:labels")
+    assert heads and str(heads[0][1][0]) == "tidy"
+    # stamps from 1 s (no real epoch): the sensor_time timeline holds durations from the first frame
+    import pyarrow as pa
+
+    rb = next(c.to_record_batch() for c in store.stream().to_chunks() if str(c.entity_path) == "/tidy/image")
+    assert pa.types.is_duration(rb.schema.field("sensor_time").type)
+    t = sorted(x.total_seconds() for x in rb.column("sensor_time").to_pylist() if x is not None)
+    assert t[0] == 0.0 and t[-1] > 0

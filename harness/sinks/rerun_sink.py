@@ -9,11 +9,19 @@ Entities (``<v>`` is a variant name)::
     /<v>/image/features             Points2D, class_ids = feature status
     /<v>/image/tracks               LineStrips2D: the last ``track_history`` positions of live tracks
     /<v>/depth                      DepthImage (u16 millimetres) when a ``depth`` stage ran
-                                    (``fd.outputs["depth"].depth``); its AbsRel under /metrics
+                                    (``fd.outputs["depth"].depth``); its AbsRel under /metrics;
+                                    one colour map (Turbo) and one range for all variants
+    /<v>/depth_error                |pred - gt| / gt as an Inferno image (0 .. 0.5), black where invalid
+    /depth_gt                       the ground-truth DepthImage, same map and range
+    /status                         TextDocument (markdown): each variant's state (not initialised,
+                                    tracking since frame k, lost), its colour, the feature classes
     /world                          ViewCoordinates of the dataset's world (static)
     /world/gt                       LineStrips3D of the whole ground truth (static)
     /world/camera                   Transform3D at the ground-truth pose + Pinhole (K, W x H)
     /world/<v>/trajectory           the estimate so far, Sim(3)-aligned to the ground truth so far
+    /world/<v>/head                 its latest position, labelled with the variant's name
+    /world/<v>/state                while the variant has no pose: a labelled marker at the camera
+    /world/gt/start                 "ground truth (start)" (one label, not one per strip)
     /world/<v>/aligned              at the end: the whole estimate Sim(3)-aligned to the whole
                                     ground truth (static; :func:`harness.sinks.report.aligned`)
     /metrics/<m>/<v>                Scalars: features, static_ratio, we, wdsi, flicker (only with
@@ -25,9 +33,11 @@ the same frames and logs the whole estimate so far under that transform (the dra
 therefore shift as the fit improves; frames without a ground-truth pose are left out). Without
 any ground truth the raw estimate is logged instead.
 
-Timelines: ``frame`` (the frame index) and ``sensor_time`` (the frame's ``t_ns``). The default
-blueprint puts the variants' 2D views side by side in one row, the 3D view and the time series
-below. Data reaches the file as it is logged: the recording stream's batcher writes a chunk at
+Timelines: ``frame`` (the frame index) and ``sensor_time``: the frame's ``t_ns`` as a date for
+real epochs, as seconds since the first frame for stamps from an arbitrary zero (synthetic data,
+:data:`REAL_EPOCH_NS`). The default blueprint (:func:`build_blueprint`) puts the variants' 2D views
+side by side in one row with identical fixed bounds, the 3D view (framed on the ground truth), a
+3x2 grid of plots and the status/results text below. Data reaches the file as it is logged: the recording stream's batcher writes a chunk at
 least every 200 ms (rerun's default ``flush_tick``; flushing after every frame instead made files
 about 1.7x larger, each chunk carries its own Arrow schema), so a run stopped half-way leaves a
 file that ``rerun.chunk.RrdReader(path).stream()`` reads, missing at most the last 200 ms.
@@ -50,14 +60,24 @@ from harness.core.run_types import FrameData, RunContext
 from harness.sinks.base import Sink
 
 METRIC_SERIES: tuple[tuple[str, str], ...] = (
-    ("features", "features per frame"),
-    ("static_ratio", "static-feature ratio"),
-    ("we", "wavelet entropy (WE)"),
-    ("wdsi", "stripe index (WDSI)"),
-    ("flicker", "flicker [grey levels]"),
-    ("denoise_ms", "denoiser latency [ms]"),
+    ("features", "features [count]"),
+    ("static_ratio", "static ratio"),
+    ("we", "WE (random noise)"),
+    ("wdsi", "WDSI (stripes)"),
+    ("flicker", "flicker [grey]"),
+    ("denoise_ms", "denoise [ms]"),
 )
 DEPTH_SERIES = ("abs_rel", "depth AbsRel")
+TRACK_SERIES = ("features", "static_ratio")
+SUMMARY_COLUMNS = [("ate_rmse", "ATE [m]", 3), ("init_frame", "init", 0), ("n_lost", "lost", 0),
+                   ("static_ratio", "static", 3), ("abs_rel", "AbsRel", 3), ("a1", "d<1.25", 3),
+                   ("density", "density", 2), ("flicker", "flicker", 2)]
+"""The results panel's columns (narrow enough for a third of a 1920-px screen); absent ones drop out."""
+COLOR_NAMES = ("orange", "blue", "green", "red", "purple", "brown", "pink", "grey")
+"""How :func:`harness.sinks.frame_stats.variant_color` reads to a person (the key in the status panel)."""
+REAL_EPOCH_NS = 10**17
+"""Stamps below this (before 1973) are counted from an arbitrary zero (synthetic data): the
+``sensor_time`` timeline then shows durations since the first frame instead of a 1970 date."""
 
 
 @dataclass
@@ -77,29 +97,68 @@ def entity_name(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.\-]", "_", str(name)) or "_"
 
 
-def build_blueprint(variants: list[str], depth: bool = False):
-    """The default layout: 2D views in one row (depth maps in a second row); the 3D view and the
-    time series below."""
+def _eye(positions: np.ndarray | None):
+    """A 3D camera that frames the ground-truth path: above and behind its centre, looking at it."""
     import rerun.blueprint as rrb
 
-    views2d = [rrb.Spatial2DView(origin=f"/{entity_name(v)}/image", name=v) for v in variants]
-    keyed = list(METRIC_SERIES) + ([DEPTH_SERIES] if depth else [])
-    series = [rrb.TimeSeriesView(origin=f"/metrics/{key}", name=title) for key, title in keyed]
+    if positions is None or len(positions) < 2:
+        return None
+    p = np.asarray(positions, dtype=np.float64)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    c = 0.5 * (lo + hi)
+    r = max(float(np.linalg.norm(hi - lo)), 1.0)
+    return rrb.EyeControls3D(position=(c + np.array([-0.6, -0.9, 0.8]) * r).tolist(), look_target=c.tolist(),
+                             eye_up=[0.0, 0.0, 1.0])  # fmt: skip
+
+
+def build_blueprint(variants: list[str], depth: bool = False, size: tuple[int, int] | None = None,
+                    gt_positions: np.ndarray | None = None, play_state: str | None = None):
+    """The default layout, readable at 1920x1080.
+
+    - One row of 2D views, one per variant (the noisy input first), every one with the same fixed
+      visual bounds, the image's ``size`` (W, H), so the frames are pixel-comparable at any instant.
+    - With depth, a second row: each variant's depth map (one colour map and range) and, beside
+      the row, the ground-truth depth.
+    - Below: the 3D view framed on the ground-truth path, the metrics as a 3x2 grid of plots
+      (short titles with units, one legend only), and the status and results text.
+
+    ``play_state`` (e.g. ``"following"``: the time cursor on the latest frame) sets the time panel;
+    None leaves the viewer's default.
+    """
+    import rerun.blueprint as rrb
+
+    bounds = None if size is None else rrb.VisualBounds2D(x_range=[0.0, float(size[0])], y_range=[0.0, float(size[1])])
+    views2d = [rrb.Spatial2DView(origin=f"/{entity_name(v)}/image", name=v, visual_bounds=bounds) for v in variants]
+    # a depth run tracks no features: its plots are the image metrics and AbsRel
+    keyed = [ks for ks in METRIC_SERIES if not depth or ks[0] not in TRACK_SERIES] + ([DEPTH_SERIES] if depth else [])
+    series = [rrb.TimeSeriesView(origin=f"/metrics/{key}", name=title,
+                                 plot_legend=rrb.PlotLegend(corner="LeftTop", visible=(k == 0)))
+              for k, (key, title) in enumerate(keyed)]  # fmt: skip
     rows = [rrb.Horizontal(*views2d, name="frames")]
     if depth:
-        rows.append(rrb.Horizontal(*[rrb.Spatial2DView(origin=f"/{entity_name(v)}/depth", name=f"{v} depth")
-                                     for v in variants], name="depth"))  # fmt: skip
+        dviews = [rrb.Spatial2DView(origin=f"/{entity_name(v)}/depth", name=f"{v} depth", visual_bounds=bounds)
+                  for v in variants]  # fmt: skip
+        dviews.append(rrb.Spatial2DView(origin="/depth_gt", name="ground-truth depth", visual_bounds=bounds))
+        rows.append(rrb.Horizontal(*dviews, name="depth"))
+        rows.append(rrb.Horizontal(*[rrb.Spatial2DView(origin=f"/{entity_name(v)}/depth_error",
+                                                       name=f"{v} |error|/depth", visual_bounds=bounds)
+                                     for v in variants], name="depth error"))  # fmt: skip
+    eye = _eye(gt_positions)
+    view3d = rrb.Spatial3DView(origin="/world", name="trajectories", eye_controls=eye) if eye is not None else \
+        rrb.Spatial3DView(origin="/world", name="trajectories")
     return rrb.Blueprint(
         rrb.Vertical(
             *rows,
             rrb.Horizontal(
-                rrb.Spatial3DView(origin="/world", name="trajectories"),
-                rrb.Grid(*series, name="metrics"),
-                rrb.TextDocumentView(origin="/summary", name="results"),
-                column_shares=[2, 3, 2],
+                view3d,
+                rrb.Grid(*series, name="metrics", grid_columns=3),
+                rrb.Vertical(rrb.TextDocumentView(origin="/status", name="status"),
+                             rrb.TextDocumentView(origin="/summary", name="results"), row_shares=[1, 1]),
+                column_shares=[2, 4, 3],
             ),
-            row_shares=[3] * len(rows) + [2],
+            row_shares=([3] if not depth else [3, 2, 2]) + [3],
         ),
+        *([rrb.TimePanel(state="collapsed", play_state=play_state)] if play_state else []),
         collapse_panels=True,
     )
 
@@ -119,7 +178,12 @@ class RerunSink(Sink):
             raise HarnessError(f"rerun sink: variant names collide as entity paths: {', '.join(ctx.variants)}")
         seq = ctx.sequence
         rec = rr.RecordingStream("tidy-harness", recording_id=f"{ctx.pipeline}/{seq.dataset}/{seq.name}/{ctx.out_dir.name}")
-        blueprint = build_blueprint(ctx.variants)
+        gt = ctx.ground_truth
+        self._size = (int(seq.camera.width), int(seq.camera.height))
+        self._gt_positions = None if gt is None or len(gt) < 2 else np.asarray(gt.positions)
+        extent = 1.0 if self._gt_positions is None else float(np.ptp(self._gt_positions, axis=0).max())
+        self._label_step = 0.06 * max(extent, 0.5)  # metres between stacked 3D labels
+        blueprint = build_blueprint(ctx.variants, size=self._size, gt_positions=self._gt_positions)
         try:
             if config.spawn:
                 rec.spawn(connect=False)
@@ -134,6 +198,9 @@ class RerunSink(Sink):
         self._align = {v: OnlineAlignment(config.align_every) for v in ctx.variants}
         self._raw: dict[str, list[np.ndarray]] = {v: [] for v in ctx.variants}
         self._n = 0
+        self._t0_ns: int | None = None
+        self._status: dict[str, str] = {v: "not initialised" for v in ctx.variants}
+        self._status_text = ""
         self._depth_seen = False
         self._closed = False
         self._log_static()
@@ -147,7 +214,11 @@ class RerunSink(Sink):
         gt = ctx.ground_truth
         if gt is not None and len(gt) > 1:
             rec.log("/world/gt", rr.LineStrips3D([gt.positions.astype(np.float32)], colors=[(230, 230, 230)],
-                                                 radii=rr.Radius.ui_points(1.5), labels=["ground truth"]), static=True)  # fmt: skip
+                                                 radii=rr.Radius.ui_points(1.5)), static=True)  # fmt: skip
+            # one label, at the start of the path, instead of every strip's label at its centre
+            rec.log("/world/gt/start", rr.Points3D(gt.positions[:1].astype(np.float32), colors=[(230, 230, 230)],
+                                                   radii=rr.Radius.ui_points(5.0), labels=["ground truth (start)"],
+                                                   show_labels=True), static=True)  # fmt: skip
         cam = ctx.sequence.camera
         rec.log("/world/camera", rr.Pinhole(image_from_camera=cam.K, resolution=[cam.width, cam.height],
                                             camera_xyz=rr.ViewCoordinates.RDF, image_plane_distance=0.3), static=True)  # fmt: skip
@@ -160,7 +231,12 @@ class RerunSink(Sink):
     def observe(self, frame: Frame, per_variant: dict[str, FrameData]) -> None:
         rr, rec, cfg = self._rr, self.rec, self.config
         rec.set_time("frame", sequence=int(frame.index))
-        rec.set_time("sensor_time", timestamp=np.datetime64(int(frame.t_ns), "ns"))
+        if self._t0_ns is None:
+            self._t0_ns = int(frame.t_ns)
+        if self._t0_ns >= REAL_EPOCH_NS:  # a real epoch (bags, MS2): a date
+            rec.set_time("sensor_time", timestamp=np.datetime64(int(frame.t_ns), "ns"))
+        else:  # stamps from an arbitrary zero (synthetic): seconds since the first frame
+            rec.set_time("sensor_time", duration=(int(frame.t_ns) - self._t0_ns) * 1e-9)
         if frame.gt_pose is not None:
             q = np.asarray(frame.gt_pose.quat_wxyz, dtype=np.float64)
             rec.log("/world/camera", rr.Transform3D(translation=np.asarray(frame.gt_pose.position, dtype=np.float32),
@@ -186,18 +262,35 @@ class RerunSink(Sink):
                     continue
                 rec.log(f"/metrics/{key}/{e}", rr.Scalars(float(val)))
             self._log_estimate(v, e, i, fd, frame)
-            self._log_depth(v, e, i, fd)
+            self._log_depth(v, e, i, fd, frame)
+        self._log_status(frame)
         self._n += 1
 
-    def _log_depth(self, v: str, e: str, i: int, fd: FrameData) -> None:
+    def _log_status(self, frame: Frame) -> None:
+        """The status panel: each variant's state, its colour in the plots and 3D, the feature
+        classes' colours; logged again only when something changed."""
+        lines = ["| variant | colour | state |", "|---|---|---|"]
+        for i, v in enumerate(self.ctx.variants):
+            lines.append(f"| {v} | {COLOR_NAMES[i % len(COLOR_NAMES)]} | {self._status[v]} |")
+        legend = ", ".join(f"{['green', 'red', 'purple'][k]} = {lbl}" for k, (_id, lbl, _c) in enumerate(status_legend()))
+        lines += ["", f"Feature points: {legend}. Lines: the last positions of each live track."]
+        text = "\n".join(lines)
+        if text != self._status_text:
+            self._status_text = text
+            self.rec.log("/status", self._rr.TextDocument(text, media_type="text/markdown"))
+
+    def _log_depth(self, v: str, e: str, i: int, fd: FrameData, frame: Frame) -> None:
+        """Depth maps with one colour map and one range for every variant and the ground truth, and
+        beside them each variant's relative error ``|pred - gt| / gt`` (0 black .. 0.5 and above white-yellow)."""
         dep = fd.outputs.get("depth")
         depth = getattr(dep, "depth", None)
         if not self.config.log_depth or depth is None:
             return
         rr = self._rr
-        if not self._depth_seen:  # the layout gains a row of depth views
+        if not self._depth_seen:  # the layout gains rows of depth views
             self._depth_seen = True
-            self.rec.send_blueprint(build_blueprint(self.ctx.variants, depth=True), make_active=True, make_default=True)
+            self.rec.send_blueprint(build_blueprint(self.ctx.variants, depth=True, size=self._size,
+                                                    gt_positions=self._gt_positions), make_active=True, make_default=True)  # fmt: skip
             for k, name in enumerate(self.ctx.variants):
                 self.rec.log(f"/metrics/{DEPTH_SERIES[0]}/{self._ents[name]}",
                              rr.SeriesLines(colors=[variant_color(k)], names=[name]), static=True)  # fmt: skip
@@ -206,16 +299,49 @@ class RerunSink(Sink):
             self.rec.log(f"/metrics/{DEPTH_SERIES[0]}/{e}", rr.Scalars(float(m.abs_rel)))
         if self._n % self.config.depth_every:
             return
-        mm = np.clip(np.nan_to_num(np.asarray(depth, dtype=np.float64)) * 1000.0, 0, 65535).astype(np.uint16)
-        cap = getattr(dep, "max_depth", None)
-        rng = [0.0, 1000.0 * float(cap)] if cap and np.isfinite(cap) else None  # in the image's units (mm)
-        self.rec.log(f"/{e}/depth", rr.DepthImage(mm, meter=1000.0, colormap="Turbo", depth_range=rng))
+        pred = np.nan_to_num(np.asarray(depth, dtype=np.float64))
+        gt = None if frame.gt_depth is None else np.nan_to_num(np.asarray(frame.gt_depth, dtype=np.float64))
+        if getattr(self, "_depth_range", None) is None:  # fixed once, shared by every view and frame
+            cap = getattr(dep, "max_depth", None)
+            ref = gt if gt is not None and (gt > 0).any() else pred
+            top = float(cap) if cap and np.isfinite(cap) else 1.1 * float(np.percentile(ref[ref > 0], 99)) if (ref > 0).any() else 10.0
+            self._depth_range = [0.0, 1000.0 * top]  # in the image's units (mm)
+
+        def mm(d: np.ndarray) -> np.ndarray:
+            return np.clip(d * 1000.0, 0, 65535).astype(np.uint16)
+
+        self.rec.log(f"/{e}/depth", rr.DepthImage(mm(pred), meter=1000.0, colormap="Turbo", depth_range=self._depth_range))
+        if gt is None or gt.shape != pred.shape:
+            return
+        if i == 0:
+            self.rec.log("/depth_gt", rr.DepthImage(mm(gt), meter=1000.0, colormap="Turbo", depth_range=self._depth_range))
+        import cv2
+
+        valid = (gt > 0) & (pred > 0)
+        err = np.zeros_like(gt)
+        err[valid] = np.abs(pred[valid] - gt[valid]) / gt[valid]
+        u8 = np.clip(err / 0.5 * 255.0, 0, 255).astype(np.uint8)
+        rgb = cv2.applyColorMap(u8, cv2.COLORMAP_INFERNO)[..., ::-1].copy()
+        rgb[~valid] = 0
+        self.rec.log(f"/{e}/depth_error", rr.Image(rgb))
 
     def _log_estimate(self, v: str, e: str, i: int, fd: FrameData, frame: Frame) -> None:
         T = fd.outputs.get("odometry")
-        if T is None:
-            return
         rr = self._rr
+        if "odometry" not in fd.outputs:  # no odometry stage in this pipeline (depth)
+            self._status[v] = "no odometry in this pipeline"
+            return
+        if T is None:  # no pose this frame: say so in the status panel and at the camera in 3D
+            self._status[v] = "lost" if self._status[v].startswith("tracking") or self._status[v] == "lost" else "not initialised"
+            if frame.gt_pose is not None:  # stacked above the camera, one step per variant, so labels do not overlap
+                lift = np.array([0.0, 0.0, (i + 1) * self._label_step])
+                self.rec.log(f"/world/{e}/state", rr.Points3D([(np.asarray(frame.gt_pose.position) + lift).astype(np.float32)],
+                                                              colors=[variant_color(i)], radii=rr.Radius.ui_points(4.0),
+                                                              labels=[f"{v}: {self._status[v]}"], show_labels=True))  # fmt: skip
+            return
+        if not self._status[v].startswith("tracking"):
+            self._status[v] = f"tracking (since frame {frame.index})"
+            self.rec.log(f"/world/{e}/state", rr.Clear(recursive=False))
         p = np.asarray(T, dtype=np.float64)[:3, 3]
         if self.ctx.ground_truth is None:
             self._raw[v].append(p)
@@ -229,7 +355,9 @@ class RerunSink(Sink):
                 return
         if len(pts) > 1:
             self.rec.log(f"/world/{e}/trajectory", rr.LineStrips3D([pts.astype(np.float32)], colors=[variant_color(i)],
-                                                                   radii=rr.Radius.ui_points(1.5), labels=[v]))  # fmt: skip
+                                                                   radii=rr.Radius.ui_points(1.5)))  # fmt: skip
+            self.rec.log(f"/world/{e}/head", rr.Points3D(pts[-1:].astype(np.float32), colors=[variant_color(i)],
+                                                         radii=rr.Radius.ui_points(4.0), labels=[v], show_labels=True))  # fmt: skip
 
     # -- end ------------------------------------------------------------------------------------
     def close(self, result: Any | None = None) -> None:
@@ -241,18 +369,20 @@ class RerunSink(Sink):
             if result is not None:
                 from harness.sinks.report import aligned_paths, format_table, has_metrics
 
-                if has_metrics(result):  # the run's table (median ATE, the trials' band, overlap marks)
-                    self.rec.log("/summary", rr.TextDocument(format_table(result)), static=True)
+                if has_metrics(result):  # the run's key columns (median ATE, the trials' band, overlap marks), monospaced
+                    table = format_table(result, columns=SUMMARY_COLUMNS)
+                    self.rec.log("/summary", rr.TextDocument("```\n" + table + "\n```\nAll columns: the run's "
+                                                             "metrics.json (and the table harness prints).", media_type="text/markdown"),
+                                 static=True)  # fmt: skip
 
                 paths = aligned_paths(result, self.ctx.variants)
                 for i, v in enumerate(self.ctx.variants):
                     pts = paths.get(v)
                     if pts is None:
                         continue
-                    label = f"{v} (Sim(3)-aligned)"
                     self.rec.log(f"/world/{self._ents[v]}/aligned",
                                  rr.LineStrips3D([np.asarray(pts, dtype=np.float32)], colors=[variant_color(i)],
-                                                 radii=rr.Radius.ui_points(2.5), labels=[label]), static=True)  # fmt: skip
+                                                 radii=rr.Radius.ui_points(2.5)), static=True)  # fmt: skip
         finally:
             try:
                 self.rec.flush(timeout_sec=10.0 if self.config.spawn else 1e38)
