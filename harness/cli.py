@@ -16,6 +16,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "synth": ("harness.commands.synth", "render a synthetic thermal sequence and write it in a dataset format"),
     "list": ("harness.commands.list_datasets", "list registered datasets and sequences, and which are on disk"),
     "info": ("harness.commands.info", "describe one sequence: frames, resolution, bit depth, duration, GT, IMU"),
+    "sweep": ("harness.commands.sweep", "run a pipeline over many sequences on a process pool or Ray; tables across them"),
     "regress": ("harness.commands.regress", "run the regression suite and compare metrics with a baseline"),
     "denoise-bag": ("harness.commands.denoise_bag", "write a copy of a ROS bag with a denoised image topic"),
 }
