@@ -23,6 +23,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "own baseline rows; the suite must then report a regression")
     p.add_argument("--changed-only", action="store_true", help="print only metrics that moved beyond their tolerance")
     p.add_argument("--quiet", action="store_true", help="no per-run progress lines")
+    p.add_argument("--workers", type=int, default=1,
+                   help="runs at once on a local process pool (harness sweep's executor; default 1)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -39,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
         suite = worsen(suite, names)
     progress = None if args.quiet else (lambda msg: print(f"regress: {msg}", file=sys.stderr, flush=True))
     report, result = regress(suite, args.baseline, update=args.update, tolerance_scale=args.tolerance_scale,
-                             progress=progress)
+                             progress=progress, workers=args.workers)
     for note in result.notes:
         print(f"note: {note}")
     for where, w in result.warnings.items():

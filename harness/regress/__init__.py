@@ -81,7 +81,7 @@ __all__ = [
 
 def regress(suite: SuiteConfig | str | Path = "default", baseline: str | Path | None = None, *,
             update: bool = False, tolerance_scale: float = 1.0,
-            progress: Callable[[str], None] | None = None) -> tuple[RegressReport | None, SuiteResult]:
+            progress: Callable[[str], None] | None = None, workers: int | None = 1) -> tuple[RegressReport | None, SuiteResult]:
     """Run ``suite`` and compare with (or, ``update=True``, rewrite) its baseline.
 
     Returns ``(report, result)``; ``report`` is None after an update.
@@ -98,7 +98,7 @@ def regress(suite: SuiteConfig | str | Path = "default", baseline: str | Path | 
             old = load_baseline(path)
         except HarnessError:
             old = None
-    result = run_suite(cfg, progress=progress)
+    result = run_suite(cfg, progress=progress, workers=workers)
     if update:
         write_baseline(result, path, keep=old)
         return None, result

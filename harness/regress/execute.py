@@ -107,26 +107,74 @@ def _row_metrics(metrics: dict[str, Any], tolerances: dict[str, Tolerance], orac
     return out
 
 
-def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None) -> SuiteResult:
+def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None,
+              workers: int | None = 1) -> SuiteResult:
     """Run every pipeline x sequence of ``suite`` once; returns the compared metrics per row.
 
-    ``progress``: called with a one-line message before each run (the CLI prints it).
+    ``progress``: called with a one-line message per run (the CLI prints it).
+    ``workers``: runs (pipeline x sequence) at once on a local process pool
+    (:func:`harness.sweep.executor.run_units`; 1 = in this process, one after the other). Every run
+    is seeded by the suite, so the rows do not depend on the number of workers.
     """
-    from harness.runner import run as run_pipeline
+    from harness.sweep.executor import UnitFailure, run_units
 
     t0 = time.perf_counter()
     tolerances = suite.all_tolerances()
     res = SuiteResult(suite=suite.name, rows={})
     resolved = _resolve_and_check(suite)
+    tasks: list[_Task] = []
     for run, cfg in resolved:
         if cfg is None:
             _skip_missing_pipeline(res, run)
             continue
         runnable = _runnable_variants(res, run, cfg)
         if runnable:
-            _run_sequences(res, run, cfg, runnable, tolerances, run_pipeline, progress)
+            tasks += [_Task(cfg=cfg, seq=s, variants=tuple(runnable), trials=run.trials, seed=run.seed)
+                      for s in run.sequences]  # fmt: skip
+
+    def on_done(done: int, total: int, task: "_Task", out: Any) -> None:
+        if progress is not None:
+            state = f" failed: {out.message}" if isinstance(out, UnitFailure) else ""
+            progress(f"[{done}/{total}] {task.cfg.name} on {task.seq.key}: {', '.join(task.variants)}{state}")
+
+    if workers == 1:  # in this process, one after the other (errors propagate as they are)
+        outs = []
+        for t in tasks:
+            if progress is not None:
+                progress(f"{t.cfg.name} on {t.seq.key}: {', '.join(t.variants)}")
+            outs.append(_run_task(t))
+    else:
+        outs = run_units(_run_task, tasks, workers=workers, progress=on_done)
+    for t, out in zip(tasks, outs):
+        if isinstance(out, UnitFailure):
+            raise HarnessError(f"{t.cfg.name} on {t.seq.key}: {out.message}")
+        if out["warnings"]:
+            res.warnings[f"{t.cfg.name}/{t.seq.key}"] = out["warnings"]
+        for v in t.variants:
+            oracle = t.cfg.variant(v).denoiser == "oracle_clean"
+            res.rows[f"{t.cfg.name}/{t.seq.key}/{v}"] = _row_metrics(out["metrics"][v], tolerances, oracle=oracle)
     res.wall_s = time.perf_counter() - t0
     return res
+
+
+@dataclass(frozen=True)
+class _Task:
+    """One pipeline on one sequence with all its runnable variants (picklable, for a worker)."""
+
+    cfg: Any
+    seq: Any
+    variants: tuple[str, ...]
+    trials: int | None
+    seed: int | None
+
+
+def _run_task(t: _Task) -> dict[str, Any]:
+    """Run one task (possibly in a worker): its warnings and each variant's metrics."""
+    from harness.runner import run as run_pipeline
+
+    rr = run_pipeline(t.cfg, t.seq.open(), variants=list(t.variants), max_frames=t.seq.max_frames, trials=t.trials,
+                      seed=t.seed, sinks=False, out=None, require_gt=_needs_gt(t.cfg))  # fmt: skip
+    return {"warnings": dict(rr.warnings), "metrics": {v: dict(rr.variants[v].metrics) for v in t.variants}}
 
 
 def _resolve_and_check(suite: SuiteConfig) -> list[tuple[RunSpec, Any]]:
@@ -167,22 +215,6 @@ def _runnable_variants(res: SuiteResult, run: RunSpec, cfg) -> list[str]:
         for s in run.sequences:
             res.skipped[f"{cfg.name}/{s.key}/{v}"] = why
     return runnable
-
-
-def _run_sequences(res: SuiteResult, run: RunSpec, cfg, runnable: list[str], tolerances: dict[str, Tolerance],
-                   run_pipeline: Callable[..., Any], progress: Callable[[str], None] | None) -> None:
-    """Run ``cfg`` on each sequence of ``run`` (all ``runnable`` variants in one pass) into ``res``."""
-    for s in run.sequences:
-        if progress is not None:
-            progress(f"{cfg.name} on {s.key}: {', '.join(runnable)}")
-        seq = s.open()
-        rr = run_pipeline(cfg, seq, variants=runnable, max_frames=s.max_frames, trials=run.trials,
-                          seed=run.seed, sinks=False, out=None, require_gt=_needs_gt(cfg))
-        if rr.warnings:
-            res.warnings[f"{cfg.name}/{s.key}"] = dict(rr.warnings)
-        for v in runnable:
-            oracle = cfg.variant(v).denoiser == "oracle_clean"
-            res.rows[f"{cfg.name}/{s.key}/{v}"] = _row_metrics(rr.variants[v].metrics, tolerances, oracle=oracle)
 
 
 def _needs_gt(cfg) -> bool:

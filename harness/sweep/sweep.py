@@ -1,0 +1,182 @@
+"""``harness sweep``: one pipeline over many sequences x variants x trials, resumable.
+
+A **unit** is one sequence with all its variants and trials (one :func:`harness.runner.run`).
+Units run through :func:`harness.sweep.executor.run_units` (a local process pool, or Ray) and
+each writes, under ``<out>/units/<key>/``, the run folder (metrics.json, trajectories) and at the
+very end ``unit.json``: its key, request and metrics, written to a temporary name and renamed, so
+a unit is either finished or absent. A sweep started again finds the finished units by their
+``unit.json`` (same pipeline, variants and trials) and runs only the others. A unit that fails
+leaves no ``unit.json``; its error goes into the tables instead of stopping the sweep.
+
+At the top of ``<out>`` :func:`harness.sweep.tables.write_tables` writes ``sweep.md``,
+``sweep.csv``, ``sweep.json`` and ``sweep.png``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from harness.errors import HarnessError
+from harness.sweep.executor import UnitFailure, run_units
+
+UNIT_FILE = "unit.json"
+
+
+@dataclass(frozen=True)
+class SweepUnit:
+    """One sequence's run: plain strings and numbers, so it pickles to any worker."""
+
+    pipeline: str
+    sequence: str
+    out_dir: str
+    dataset: str | None = None
+    root: str | None = None
+    variants: tuple[str, ...] | None = None
+    trials: int | None = None
+    seed: int | None = None
+    max_frames: int | None = None
+    sinks: bool = False
+
+    @property
+    def key(self) -> str:
+        name = self.sequence if self.dataset is None else f"{self.dataset}/{self.sequence}"
+        return name
+
+    @property
+    def folder(self) -> Path:
+        return Path(self.out_dir) / "units" / safe_name(self.key)
+
+
+def safe_name(key: str) -> str:
+    """A unit key as one folder name."""
+    return re.sub(r"[^A-Za-z0-9_.\-]+", "__", key.strip("/")) or "_"
+
+
+@dataclass
+class SweepConfig:
+    """What ``harness sweep`` was asked to run."""
+
+    pipeline: str
+    sequences: list[str]
+    out: str
+    dataset: str | None = None
+    root: str | None = None
+    variants: list[str] | None = None
+    trials: int | None = None
+    seed: int | None = None
+    max_frames: int | None = None
+    sinks: bool = False
+    workers: int | None = None
+    ray: str | None = None  #: None: local pool; "": a local Ray; else a cluster address
+
+    def units(self) -> list[SweepUnit]:
+        if not self.sequences:
+            raise HarnessError("sweep: no sequences (give --seqs A,B,... or --dataset NAME)")
+        if len(set(self.sequences)) != len(self.sequences):
+            raise HarnessError(f"sweep: sequences repeat: {', '.join(self.sequences)}")
+        return [SweepUnit(pipeline=self.pipeline, sequence=s, out_dir=str(self.out), dataset=self.dataset,
+                          root=self.root, variants=None if self.variants is None else tuple(self.variants),
+                          trials=self.trials, seed=self.seed, max_frames=self.max_frames, sinks=self.sinks)
+                for s in self.sequences]  # fmt: skip
+
+
+def dataset_sequences(dataset: str, split: str | None = None, registry=None) -> list[str]:
+    """The registered sequences of ``dataset`` (those of ``split`` only, when given)."""
+    from harness.datasets.registry import load_registry
+
+    reg = registry or load_registry()
+    ds = reg.dataset(dataset)
+    seqs = [s.name for s in ds.sequences.values() if split is None or s.split == split]
+    if not seqs:
+        splits = sorted({str(s.split) for s in ds.sequences.values()})
+        raise HarnessError(f"sweep: dataset {ds.name} has no sequences" + (f" in split {split!r} (splits: {', '.join(splits)})" if split else ""))
+    return seqs
+
+
+def _request(unit: SweepUnit) -> dict[str, Any]:
+    return {"pipeline": unit.pipeline, "variants": None if unit.variants is None else list(unit.variants),
+            "trials": unit.trials, "seed": unit.seed, "max_frames": unit.max_frames}
+
+
+def finished(unit: SweepUnit) -> dict[str, Any] | None:
+    """The unit's record when it finished earlier with the same request, else None."""
+    f = unit.folder / UNIT_FILE
+    if not f.is_file():
+        return None
+    try:
+        doc = json.loads(f.read_text())
+    except (OSError, ValueError):
+        return None
+    return doc if doc.get("request") == _request(unit) else None
+
+
+def run_unit(unit: SweepUnit) -> dict[str, Any]:
+    """Run one unit (in a worker) and write its ``unit.json``; returns that record."""
+    from harness.runner import run
+
+    t0 = time.perf_counter()
+    unit.folder.mkdir(parents=True, exist_ok=True)
+    res = run(unit.pipeline, unit.sequence, dataset=unit.dataset, root=unit.root,
+              variants=None if unit.variants is None else list(unit.variants), trials=unit.trials, seed=unit.seed,
+              max_frames=unit.max_frames, out=unit.folder, sinks=unit.sinks, progress=False)  # fmt: skip
+    from harness.sinks.report import _jsonable
+
+    doc = {"key": unit.key, "request": _request(unit), "run_dir": str(res.out_dir), "wall_s": time.perf_counter() - t0,
+           "pid": os.getpid(), "metrics": _jsonable(res.metrics())}  # fmt: skip
+    tmp = unit.folder / f".{UNIT_FILE}.part{os.getpid()}"
+    tmp.write_text(json.dumps(doc, indent=1))
+    tmp.replace(unit.folder / UNIT_FILE)
+    return doc
+
+
+@dataclass
+class SweepResult:
+    """Per unit key: its record (``metrics`` etc.), or ``{"error": message}``; plus what was skipped."""
+
+    config: SweepConfig
+    units: dict[str, dict[str, Any]] = field(default_factory=dict)
+    skipped: list[str] = field(default_factory=list)
+    wall_s: float = 0.0
+
+    def failed(self) -> list[str]:
+        return [k for k, u in self.units.items() if "error" in u]
+
+
+def run_sweep(cfg: SweepConfig, progress: Callable[[int, int, str, str], None] | None = None) -> SweepResult:
+    """Every unit of ``cfg`` not finished before, on the configured executor; then the tables."""
+    from harness.sweep.tables import write_tables
+
+    t0 = time.perf_counter()
+    units = cfg.units()
+    res = SweepResult(config=cfg)
+    todo = []
+    for u in units:
+        prev = finished(u)
+        if prev is not None:
+            res.units[u.key] = prev
+            res.skipped.append(u.key)
+        else:
+            todo.append(u)
+
+    def on_done(done: int, total: int, unit: SweepUnit, result: Any) -> None:
+        if progress is not None:
+            state = f"failed: {result.message}" if isinstance(result, UnitFailure) else f"{result['wall_s']:.0f} s"
+            progress(done, total, unit.key, state)
+
+    results = run_units(run_unit, todo, workers=cfg.workers, ray_address=cfg.ray, progress=on_done)
+    for u, r in zip(todo, results):
+        res.units[u.key] = {"key": u.key, "error": r.message} if isinstance(r, UnitFailure) else r
+    res.units = {u.key: res.units[u.key] for u in units}  # the requested order
+    res.wall_s = time.perf_counter() - t0
+    write_tables(res, Path(cfg.out))
+    return res
+
+
+def config_dict(cfg: SweepConfig) -> dict[str, Any]:
+    return asdict(cfg)
