@@ -279,8 +279,15 @@ def test_tio_preset_records_rerun_and_mcap():
 
 
 def blueprint_views(reader) -> dict[str, dict]:
-    """``view name -> {component column: value}`` of the recording's blueprint store."""
-    store = reader.store(store=reader.blueprints()[0])
+    """``view name -> {component column: value}`` of the recording's blueprint with the most views.
+
+    A depth run sends a second blueprint (with the depth rows) when its first depth map arrives; the
+    file then holds two blueprint stores, in no fixed order, and the depth one is the larger."""
+    found = [_views_of(reader.store(store=b)) for b in reader.blueprints()]
+    return max(found, key=len)
+
+
+def _views_of(store) -> dict[str, dict]:
     by_id: dict[str, dict] = {}
     for chunk in store.stream().to_chunks():
         path = str(chunk.entity_path)
