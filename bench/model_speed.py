@@ -62,6 +62,8 @@ V2_CANDIDATES: dict[str, dict] = {
                                                           plain_levels=3, strip=True, film_mode="deep"),
     "dwt2 w32 [2,2]/2/[1,1] + strip + deep FiLM": dict(_D2, width=32, enc_blocks=[2, 2], strip=True, film_mode="deep"),
     "dwt2 w48 [1,1]/2/[1,1] + strip + deep FiLM": dict(_D2, width=48, strip=True, film_mode="deep"),
+    "lite2 preset: dwt2 w32 [2,2]/2/[1,1] + strip + deep FiLM + global residual": dict(
+        _D2, width=32, enc_blocks=[2, 2], strip=True, film_mode="deep", global_residual=True),
 }
 
 
@@ -191,7 +193,7 @@ def bench_candidates(args) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--presets", nargs="+", default=["tiny", "lite", "base", "paper"])
+    p.add_argument("--presets", nargs="+", default=["tiny", "lite", "lite2", "base", "paper"])
     p.add_argument("--runs", type=int, default=20, help="timed runs per preset (default 20)")
     p.add_argument("--big-runs", type=int, default=3, help="timed runs for paper and base (default 3)")
     p.add_argument("--warmup", type=int, default=3)

@@ -65,3 +65,14 @@ def smooth_thermal_image(h: int = 256, w: int = 320, seed: int = 0) -> np.ndarra
 @pytest.fixture
 def synthetic_image() -> np.ndarray:
     return smooth_thermal_image()
+
+
+@pytest.fixture
+def isolated_registry(tmp_path, monkeypatch):
+    """The package registry alone: no user datasets.yaml, data and cache roots under ``tmp_path``."""
+    from harness.datasets import registry as reg_mod
+
+    monkeypatch.setenv("TIDY_DATASETS", str(tmp_path / "no-user-file.yaml"))
+    monkeypatch.setenv("TIDY_DATA", str(tmp_path / "data"))
+    monkeypatch.setenv("TIDY_CACHE", str(tmp_path / "cache"))
+    reg_mod.clear_caches()

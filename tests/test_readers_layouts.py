@@ -16,12 +16,7 @@ from harness.datasets.registry import open_sequence
 from harness.errors import HarnessError
 
 
-@pytest.fixture(autouse=True)
-def isolated(tmp_path, monkeypatch):
-    monkeypatch.setenv("TIDY_DATASETS", str(tmp_path / "no-user-file.yaml"))
-    monkeypatch.setenv("TIDY_DATA", str(tmp_path / "data"))
-    monkeypatch.setenv("TIDY_CACHE", str(tmp_path / "cache"))
-    reg_mod.clear_caches()
+pytestmark = pytest.mark.usefixtures("isolated_registry")  # tests/conftest.py
 
 
 # ------------------------------------------------------------------ OdomBeyondVision: GT in gt/gt_<N>.bag
