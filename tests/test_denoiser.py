@@ -367,31 +367,9 @@ def test_shipped_lite_weights_load():
     assert d(np.full((64, 80), 128, np.uint8)).dtype == np.uint8
 
 
-def _held_out_gain(shared_thermal, preset: str) -> tuple[str, float]:
-    from tidy.data import benchmark_pair, held_out_files
-    from tidy.data import load_image
-    from tidy.metrics import psnr
-
-    f = held_out_files([shared_thermal / "clean" / "roadscene"])[0]
-    clean, noisy = benchmark_pair(load_image(f), preset, f.name)
-    out = Denoiser.from_pretrained("lite", backend="onnx")(noisy)
-    return f.name, psnr(out, clean) - psnr(noisy, clean)
-
-
-@pytest.mark.skipif(not LITE.is_file(), reason="tidy/weights/lite.pt not committed yet (training stream)")
-@pytest.mark.parametrize("preset, at_least", [("gaussian15", 6.2), ("stripes", 5.6), ("indoor_severe", 1.0)])
-def test_shipped_lite_gain_on_a_held_out_image(shared_thermal, preset, at_least):
-    """Pins what the shipped weights do (FLIR_00288.png, seeded noise): 6.59 / 5.98 / 1.30 dB
-    (the first shipped model, before the fine-tune: 4.84 / 4.14 / 1.31)."""
-    name, gain = _held_out_gain(shared_thermal, preset)
-    assert gain >= at_least, f"{name} {preset}: gain {gain:.2f} dB"
-
-
-@pytest.mark.skipif(not LITE.is_file(), reason="tidy/weights/lite.pt not committed yet (training stream)")
-def test_shipped_lite_gains_5db_on_a_held_out_image(shared_thermal):
-    """The issue's acceptance check: at least 5 dB over the noisy input on one seeded held-out image."""
-    name, gain = _held_out_gain(shared_thermal, "gaussian15")
-    assert gain >= 5.0, f"{name}: gain {gain:.2f} dB"
+# The quality of shipped weights against the best classical filter on the same held-out images:
+# tests/test_shipped_weights.py (the single-image gain pins that used to be here were passed by a
+# Gaussian blur, so they tested nothing about training).
 
 
 @pytest.mark.skipif(not LITE.is_file(), reason="tidy/weights/lite.pt not committed yet (training stream)")

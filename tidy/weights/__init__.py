@@ -66,6 +66,12 @@ PRETRAINED: dict[str, dict[str, Any]] = {
         "sha256": "38a0714c6cc40774d4aa2de03346e63866761e95d40614b4889edca0f3a15445",
         "train": "tidy train --config configs/train_lite.yaml --out runs/train/lite, then tidy train --config configs/train_lite_ft.yaml --out runs/train/lite_ft",
     },
+    # TIDY-lite v2 (issue 15), stage 1: preset lite2 on the wide v2 noise mix (tidy/weights/README.md).
+    "lite2": {
+        "file": "lite2.pt",
+        "sha256": "2ea555329327f2c17dcc7d13a78ac877b89b2eb024ddd7f1ec83e181887c7339",
+        "train": "tidy train --config configs/train_lite2.yaml --out runs/train/lite2",
+    },
 }
 TRAIN_HINT = "tidy train --config configs/train_{name}.yaml"
 
