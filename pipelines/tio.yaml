@@ -30,6 +30,9 @@ variants:
   # Temporal TIDY: the fixed pattern estimated online from the moving frames, removed before TIDY-lite.
   tidy_video: {denoiser: tidy_video, params: {model: lite, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite"}
   fpn_video: {denoiser: fpn_video, description: "scene-based NUC alone (tidy_video's ablation)"}
+  # TIDY-lite v2 (tidy/weights/lite2.pt, issue 15), alone and after the temporal correction.
+  tidy2: {denoiser: tidy, params: {model: lite2, backend: onnx, spin: false}, description: "TIDY-lite v2 (shipped weights)"}
+  tidy_video2: {denoiser: tidy_video, params: {model: lite2, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v2"}
   median: {denoiser: median, params: {ksize: 5}}
   bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
   gaussian: {denoiser: gaussian, params: {sigma: 1.5}}
