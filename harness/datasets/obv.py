@@ -470,6 +470,7 @@ class ObvExtractedSequence(Sequence):
         self.folder = Path(folder)
         self.gt_bag = None if gt_bag is None else Path(gt_bag)
         self._gt_bag_looked = list(gt_bag_looked or [])
+        self._gt: Trajectory | None | bool = False  # False = not read yet
         self.gt_frame = _gt_frame((topics or ObvTopics()).gt, T_body_cam)
         self.source = str(self.folder)
         self.name = name or self.folder.name
@@ -503,7 +504,12 @@ class ObvExtractedSequence(Sequence):
 
     def ground_truth(self) -> Trajectory | None:
         """The GT topic's CSV in the folder, else the separate GT bag (``gt_bag``), else None with
-        :attr:`gt_missing_reason` saying where it looked."""
+        :attr:`gt_missing_reason` saying where it looked. Read once (``frames()`` and ``info()`` ask again)."""
+        if self._gt is False:
+            self._gt = self._read_gt()
+        return self._gt  # type: ignore[return-value]
+
+    def _read_gt(self) -> Trajectory | None:
         if not self.topics.gt:
             self.gt_missing_reason = "no GT topic configured for this sequence"
             return None

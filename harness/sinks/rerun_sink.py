@@ -202,6 +202,7 @@ class RerunSink(Sink):
         self._status: dict[str, str] = {v: "not initialised" for v in ctx.variants}
         self._status_text = ""
         self._depth_seen = False
+        self._depth_range: list[float] | None = None  # fixed at the first depth map (see _log_depth)
         self._closed = False
         self._log_static()
 
@@ -301,7 +302,7 @@ class RerunSink(Sink):
             return
         pred = np.nan_to_num(np.asarray(depth, dtype=np.float64))
         gt = None if frame.gt_depth is None else np.nan_to_num(np.asarray(frame.gt_depth, dtype=np.float64))
-        if getattr(self, "_depth_range", None) is None:  # fixed once, shared by every view and frame
+        if self._depth_range is None:  # fixed once, shared by every view and frame
             cap = getattr(dep, "max_depth", None)
             ref = gt if gt is not None and (gt > 0).any() else pred
             top = float(cap) if cap and np.isfinite(cap) else 1.1 * float(np.percentile(ref[ref > 0], 99)) if (ref > 0).any() else 10.0

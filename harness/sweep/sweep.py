@@ -18,7 +18,7 @@ import json
 import os
 import re
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
@@ -45,8 +45,7 @@ class SweepUnit:
 
     @property
     def key(self) -> str:
-        name = self.sequence if self.dataset is None else f"{self.dataset}/{self.sequence}"
-        return name
+        return self.sequence if self.dataset is None else f"{self.dataset}/{self.sequence}"
 
     @property
     def folder(self) -> Path:
@@ -177,6 +176,3 @@ def run_sweep(cfg: SweepConfig, progress: Callable[[int, int, str, str], None] |
     write_tables(res, Path(cfg.out))
     return res
 
-
-def config_dict(cfg: SweepConfig) -> dict[str, Any]:
-    return asdict(cfg)
