@@ -122,7 +122,7 @@ def main() -> int:
     ap.add_argument("--data", default=os.environ.get("TIDY_SHARED_THERMAL", str(ROOT.parent / "shared" / "data" / "thermal")),
                     help="the shared thermal data folder (default ../shared/data/thermal)")
     ap.add_argument("--model", action="append", default=None,
-                    help="TIDY weights: lite, a checkpoint PATH or LABEL=PATH (repeatable; default lite)")
+                    help="TIDY weights: lite2, lite, a checkpoint PATH or LABEL=PATH (repeatable; default lite2)")
     ap.add_argument("--backend", default="onnx", choices=["onnx", "torch"], help="TIDY backend (default onnx)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--max-images", type=int, default=8, help="held-out images, evenly spaced (default 8; 0 = all)")
@@ -136,7 +136,9 @@ def main() -> int:
     ap.add_argument("--levels", type=int, default=3, help="Haar levels of WE and WDSI (default 3)")
     ap.add_argument("--json", default=None, help="also write all numbers (per image too) to this JSON file")
     args = ap.parse_args()
-    args.model = args.model or ["lite"]
+    from tidy.weights import DEFAULT_MODEL
+
+    args.model = args.model or [DEFAULT_MODEL]
 
     import cv2
     import torch

@@ -49,7 +49,9 @@ def main() -> int:
     ap.add_argument("--sigmas", default="0,1,2,4,8", help="Gaussian noise sigmas in grey levels")
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
-    models = args.model or ["lite"]
+    from tidy.weights import DEFAULT_MODEL
+
+    models = args.model or [DEFAULT_MODEL]
 
     from tidy.data import held_out_files, load_image
     from tidy.denoiser import Denoiser

@@ -31,7 +31,7 @@ Container settings are kept: ROS1 chunk compression (none/lz4/bz2, from the firs
 ROS2 storage plugin (sqlite3/mcap) and zstd compression mode.
 
 Example:
-    >>> res = denoise_bag("in.bag", "out.bag", "/flir_boson/image_raw", model="lite")  # doctest: +SKIP
+    >>> res = denoise_bag("in.bag", "out.bag", "/flir_boson/image_raw", model="lite2")  # doctest: +SKIP
     >>> print(res.summary())                                                          # doctest: +SKIP
 """
 
@@ -204,7 +204,7 @@ class _Output:
         self.writer.close()
 
 
-def _make_denoiser(model: str, backend: str) -> DenoiseFn:
+def _make_denoiser(model: str | None, backend: str) -> DenoiseFn:
     """A TIDY model built exactly as the pipelines' ``tidy`` variant builds it (same frames, bit for bit)."""
     from tidy.errors import TidyError
 
@@ -213,7 +213,7 @@ def _make_denoiser(model: str, backend: str) -> DenoiseFn:
 
         return Denoiser.from_pretrained(model, backend=backend, device="cpu")
     except TidyError as exc:
-        raise HarnessError(f"--model {model}: {exc}") from None
+        raise HarnessError(f"--model {model or '(default)'}: {exc}") from None
     except ImportError as exc:
         raise HarnessError(f"the TIDY denoiser is not available in this build ({exc})") from None
 
@@ -237,7 +237,7 @@ def denoise_bag(
     *,
     out_topic: str | None = None,
     replace: bool = False,
-    model: str = "lite",
+    model: str | None = None,
     backend: str = "onnx",
     denoiser: DenoiseFn | None = None,
     temporal: bool = False,
@@ -254,7 +254,7 @@ def denoise_bag(
         topic: the ``sensor_msgs/Image`` topic to denoise.
         out_topic: topic of the denoised images (default ``<topic>_denoised``; ignored with ``replace``).
         replace: write the denoised images in place of the original topic.
-        model: TIDY weights: a shipped name (``lite``) or a checkpoint path.
+        model: TIDY weights: a shipped name (``lite2``, ``lite``) or a checkpoint path; None: ``tidy.weights.DEFAULT_MODEL``.
         backend: ``onnx`` or ``torch``.
         denoiser: any ``uint8 [H, W] -> uint8 [H, W]`` callable instead of a TIDY model.
         temporal: remove the fixed pattern estimated over the bag's frames first (temporal TIDY,

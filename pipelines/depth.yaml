@@ -33,13 +33,14 @@ sinks:
   - name: mcap
 variants:
   none: {denoiser: none, description: "noisy input, tone-mapped only"}
-  tidy: {denoiser: tidy, params: {model: lite, backend: onnx, spin: false}, description: "TIDY-lite (shipped weights)"}
+  # TIDY-lite v2 (tidy/weights/lite2.pt, issue 15; until 2026-12-15 these two were called tidy2 / tidy_video2).
+  tidy: {denoiser: tidy, params: {model: lite2, backend: onnx, spin: false}, description: "TIDY-lite v2 (shipped weights)"}
   # Temporal TIDY (each stereo camera keeps its own pattern estimate) and its ablation without the network.
-  tidy_video: {denoiser: tidy_video, params: {model: lite, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite"}
+  tidy_video: {denoiser: tidy_video, params: {model: lite2, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v2"}
   fpn_video: {denoiser: fpn_video, description: "scene-based NUC alone (tidy_video's ablation)"}
-  # TIDY-lite v2 (tidy/weights/lite2.pt, issue 15), alone and after the temporal correction.
-  tidy2: {denoiser: tidy, params: {model: lite2, backend: onnx, spin: false}, description: "TIDY-lite v2 (shipped weights)"}
-  tidy_video2: {denoiser: tidy_video, params: {model: lite2, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v2"}
+  # TIDY-lite v1 (tidy/weights/lite.pt; the tidy / tidy_video variants until 2026-12-15).
+  tidy_v1: {denoiser: tidy, params: {model: lite, backend: onnx, spin: false}, description: "TIDY-lite v1 (shipped weights)"}
+  tidy_video_v1: {denoiser: tidy_video, params: {model: lite, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v1"}
   median: {denoiser: median, params: {ksize: 5}}
   bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
   gaussian: {denoiser: gaussian, params: {sigma: 1.5}}

@@ -78,3 +78,37 @@ def test_wide8_is_a_training_kind_and_a_validation_preset():
     a = benchmark_pair(_scene(), "wide8", "f.png")
     b = benchmark_pair(_scene(), "wide8", "f.png")
     np.testing.assert_array_equal(a[1], b[1])
+
+
+def test_config_overrides_from_plain_data_reach_the_training_stream():
+    """``data.wide8`` in a train config (stage 3: ``strength: [0.01, 4.0]``) changes what the stream draws."""
+    from tidy.data import PairSource, TrainingPairs
+    from tidy.noise_wide import wide_noise_config
+
+    assert wide_noise_config({"strength": [0.5, 4.0]}).strength == (0.5, 4.0)
+    with pytest.raises(TidyError, match="unknown wide8 option.*strenght"):
+        wide_noise_config({"strenght": [0.1, 1.0]})
+    with pytest.raises(TidyError, match="strength"):
+        wide_noise_config({"strength": [4.0, 0.5]})
+
+    def error_ratio(wide8):
+        ds = TrainingPairs(PairSource([_scene(128, 128)], ["s"]), crop=64, noise_mix={"wide8": 1.0}, wide8=wide8)
+        r = []
+        for i in range(60):
+            clean, noisy, kind = ds.sample(i)
+            assert kind == "wide8"
+            r.append((noisy.astype(float) - clean).std() / max(clean.std(), 1.0))
+        return float(np.median(r))
+
+    faint, strong = error_ratio({"strength": [0.01, 0.02], "temporal_sigma": [0.001, 0.002]}), error_ratio(
+        {"strength": [3.0, 4.0], "temporal_sigma": [0.001, 0.002]})
+    assert faint < 0.1 and strong > 1.0, (faint, strong)  # 0.05 (quantisation, defects) against 1.85
+
+
+def test_train_config_names_a_bad_wide8_option():
+    from tidy.train import TrainConfig
+
+    cfg = TrainConfig()
+    cfg.data.wide8 = {"strength": [0.1]}
+    with pytest.raises(TidyError, match="data.wide8"):
+        cfg.validate()

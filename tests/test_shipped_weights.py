@@ -163,3 +163,16 @@ def test_shipped_model_on_16_bit_raw_counts_end_to_end(shared_thermal):
         alts.append(max(score(via8(fn)) for fn in panel))
     model, alt = float(np.mean(gains)), float(np.mean(alts))
     assert model >= alt + 1.0, f"16-bit: model {model:.2f} dB, best classical {alt:.2f} dB over {len(gains)} frames"
+
+
+def test_the_defaults_use_the_shipped_v2_weights():
+    """Every default (library, CLIs, the harness's tidy / tidy_video variants) names tidy.weights.DEFAULT_MODEL."""
+    from harness.pipeline import load_pipeline
+    from tidy import Denoiser
+
+    assert W.DEFAULT_MODEL == MODEL and MODEL in W.PRETRAINED
+    assert Denoiser.from_pretrained(threads=1).name == MODEL
+    for pipe in ("tio", "depth"):
+        cfg = load_pipeline(pipe)
+        assert cfg.variants["tidy"].params["model"] == MODEL and cfg.variants["tidy_video"].params["model"] == MODEL
+        assert cfg.variants["tidy_v1"].params["model"] == "lite"

@@ -15,14 +15,19 @@ import harness
 from harness.datasets.synthetic import SyntheticSequence
 from harness.pipeline import VariantSpec, load_pipeline
 
-VARIANTS = ["destripe", "tidy", "fpn_video", "tidy_video", "tidy_video_nostate", "clean"]
+# Both network generations: the temporal claims were first measured with TIDY-lite v1 (the tidy /
+# tidy_video variants until 2026-12-15, now tidy_v1 / tidy_video_v1); the variants tidy / tidy_video
+# now run TIDY-lite v2 (lite2).
+VARIANTS = ["destripe", "tidy", "tidy_v1", "fpn_video", "tidy_video", "tidy_video_v1", "tidy_video_nostate",
+            "tidy_video_v1_nostate", "clean"]
 
 
 def _depth(noise: str):
     cfg = load_pipeline("depth")
-    cfg.variants["tidy_video_nostate"] = VariantSpec(
-        "tidy_video", {**cfg.variants["tidy_video"].params, "time_constant": 1, "pixel_time_constant": 1,
-                       "warmup_frames": 0})  # fmt: skip
+    for base in ("tidy_video", "tidy_video_v1"):
+        cfg.variants[base + "_nostate"] = VariantSpec(
+            "tidy_video", {**cfg.variants[base].params, "time_constant": 1, "pixel_time_constant": 1,
+                           "warmup_frames": 0})  # fmt: skip
     seq = SyntheticSequence("corridor", "circle", frames=60, noise=noise, width=320, height=256, stereo=True)
     res = harness.run(cfg, seq, variants=VARIANTS, sinks=False)
     return {v: res.variants[v].metrics for v in VARIANTS}
@@ -39,22 +44,40 @@ def independent():
 
 
 def test_tidy_video_beats_single_frame_methods_and_its_stateless_self(own):
-    # measured 2026-12-14: AbsRel tidy_video 0.108, tidy 0.127, fpn_video 0.142, stateless 0.149, destripe 0.319
+    # measured 2026-12-15 (v1 network): AbsRel tidy_video_v1 0.108, tidy_v1 0.127, fpn_video 0.142,
+    # stateless 0.149, destripe 0.319
     a = {v: m["abs_rel"] for v, m in own.items()}
-    for other in ("destripe", "tidy", "fpn_video", "tidy_video_nostate"):
-        assert a["tidy_video"] < 0.92 * a[other], (other, a)
-    assert own["tidy_video"]["density"] > own["tidy"]["density"]
-    assert own["tidy_video"]["flicker"] < own["tidy"]["flicker"]
+    for other in ("destripe", "tidy_v1", "fpn_video", "tidy_video_v1_nostate"):
+        assert a["tidy_video_v1"] < 0.92 * a[other], (other, a)
+    assert own["tidy_video_v1"]["density"] > own["tidy_v1"]["density"]
+    assert own["tidy_video_v1"]["flicker"] < own["tidy_v1"]["flicker"]
+    # v2: tidy_video 0.117 against its stateless self 0.152 (tidy 0.123 is within 5 %: no claim there)
+    assert a["tidy_video"] < 0.85 * a["tidy_video_nostate"], a
+    assert own["tidy_video"]["density"] > own["tidy_video_nostate"]["density"]
 
 
 def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(independent):
-    # measured: AbsRel tidy_video 0.118, fpn_video 0.117, tidy 0.147, stateless 0.157, destripe 0.311
+    # measured (v1 network): AbsRel tidy_video_v1 0.118, fpn_video 0.117, tidy_v1 0.147, stateless 0.157,
+    # destripe 0.311
     a = {v: m["abs_rel"] for v, m in independent.items()}
-    for other in ("destripe", "tidy", "tidy_video_nostate"):
-        assert a["tidy_video"] < 0.9 * a[other], (other, a)
-    assert a["fpn_video"] < 0.9 * a["tidy"]  # the temporal estimate alone already beats single-frame TIDY
-    assert independent["tidy_video"]["a1"] >= independent["fpn_video"]["a1"]
-    assert independent["tidy_video"]["flicker"] < min(independent["tidy"]["flicker"], independent["fpn_video"]["flicker"])
+    for other in ("destripe", "tidy_v1", "tidy_video_v1_nostate"):
+        assert a["tidy_video_v1"] < 0.9 * a[other], (other, a)
+    assert a["fpn_video"] < 0.9 * a["tidy_v1"]  # the temporal estimate alone already beats single-frame TIDY v1
+    assert independent["tidy_video_v1"]["a1"] >= independent["fpn_video"]["a1"]
+    assert independent["tidy_video_v1"]["flicker"] < min(independent["tidy_v1"]["flicker"],
+                                                         independent["fpn_video"]["flicker"])
+    # v2 (measured 2026-12-15): tidy_video 0.102, tidy 0.112, fpn_video 0.117, stateless 0.153
+    for other in ("destripe", "tidy", "fpn_video", "tidy_video_nostate"):
+        assert a["tidy_video"] < 0.95 * a[other], (other, a)
+
+
+def test_v2_generalises_better_than_v1_on_the_independent_family(independent):
+    """Single-frame TIDY-lite v2 against v1 on the noise family written apart from both generators:
+    AbsRel 0.112 against 0.147 (v1 0.127 / v2 0.123 on the project's own camera model, where v1's
+    training family is: within 3 %, no claim)."""
+    a = {v: m["abs_rel"] for v, m in independent.items()}
+    assert a["tidy"] < 0.85 * a["tidy_v1"], a
+    assert independent["tidy"]["a1"] > independent["tidy_v1"]["a1"] + 0.02
 
 
 def test_each_stereo_camera_keeps_its_own_pattern_state(monkeypatch):

@@ -71,7 +71,7 @@ import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 import torch
@@ -439,7 +439,8 @@ class TrainingPairs(Dataset):
     """
 
     def __init__(self, source: PairSource, crop: int = 128, noise_mix: dict[str, float] | None = None,
-                 flips: bool = True, seed: int = 0, tone_source: str = "noisy") -> None:
+                 flips: bool = True, seed: int = 0, tone_source: str = "noisy",
+                 wide8: dict[str, Any] | None = None) -> None:
         if not source.images and source.paired is None:
             raise TidyError("tidy/data.py: no clean training images and no paired folders")
         mix = dict(DEFAULT_NOISE_MIX if noise_mix is None else noise_mix)
@@ -459,6 +460,9 @@ class TrainingPairs(Dataset):
         if tone_source not in ("noisy", "clean"):
             raise TidyError(f"tidy/data.py: tone_source must be 'noisy' or 'clean', got {tone_source!r}")
         self.source, self.crop, self.flips, self.seed, self.tone_source = source, crop, flips, seed, tone_source
+        from tidy.noise_wide import wide_noise_config
+
+        self.wide8 = wide_noise_config(wide8)
         self.kinds = [k for k in NOISE_KINDS if mix.get(k, 0) > 0]
         w = np.array([mix[k] for k in self.kinds], dtype=np.float64)
         self.probs = w / w.sum()
@@ -487,7 +491,7 @@ class TrainingPairs(Dataset):
             elif kind == "wide8":
                 from tidy.noise_wide import synth_wide8
 
-                clean, noisy = synth_wide8(crop, rng)
+                clean, noisy = synth_wide8(crop, rng, self.wide8)
             elif kind == "gaussian":
                 clean, noisy = synth_gaussian(crop, rng)
             else:  # clean
@@ -536,6 +540,7 @@ def build_training_pairs(
     synthetic_frames: int = 0,
     synthetic_scenes: Sequence[str] = ("corridor", "atrium", "room"),
     holdout_modulo: int = HOLDOUT_MODULO,
+    wide8: dict[str, Any] | None = None,
 ) -> tuple[TrainingPairs, dict]:
     """The training stream over the TRAIN part of ``clean_dirs`` plus a plain-data description.
 
@@ -558,7 +563,7 @@ def build_training_pairs(
         paired = PairedFolderDataset([], crop=crop, flips=flips, seed=seed, names=paired_items)
     mix = dict(DEFAULT_NOISE_MIX if noise_mix is None else noise_mix)
     ds = TrainingPairs(PairSource(images, names, paired), crop=crop, noise_mix=mix, flips=flips,
-                       seed=seed, tone_source=tone_source)
+                       seed=seed, tone_source=tone_source, wide8=wide8)
     desc = {
         "clean_dirs": [str(d) for d in clean_dirs],
         "paired_dirs": [str(d) for d in paired_dirs],
@@ -570,6 +575,7 @@ def build_training_pairs(
         "synthetic_frames": len(synth),
         "split_rule": SPLIT_RULE.replace("% 10", f"% {holdout_modulo}"),
         "noise_mix": mix,
+        "wide8": dict(wide8 or {}),
         "crop": crop,
         "flips": flips,
         "rotations": False,

@@ -40,7 +40,7 @@ at those pixels in the output (float output only).
 
 Example:
     >>> import numpy as np
-    >>> den = Denoiser.from_pretrained("lite", backend="onnx")  # doctest: +SKIP
+    >>> den = Denoiser.from_pretrained("lite2", backend="onnx")  # doctest: +SKIP
     >>> den(np.zeros((512, 640), np.uint8)).dtype                # doctest: +SKIP
     dtype('uint8')
 """
@@ -210,14 +210,14 @@ class Denoiser:
     # ------------------------------------------------------------------ construction
 
     @classmethod
-    def from_pretrained(cls, name_or_path: str | os.PathLike = "lite", **kwargs: Any) -> "Denoiser":
-        """Shipped weights by name (``"lite"``; SHA-256 checked) or a weights/checkpoint file path.
+    def from_pretrained(cls, name_or_path: str | os.PathLike | None = None, **kwargs: Any) -> "Denoiser":
+        """Shipped weights by name (``"lite2"``, the default :data:`tidy.weights.DEFAULT_MODEL`, or ``"lite"``; SHA-256 checked) or a weights/checkpoint file path.
 
         Keyword arguments go to :class:`Denoiser` (``backend``, ``device``, ``tonemap``, ...).
         """
         from tidy import weights as W
 
-        s = str(name_or_path)
+        s = W.DEFAULT_MODEL if name_or_path is None else str(name_or_path)
         if s in W.PRETRAINED:
             w = W.load_pretrained(s)
             label = s

@@ -31,7 +31,7 @@ families (``bench/heldout_noise.py``, ``harness.datasets.indep_camera``); those 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -69,6 +69,21 @@ class WideNoiseConfig:
         for name in ("low_contrast_p", "component_p", "defect_p", "poisson_p"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise TidyError(f"tidy/noise_wide.py: {name} must be in [0, 1], got {getattr(self, name)}")
+
+
+def wide_noise_config(overrides: dict | None = None) -> WideNoiseConfig:
+    """:class:`WideNoiseConfig` with ``overrides`` (plain data, e.g. from a YAML train config:
+    lists become tuples); an unknown field or a bad range raises :class:`TidyError`."""
+    overrides = dict(overrides or {})
+    names = {f.name for f in fields(WideNoiseConfig)}
+    bad = sorted(set(overrides) - names)
+    if bad:
+        raise TidyError(f"tidy/noise_wide.py: unknown wide8 option(s) {bad}; valid: {sorted(names)}")
+    try:
+        return WideNoiseConfig(**{k: tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else float(v)
+                                  for k, v in overrides.items()})
+    except (TypeError, ValueError) as e:
+        raise TidyError(f"tidy/noise_wide.py: bad wide8 option value in {overrides}: {e}") from None
 
 
 def _logu(rng: np.random.Generator, lo_hi: tuple[float, float]) -> float:

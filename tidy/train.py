@@ -102,6 +102,9 @@ class DataConfig:
         default_factory=lambda: {"raw16": 0.5, "stripe8": 0.3, "gaussian": 0.15, "clean": 0.05}
     )
     """Relative weights of the noise kinds (raw16, stripe8, gaussian, clean, paired); see tidy/data.py."""
+    wide8: dict[str, Any] = field(default_factory=dict)
+    """Overrides of the ``wide8`` family's ranges (fields of tidy.noise_wide.WideNoiseConfig,
+    e.g. ``strength: [0.01, 4.0]``); empty: the defaults."""
     flips: bool = True
     """Random horizontal and vertical flips (no rotations: stripes stay column-oriented)."""
     tone_source: str = "noisy"
@@ -192,6 +195,7 @@ class TrainConfig:
         from tidy.data import NOISE_KINDS, VALIDATION_PRESETS
         from tidy.losses import MODES
         from tidy.model import PRESETS
+        from tidy.noise_wide import wide_noise_config
 
         def need(ok: bool, msg: str) -> None:
             if not ok:
@@ -209,6 +213,10 @@ class TrainConfig:
         need(d.num_workers >= 0, "data.num_workers must be >= 0")
         bad = sorted(set(d.noise_mix) - set(NOISE_KINDS))
         need(not bad, f"data.noise_mix has unknown kind(s) {bad}; valid: {list(NOISE_KINDS)}")
+        try:
+            wide_noise_config(d.wide8)
+        except TidyError as e:
+            need(False, f"data.wide8: {e}")
         bad = sorted(set(d.val_presets) - set(VALIDATION_PRESETS))
         need(not bad, f"data.val_presets has unknown preset(s) {bad}; valid: {list(VALIDATION_PRESETS)}")
         need(d.tone_source in ("noisy", "clean"), f"data.tone_source {d.tone_source!r}; choose noisy or clean")
@@ -597,7 +605,7 @@ class _Trainer:
         self.ds, self.data_desc = build_training_pairs(
             clean_dirs, paired_dirs, crop=cfg.data.crop, noise_mix=cfg.data.noise_mix, flips=cfg.data.flips,
             seed=cfg.seed, tone_source=cfg.data.tone_source, synthetic_frames=cfg.data.synthetic_frames,
-            holdout_modulo=cfg.data.holdout_modulo,
+            holdout_modulo=cfg.data.holdout_modulo, wide8=cfg.data.wide8,
         )
         self.held = split_files(list_images(clean_dirs), cfg.data.holdout_modulo)[1] if clean_dirs else []
         self.valset = None

@@ -266,7 +266,7 @@ class FpnEstimator:
 class VideoDenoiser:
     """Temporal TIDY for one image stream: :class:`FpnEstimator`, then a single-frame denoiser.
 
-    ``VideoDenoiser(tidy.Denoiser.from_pretrained("lite"))(frame)`` for each frame in time order;
+    ``VideoDenoiser(tidy.Denoiser.from_pretrained("lite2"))(frame)`` for each frame in time order;
     ``denoiser=None`` gives the pattern correction alone (the ablation). uint8 frames come back
     uint8; uint16 (raw) frames are corrected in raw counts and then handed to the denoiser as uint16
     (the TIDY denoiser tone-maps them; without a denoiser they come back corrected uint16).
@@ -282,7 +282,7 @@ class VideoDenoiser:
         self.fpn = FpnEstimator(config)
 
     @classmethod
-    def from_pretrained(cls, name_or_path: str = "lite", config: FpnConfig | None = None, **kwargs: Any) -> "VideoDenoiser":
+    def from_pretrained(cls, name_or_path: str | None = None, config: FpnConfig | None = None, **kwargs: Any) -> "VideoDenoiser":
         from tidy.denoiser import Denoiser
 
         return cls(Denoiser.from_pretrained(name_or_path, **kwargs), config)

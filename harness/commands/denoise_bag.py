@@ -1,4 +1,4 @@
-"""``harness denoise-bag IN OUT --topic T [--out-topic T2] [--replace] [--model lite|PATH] [--temporal] [--backend onnx|torch]``.
+"""``harness denoise-bag IN OUT --topic T [--out-topic T2] [--replace] [--model lite2|lite|PATH] [--temporal] [--backend onnx|torch]``.
 
 A thin layer over :func:`harness.bagtools.denoise_bag` (see there for what is copied, how 16-bit
 frames are tone-mapped and why OUT never exists half-written).
@@ -17,7 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "(default: /flir_boson/image_raw)")
     p.add_argument("--out-topic", default=None, help="topic of the denoised images (default: <topic>_denoised)")
     p.add_argument("--replace", action="store_true", help="write the denoised images in place of --topic")
-    p.add_argument("--model", default="lite", help="TIDY weights: shipped name (lite) or a checkpoint path")
+    p.add_argument("--model", default=None, help="TIDY weights: shipped name (lite2, lite) or a checkpoint path (default: tidy.weights.DEFAULT_MODEL, lite2)")
     p.add_argument("--temporal", action="store_true",
                    help="temporal TIDY: remove the fixed pattern learnt over the bag's frames before the network")
     p.add_argument("--backend", default="onnx", choices=("onnx", "torch"), help="inference backend (default: onnx)")

@@ -62,7 +62,11 @@ def _skip_reason(cfg, variant: str) -> str | None:
     vs = cfg.variant(variant)
     if vs.denoiser not in ("tidy", "tidy_video"):  # the variants that load TIDY weights
         return None
-    model = str(vs.params.get("model", "lite"))
+    try:
+        from tidy import weights as W
+    except ImportError as exc:
+        return f"tidy is not importable ({exc})"
+    model = str(vs.params.get("model") or W.DEFAULT_MODEL)
     try:
         from tidy import weights as W
     except ImportError as exc:

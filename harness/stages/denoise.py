@@ -3,7 +3,7 @@
 * ``none`` and the classical filters of :mod:`tidy.classical` (``median``, ``bilateral``, ``nlm``,
   ``gaussian``, ``wavelet``, ``destripe``, ``bm3d``, ``destripe_bm3d``).
 * ``tidy``: the TIDY network through :class:`tidy.Denoiser` (params: ``model`` = a preset with
-  shipped weights such as ``lite``, or a checkpoint path; ``backend`` = ``onnx`` or ``torch``).
+  shipped weights such as ``lite2`` (the default) or ``lite``, or a checkpoint path; ``backend`` = ``onnx`` or ``torch``).
 * ``tidy_video``: temporal TIDY (:class:`tidy.video.VideoDenoiser`): the sequence's fixed pattern,
   estimated online from the frames in which the image moves, is removed before the TIDY network
   (params: those of ``tidy`` plus :class:`tidy.video.FpnConfig`'s fields). ``fpn_video``: the
@@ -38,7 +38,7 @@ def _classical(name: str) -> Callable[..., DenoiseFn]:
     return factory
 
 
-def _tidy(model: str = "lite", backend: str = "onnx", device: str = "cpu", **kw: Any) -> DenoiseFn:
+def _tidy(model: str | None = None, backend: str = "onnx", device: str = "cpu", **kw: Any) -> DenoiseFn:
     from tidy.errors import TidyError
 
     try:
@@ -68,7 +68,7 @@ def _fpn_config(params: dict[str, Any], variant: str):
         raise HarnessError(f"variant {variant!r}: {exc}") from None
 
 
-def _tidy_video(model: str = "lite", backend: str = "onnx", device: str = "cpu", threads: int | None = None,
+def _tidy_video(model: str | None = None, backend: str = "onnx", device: str = "cpu", threads: int | None = None,
                 spin: bool | None = None, **fpn: Any) -> DenoiseFn:
     from tidy.video import VideoDenoiser
 

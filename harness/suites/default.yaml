@@ -11,7 +11,7 @@ name: default
 description: >
   tio (KLT + monocular odometry, ATE/RPE, track statistics) on three 320x256 synthetic sequences with
   indoor_severe noise, and stereo depth (SGBM, AbsRel/delta) on a 320x256 stereo corridor.
-  The tidy and tidy_video variants run only when the shipped weights tidy/weights/lite.pt are present;
+  The tidy and tidy_video variants run only when the shipped weights tidy/weights/lite2.pt are present;
   fpn_video and tidy_video are the temporal (scene-based NUC) variants.
 runs:
   - pipeline: tio

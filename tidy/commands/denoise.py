@@ -41,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-i", "--input", required=True, help="an image file or a folder of images")
     parser.add_argument("-o", "--output", required=True,
                         help="output folder (or output file when INPUT is a file)")
-    parser.add_argument("--model", default="lite", help="shipped weights name (lite) or a checkpoint path (default lite)")
+    parser.add_argument("--model", default=None, help="shipped weights name (lite2, lite) or a checkpoint path (default lite2)")
     parser.add_argument("--backend", choices=["torch", "onnx"], default="onnx",
                         help="inference backend (default onnx: onnxruntime, fastest on the CPU)")
     parser.add_argument("--device", default="cpu", help="cpu or cuda[:N] (default cpu)")

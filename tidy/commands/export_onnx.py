@@ -15,7 +15,7 @@ from tidy.errors import TidyError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--model", default="lite", help="shipped weights name (lite) or a checkpoint path (default lite)")
+    parser.add_argument("--model", default=None, help="shipped weights name (lite2, lite) or a checkpoint path (default lite2)")
     parser.add_argument("-o", "--output", required=True, help="the .onnx file to write")
     parser.add_argument("--opset", type=int, default=18, help="ONNX opset (default 18)")
     parser.add_argument("--no-check", action="store_true", help="skip the onnxruntime-vs-torch check")
@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from tidy import weights as W
     from tidy.export import export_onnx
 
-    s = str(args.model)
+    s = W.DEFAULT_MODEL if args.model is None else str(args.model)
     if s in W.PRETRAINED:
         w = W.load_pretrained(s)
     else:

@@ -45,6 +45,7 @@ __all__ = [
     "FORMAT",
     "WEIGHTS_DIR",
     "PRETRAINED",
+    "DEFAULT_MODEL",
     "TRAIN_HINT",
     "Weights",
     "sha256_file",
@@ -73,6 +74,10 @@ PRETRAINED: dict[str, dict[str, Any]] = {
         "train": "tidy train --config configs/train_lite2.yaml --out runs/train/lite2",
     },
 }
+DEFAULT_MODEL = "lite2"
+"""The shipped weights that every default uses (``Denoiser.from_pretrained()``, ``tidy denoise``,
+the harness's ``tidy`` / ``tidy_video`` variants, ``harness denoise-bag``): TIDY-lite v2, chosen
+over ``lite`` by the held-out quality table and the speed study (bench/README.md, issue 15)."""
 TRAIN_HINT = "tidy train --config configs/train_{name}.yaml"
 
 
