@@ -16,6 +16,9 @@ stream's validation set), seeded by file name, so every run and machine sees the
 * ``wide8``: one fixed draw of the v2 training family (:mod:`tidy.noise_wide`), a training family;
 * ``heldout_readout``, ``heldout_lowcontrast``: the families of ``bench/heldout_noise.py``, written
   apart from every training generator and never trained on (the leave-one-family-out rows);
+* ``realpattern``: the column patterns of the real stripe-noisy images (``real_noisy/dls_nuc``)
+  on the clean held-out images (``bench/real_pattern.py``): real spectra and amplitudes, with a
+  reference;
 * ``gaussian2``: sigma 2/255, the nearly clean frames that follow the temporal correction.
 
 Methods (each ``uint8 [H, W] -> uint8 [H, W]``): the noisy input itself, median 5x5, bilateral,
@@ -128,7 +131,8 @@ def main() -> int:
     ap.add_argument("--max-images", type=int, default=8, help="held-out images, evenly spaced (default 8; 0 = all)")
     ap.add_argument("--crop", type=int, default=256, help="centre crop side in pixels (default 256; 0 = full frame)")
     ap.add_argument("--presets", default="gaussian15,stripes,indoor_severe,wide8,heldout_readout,heldout_lowcontrast",
-                    help="noise presets: tidy.data.VALIDATION_PRESETS and heldout_<family> of bench/heldout_noise.py")
+                    help="noise presets: tidy.data.VALIDATION_PRESETS, heldout_<family> of bench/heldout_noise.py "
+                         "and realpattern (bench/real_pattern.py)")
     ap.add_argument("--methods", default=None,
                     help="comma-separated subset of " + ",".join(CLASSICAL) + ",tidy (noisy is always there)")
     ap.add_argument("--max-real", type=int, default=12, help="real noisy images (default 12 = all)")
@@ -154,7 +158,7 @@ def main() -> int:
         return 1
     held = held_out_files(folders)
     presets = [p for p in args.presets.split(",") if p]
-    heldout = [p for p in presets if p.startswith("heldout_")]
+    heldout = [p for p in presets if p.startswith("heldout_") or p == "realpattern"]
     vs = ValidationSet(held, [p for p in presets if p not in heldout], crop=args.crop or None,
                        max_files=args.max_images or None)
     if heldout:  # the families written apart from the training generators (bench/heldout_noise.py)
@@ -163,6 +167,17 @@ def main() -> int:
         from tidy.data import ValidationItem
 
         for p in heldout:
+            if p == "realpattern":  # real stripe patterns on the clean held-out images
+                from real_pattern import load_patterns, realpattern_pair
+
+                real = data / REAL_FOLDER
+                if not real.is_dir():
+                    print(f"error: --presets realpattern needs {real}", file=sys.stderr)
+                    return 1
+                pats = load_patterns(real)
+                for f, img in zip(vs.files, vs.images):
+                    vs.items.append(ValidationItem(f.name, p, *realpattern_pair(img, pats, f.name)[:2]))
+                continue
             fam = p[len("heldout_"):]
             if fam not in FAMILIES:
                 print(f"error: --presets: unknown held-out family {p!r}; known: "

@@ -8,7 +8,9 @@ model beats it by a margin. The panel: identity, Gaussian blur (sigma 0.5-1.5), 
 destripe, destripe + blur, and BM3D / destripe + BM3D where they are affordable.
 
 Families: ``gaussian15`` and ``stripes`` (training families), ``heldout_readout`` (written apart
-from every training generator, ``bench/heldout_noise.py``; never trained on) and ``gaussian2``
+from every training generator, ``bench/heldout_noise.py``; never trained on), ``realpattern``
+(the column patterns of the real stripe-noisy images on clean images, ``bench/real_pattern.py``)
+and ``gaussian2``
 (nearly clean frames: the model must not make them worse than leaving them alone).
 
 The real images come from ``../shared/data/thermal`` and the tests skip without it.
@@ -44,6 +46,16 @@ def _pairs(shared_thermal: Path, preset: str) -> list[tuple[np.ndarray, np.ndarr
     from tidy.data import ValidationItem, ValidationSet, held_out_files
 
     files = held_out_files([shared_thermal / "clean" / "roadscene", shared_thermal / "clean" / "infrared100"])
+    if preset == "realpattern":  # the column patterns of the real stripe-noisy images (bench/real_pattern.py)
+        sys.path.insert(0, str(ROOT / "bench"))
+        from real_pattern import load_patterns, realpattern_pair
+
+        real = shared_thermal / "real_noisy" / "dls_nuc"
+        if not real.is_dir():
+            pytest.skip(f"{real} not found")
+        pats = load_patterns(real)
+        vs = ValidationSet(files, [], crop=CROP, max_files=N_IMAGES)
+        return [realpattern_pair(img, pats, f.name)[:2] for f, img in zip(vs.files, vs.images)]
     if preset.startswith("heldout_"):
         sys.path.insert(0, str(ROOT / "bench"))
         from heldout_noise import heldout_pair
@@ -90,6 +102,7 @@ def _best_alternative(pairs, bm3d: bool) -> tuple[str, float]:
     ("stripes", 2.0, True),
     ("heldout_readout", 2.0, True),      # never trained on
     ("heldout_lowcontrast", 0.3, True),  # never trained on; +0.6 dB here (the 1 dB target: missed)
+    ("realpattern", 2.0, True),          # real stripe patterns on clean images: +4 dB on 8 crops of 256
     # nearly clean frames: strictly better than leaving them alone (+0.07 dB here; v1 lost 2.9 dB)
     ("gaussian2", 0.03, False),
 ])
