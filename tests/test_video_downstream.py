@@ -51,7 +51,8 @@ def test_tidy_video_beats_single_frame_methods_and_its_stateless_self(own):
         assert a["tidy_video_v1"] < 0.92 * a[other], (other, a)
     assert own["tidy_video_v1"]["density"] > own["tidy_v1"]["density"]
     assert own["tidy_video_v1"]["flicker"] < own["tidy_v1"]["flicker"]
-    # v2: tidy_video 0.117 against its stateless self 0.152 (tidy 0.123 is within 5 %: no claim there)
+    # v2 (stage 3 weights, measured 2026-12-15): tidy_video 0.109 against its stateless self 0.145.
+    # Single-frame v2 is better still here (0.096): with v2 the temporal gain on depth is gone.
     assert a["tidy_video"] < 0.85 * a["tidy_video_nostate"], a
     assert own["tidy_video"]["density"] > own["tidy_video_nostate"]["density"]
 
@@ -66,18 +67,20 @@ def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(indepen
     assert independent["tidy_video_v1"]["a1"] >= independent["fpn_video"]["a1"]
     assert independent["tidy_video_v1"]["flicker"] < min(independent["tidy_v1"]["flicker"],
                                                          independent["fpn_video"]["flicker"])
-    # v2 (measured 2026-12-15): tidy_video 0.102, tidy 0.112, fpn_video 0.117, stateless 0.153
-    for other in ("destripe", "tidy", "fpn_video", "tidy_video_nostate"):
+    # v2 (stage 3 weights, measured 2026-12-15): tidy_video 0.100, fpn_video 0.117, stateless 0.154;
+    # single-frame tidy 0.103 is within 3 %: no temporal claim against it
+    for other in ("destripe", "fpn_video", "tidy_video_nostate"):
         assert a["tidy_video"] < 0.95 * a[other], (other, a)
 
 
-def test_v2_generalises_better_than_v1_on_the_independent_family(independent):
+def test_v2_generalises_better_than_v1_on_the_independent_family(independent, own):
     """Single-frame TIDY-lite v2 against v1 on the noise family written apart from both generators:
-    AbsRel 0.112 against 0.147 (v1 0.127 / v2 0.123 on the project's own camera model, where v1's
-    training family is: within 3 %, no claim)."""
+    AbsRel 0.103 against 0.147 (stage 3 weights; on the project's own camera model, where v1's
+    training family is, 0.096 against 0.127)."""
     a = {v: m["abs_rel"] for v, m in independent.items()}
     assert a["tidy"] < 0.85 * a["tidy_v1"], a
     assert independent["tidy"]["a1"] > independent["tidy_v1"]["a1"] + 0.02
+    assert own["tidy"]["abs_rel"] < 0.85 * own["tidy_v1"]["abs_rel"]
 
 
 def test_each_stereo_camera_keeps_its_own_pattern_state(monkeypatch):

@@ -70,7 +70,7 @@ PRETRAINED: dict[str, dict[str, Any]] = {
     # TIDY-lite v2 (issue 15), stage 1: preset lite2 on the wide v2 noise mix (tidy/weights/README.md).
     "lite2": {
         "file": "lite2.pt",
-        "sha256": "2ea555329327f2c17dcc7d13a78ac877b89b2eb024ddd7f1ec83e181887c7339",
+        "sha256": "4ac763824bb34429b0478db8fe2b85f93c3a1002d8d224c0019385604d5f96a1",
         "train": "tidy train --config configs/train_lite2.yaml --out runs/train/lite2",
     },
 }
