@@ -168,15 +168,15 @@ def main() -> int:
 
         for p in heldout:
             if p == "realpattern":  # real stripe patterns on the clean held-out images
-                from real_pattern import load_patterns, realpattern_pair
+                from real_pattern import realpattern_pairs
 
                 real = data / REAL_FOLDER
                 if not real.is_dir():
                     print(f"error: --presets realpattern needs {real}", file=sys.stderr)
                     return 1
-                pats = load_patterns(real)
-                for f, img in zip(vs.files, vs.images):
-                    vs.items.append(ValidationItem(f.name, p, *realpattern_pair(img, pats, f.name)[:2]))
+                names = [f.name for f in vs.files]
+                vs.items += [ValidationItem(n, p, *pair)
+                             for n, pair in zip(names, realpattern_pairs(vs.images, names, real))]
                 continue
             fam = p[len("heldout_"):]
             if fam not in FAMILIES:

@@ -76,3 +76,10 @@ def realpattern_pair(clean_u8: np.ndarray, patterns: list[tuple[str, np.ndarray]
     row = _fit(pat, clean_u8.shape[1], key >> 16)
     noisy = np.clip(np.rint(clean_u8.astype(np.float64) + row[None, :]), 0, 255).astype(np.uint8)
     return clean_u8.copy(), noisy, src
+
+
+def realpattern_pairs(images: list[np.ndarray], names: list[str],
+                      folder: str | Path) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(target_u8, noisy_u8)`` for each clean image, with the patterns of the real images in ``folder``."""
+    patterns = load_patterns(folder)
+    return [realpattern_pair(img, patterns, name)[:2] for img, name in zip(images, names)]

@@ -48,14 +48,13 @@ def _pairs(shared_thermal: Path, preset: str) -> list[tuple[np.ndarray, np.ndarr
     files = held_out_files([shared_thermal / "clean" / "roadscene", shared_thermal / "clean" / "infrared100"])
     if preset == "realpattern":  # the column patterns of the real stripe-noisy images (bench/real_pattern.py)
         sys.path.insert(0, str(ROOT / "bench"))
-        from real_pattern import load_patterns, realpattern_pair
+        from real_pattern import realpattern_pairs
 
         real = shared_thermal / "real_noisy" / "dls_nuc"
         if not real.is_dir():
             pytest.skip(f"{real} not found")
-        pats = load_patterns(real)
         vs = ValidationSet(files, [], crop=CROP, max_files=N_IMAGES)
-        return [realpattern_pair(img, pats, f.name)[:2] for f, img in zip(vs.files, vs.images)]
+        return realpattern_pairs(vs.images, [f.name for f in vs.files], real)
     if preset.startswith("heldout_"):
         sys.path.insert(0, str(ROOT / "bench"))
         from heldout_noise import heldout_pair

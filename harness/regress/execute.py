@@ -67,10 +67,6 @@ def _skip_reason(cfg, variant: str) -> str | None:
     except ImportError as exc:
         return f"tidy is not importable ({exc})"
     model = str(vs.params.get("model") or W.DEFAULT_MODEL)
-    try:
-        from tidy import weights as W
-    except ImportError as exc:
-        return f"tidy is not importable ({exc})"
     if model in W.PRETRAINED:
         path = W.pretrained_path(model)
         if not path.is_file():
