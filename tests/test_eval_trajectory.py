@@ -62,8 +62,25 @@ def test_known_noise_gives_known_ate(rng):
     est = Trajectory(gt.t_ns, gt.positions + noise, gt.quats_wxyz)
     m = evaluate_trajectory(gt, est)
     # isotropic 1 cm noise per axis -> ATE RMSE about sqrt(3) cm (alignment absorbs a little)
-    assert m.ate_rmse == pytest.approx(0.01 * math.sqrt(3), rel=0.1)
+    assert m.ate_rmse == pytest.approx(0.01 * math.sqrt(3), rel=0.1)  # statistical; the exact pin is below
     assert m.ate_percent == pytest.approx(100 * m.ate_rmse / m.gt_length_m)
+
+
+def test_ate_is_the_rmse_of_the_position_errors_on_a_hand_made_case():
+    """Without alignment the errors are exactly the offsets put in: four poses in five off by 1 cm,
+    every fifth by 5 cm (along x, y or z in turn). RMSE sqrt((4 * 0.01^2 + 0.05^2) / 5) = 0.0240832;
+    the mean (0.018) or the median (0.010) of the same errors must not pass."""
+    gt = _circle(n=100)
+    mags = np.where(np.arange(100) % 5 == 4, 0.05, 0.01)
+    axes = np.eye(3)[np.arange(100) % 3]
+    est = Trajectory(gt.t_ns, gt.positions + mags[:, None] * axes, gt.quats_wxyz)
+    m = evaluate_trajectory(gt, est, align="none")
+    rmse = math.sqrt((4 * 0.01**2 + 0.05**2) / 5)
+    assert rmse == pytest.approx(0.0240832, abs=1e-7)
+    assert m.ate_rmse == pytest.approx(rmse, rel=1e-9)
+    assert m.ate_mean == pytest.approx(0.018, rel=1e-9) and m.ate_median == pytest.approx(0.01, rel=1e-9)
+    assert abs(m.ate_mean - rmse) > 1e-3 and abs(m.ate_median - rmse) > 1e-3  # the pin tells them apart
+    assert m.scale == 1.0 and m.coverage == 1.0
 
 
 def test_partial_estimate_coverage_and_time_association():
