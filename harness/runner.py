@@ -2,8 +2,9 @@
 
 ``run(pipeline, seq, ...)`` streams frames from the reader exactly once. Each frame is tone-mapped
 (temporally stable, see :mod:`harness.tonemapping`), then every variant denoises it once and feeds
-its own branch of stages once per trial (trials differ only in their RANSAC seed; a stage that is
-``shared_across_trials``, the KLT tracker, runs once and hands its output to every trial). When a stage
+its own branch of stages once per trial (trials differ in their seed, which every stage derives its
+randomness from: RANSAC samples and, in the KLT stage, a sub-grey-level dither of its input; a stage
+that is ``shared_across_trials`` runs once and hands its output to every trial). When a stage
 declares ``needs_right`` (stereo depth), each frame's right image is tone-mapped by its own mapper
 sharing the left's range and denoised by the same variant's denoiser (``oracle_clean``: the clean
 right frame) into ``FrameData.right8``; otherwise right images are never touched. Sinks see all

@@ -3,7 +3,7 @@
 name: tio
 description: >
   KLT feature tracking (VINS-Mono style) and a monocular PnP odometry front-end on each variant's
-  denoised frames; ATE/RPE after Sim(3) alignment, median over RANSAC-seed trials.
+  denoised frames; ATE/RPE after Sim(3) alignment, median and min-max over perturbation trials.
 tonemap:
   # One 8-bit range for the whole sequence (from the first frame), so brightness constancy holds.
   method: fixed_sequence
@@ -15,6 +15,7 @@ stages:
   - name: klt
     params:
       max_features: 150
+      dither_fraction: 0.01
   - name: odometry
     params: {}
 sinks:
@@ -45,9 +46,10 @@ variants:
   clean: {denoiser: oracle_clean, description: "noise-free frames of the same instant (synthetic only)"}
   worse: {denoiser: add_noise, params: {sigma: 6.0, stripe_sigma: 6.0}, description: "deliberately worse input (regression check)"}
 default_variants: [none, tidy]
-# Five RANSAC-seed trials: the table's band is then the interquartile range, which one unlucky seed
-# does not stretch. Cheap, because the KLT runs once per variant and only the odometry repeats:
-# default corridor, none + tidy, no recordings: 17.2 s with 1 or 3 trials, 21.5 s with 5
-# (2026-12-14 18:52 UTC, this 2-core machine, load ~2).
+# Five perturbation trials, each with its own seeds and input dither (klt.dither_fraction) through the
+# KLT and the odometry; the table's band is their min-max, which holds another run's median with a
+# probability of 0.83 (0.97 with --trials 9). A trial costs a KLT and an odometry pass per variant:
+# on the default corridor (640x512, 300 frames, none + tidy, no recordings, 2 cores) 28 s with one
+# trial and 69 s with five (bench/README.md, "Perturbation trials").
 trials: 5
 seed: 0

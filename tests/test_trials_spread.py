@@ -1,5 +1,6 @@
-"""Odometry numbers with their spread: the trials' ATE band, the overlap mark in the table, the
-ground truth of the processed frames only, the KLT shared by the trials, the oracle's own tone range."""
+"""Odometry numbers with their spread: the trials' ATE band (min-max), the overlap mark in the table,
+the ground truth of the processed frames only, trials that perturb the tracker too (their own seeds
+and input dither), the oracle's own tone range."""
 
 from __future__ import annotations
 
@@ -20,14 +21,34 @@ def _tm(ate: float | None) -> TrajectoryMetrics:
     return TrajectoryMetrics(failed=True, reason="x") if ate is None else TrajectoryMetrics(ate_rmse=ate, failed=False)
 
 
-def test_ate_spread_range_then_interquartile():
+def test_ate_spread_is_the_min_max_of_the_working_trials():
     s = ate_spread([_tm(0.2), _tm(None), _tm(0.1), _tm(0.4)])
     assert s["ate_trials"] == [0.2, None, 0.1, 0.4]
     assert (s["ate_min"], s["ate_max"], s["ate_lo"], s["ate_hi"], s["ate_band"]) == (0.1, 0.4, 0.1, 0.4, "range")
     assert s["ate_spread_rel"] == pytest.approx(0.3 / 0.2)
+    # five trials or more: still the min-max (an interquartile range of 5 would be 0.2-0.4 here and
+    # would not hold another run's median often enough)
     s5 = ate_spread([_tm(a) for a in (0.1, 0.2, 0.3, 0.4, 1.0)])
-    assert s5["ate_band"] == "iqr" and (s5["ate_lo"], s5["ate_hi"]) == (0.2, 0.4) and s5["ate_max"] == 1.0
+    assert s5["ate_band"] == "range" and (s5["ate_lo"], s5["ate_hi"]) == (0.1, 1.0)
     assert ate_spread([_tm(None)]) == {"ate_trials": [None]}
+
+
+def test_dither_moves_a_fixed_share_of_pixels_by_one_grey_level():
+    from harness.stages.tracking import dither_u8
+
+    img = np.full((100, 200), 128, np.uint8)
+    img[0, :] = 0
+    img[1, :] = 255
+    out = dither_u8(img, 0.01, np.random.default_rng(3))
+    d = out.astype(int) - img.astype(int)
+    assert set(np.unique(d)) <= {-1, 0, 1} and 150 <= np.count_nonzero(d) <= 200  # 200 draws, with replacement
+    assert out[0].min() == 0 and out[1].max() == 255  # clipped, never wrapped
+    assert np.array_equal(dither_u8(img, 0.01, np.random.default_rng(3)), out)  # seeded
+    assert dither_u8(img, 0.0, np.random.default_rng(3)) is img
+    with pytest.raises(harness.HarnessError, match="dither_fraction"):
+        from harness.stages.tracking import KLTStageConfig
+
+        KLTStageConfig(dither_fraction=0.9)
 
 
 def _result(bands: dict[str, tuple | None]):
@@ -72,14 +93,31 @@ def test_gt_length_and_coverage_are_of_the_processed_frames(corridor_run):
     assert not clean["failed"] and clean["coverage"] > 0.9  # of the 150 frames, not of 600
 
 
-def test_trials_share_the_tracker_and_differ_in_the_odometry(corridor_run):
+def test_each_trial_tracks_its_own_perturbed_frames(corridor_run):
     _, res = corridor_run
     t0, t1 = res.variants["destripe"].trials
-    assert t0["features_per_frame"] == t1["features_per_frame"] and t0["n_tracks"] == t1["n_tracks"]
-    assert t0["ate_rmse"] != t1["ate_rmse"]  # other RANSAC seeds in the odometry
+    # the dither and the KLT's own seed reach the tracker: other tracks, not only other RANSAC samples
+    assert t0["n_tracks"] != t1["n_tracks"] or t0["mean_track_length"] != t1["mean_track_length"]
+    assert abs(t0["features_per_frame"] - t1["features_per_frame"]) < 3  # a perturbation, not another camera
+    assert t0["ate_rmse"] != t1["ate_rmse"]
     m = res.variants["destripe"].metrics
     assert m["ate_trials"] == [t0["ate_rmse"], t1["ate_rmse"]]
     assert m["ate_lo"] <= m["ate_rmse"] <= m["ate_hi"]
+
+
+def test_without_dither_the_trials_differ_only_in_their_seeds():
+    """``dither_fraction: 0`` and one trial reproduce the tracker exactly; the flicker metric reads
+    the undithered frames, so it is the same with and without the dither."""
+    from harness.pipeline import load_pipeline
+
+    seq = SyntheticSequence("corridor", "circle", frames=40, noise="indoor_severe", width=320, height=256)
+    cfg = load_pipeline("tio")
+    runs = {}
+    for d in (0.0, 0.01):
+        cfg.stages[0].params = {**cfg.stages[0].params, "dither_fraction": d}
+        runs[d] = harness.run(cfg, seq, variants=["destripe"], trials=1, sinks=False).variants["destripe"].metrics
+    assert runs[0.0]["flicker"] == runs[0.01]["flicker"]
+    assert runs[0.0]["n_tracks"] != runs[0.01]["n_tracks"] or runs[0.0]["mean_track_length"] != runs[0.01]["mean_track_length"]
 
 
 def test_oracle_clean_frames_get_their_own_tone_range():

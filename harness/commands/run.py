@@ -19,7 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--variants", default=None,
                    help="comma-separated variants to compare (default: the pipeline's, e.g. none,tidy)")
     p.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
-    p.add_argument("--trials", type=int, default=None, help="trials with different RANSAC seeds (median reported)")
+    p.add_argument("--trials", type=int, default=None, help="perturbation trials: seeds and an input dither through the front-end (median and min-max reported)")
     p.add_argument("--out", default="runs", help="folder for run outputs (default: ./runs)")
     p.add_argument("--seed", type=int, default=None, help="base seed for RANSAC trials")
     p.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")

@@ -162,7 +162,7 @@ def evaluate_trajectory(
 
 
 def median_of_trials(trials: Sequence[TrajectoryMetrics]) -> TrajectoryMetrics:
-    """Combine trials (different RANSAC seeds) into one result.
+    """Combine trials (different seeds and input dithers through the front-end) into one result.
 
     The result is ``Fail`` when more than half of the trials failed (a tie, e.g. 1 of 2, is not a
     failure). Otherwise every number is the median over the **non-failed** trials only, so one
@@ -204,20 +204,21 @@ def median_of_trials(trials: Sequence[TrajectoryMetrics]) -> TrajectoryMetrics:
 
 
 def ate_spread(trials: list[TrajectoryMetrics]) -> dict[str, Any]:
-    """How far the trials' ATE spread: every trial's ATE (``None`` where it failed), their min and
-    max, and the band the table shows (``ate_lo``..``ate_hi``): min..max, or the interquartile range
-    with 5 or more working trials (``ate_band`` says which)."""
+    """How far the trials' ATE spread: every trial's ATE (``None`` where it failed), and the band the
+    table shows, ``ate_lo``..``ate_hi``: the min-max of the working trials (``ate_band: "range"``).
+
+    Trials perturb the whole front-end (seeds and an input dither), so the band is what another CPU
+    or run may give; an interquartile range of a handful of trials is too narrow to hold another
+    run's median, the min-max is not (with ``n`` trials of each, another run's median falls inside
+    it with a probability of 0.83 at ``n = 5``, 0.93 at ``n = 7``, 0.97 at ``n = 9``, whatever the
+    distribution).
+    """
     ates = [None if t.failed or not math.isfinite(t.ate_rmse) else float(t.ate_rmse) for t in trials]
     ok = sorted(a for a in ates if a is not None)
     out: dict[str, Any] = {"ate_trials": ates}
     if not ok:
         return out
-    out.update(ate_min=ok[0], ate_max=ok[-1])
-    if len(ok) >= 5:
-        lo, hi = (float(x) for x in np.percentile(ok, [25, 75]))
-        out.update(ate_lo=lo, ate_hi=hi, ate_band="iqr")
-    else:
-        out.update(ate_lo=ok[0], ate_hi=ok[-1], ate_band="range")
+    out.update(ate_min=ok[0], ate_max=ok[-1], ate_lo=ok[0], ate_hi=ok[-1], ate_band="range")
     med = float(np.median(ok))
     out["ate_spread_rel"] = (out["ate_hi"] - out["ate_lo"]) / med if med > 0 else math.nan
     return out

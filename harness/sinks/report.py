@@ -299,8 +299,9 @@ def _ate_band(m: dict[str, Any]) -> str:
 def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> str:
     """A plain-text table with one row per variant (the paper's Table II, with more columns).
 
-    With several odometry trials the ATE column is followed by the trials' band (min-max, or the
-    interquartile range with 5+ working trials) and an overlap mark, explained under the table.
+    With several odometry trials the ATE column is followed by the trials' band (the min-max of the
+    working trials, each trial perturbing the whole front-end) and an overlap mark, explained under
+    the table.
     """
     if columns is None:
         columns = getattr(result, "table_columns", None) or _default_columns(result)
@@ -359,9 +360,9 @@ def _overlap_marks(overlaps: dict[str, list[str]]) -> dict[str, str]:
 
 def _spread_note(metrics: dict[str, dict[str, Any]], overlaps: dict[str, list[str]], marks: dict[str, str]) -> str:
     n = max(len(m.get("ate_trials") or []) for m in metrics.values())
-    band = "interquartile range" if any(m.get("ate_band") == "iqr" for m in metrics.values()) else "min-max"
-    lines = [f"ATE trials: the {band} of the ATE over the working trials (up to {n} RANSAC seeds); "
-             "ATE [m] is their median."]
+    lines = [f"ATE trials: the min-max of the ATE over the working trials (up to {n} perturbation trials: "
+             "seeds and a sub-grey-level input dither through the whole front-end, what another CPU or run "
+             "may give); ATE [m] is their median."]
     pairs = sorted({tuple(sorted((k, o))) for k, os_ in overlaps.items() for o in os_})
     if pairs:
         lines.append("~: variants sharing a letter have overlapping ATE trial bands, so their ATE difference is "

@@ -38,10 +38,10 @@ class Stage(abc.ABC):
     name: ClassVar[str]
     Config: ClassVar[type]
     shared_across_trials: ClassVar[bool] = False
-    """True for a stage whose output does not depend on the trial's seed (or whose seed is not what the
-    trials are meant to vary): the runner then builds it once per variant, runs it in trial 0 only and
-    hands its per-frame output to the other trials (``tio``: the KLT tracker, a quarter of the frame
-    time; trials then differ in the odometry's RANSAC seeds)."""
+    """True for a stage whose output does not depend on the trial's seed: the runner then builds it
+    once per variant, runs it in trial 0 only and hands its per-frame output to the other trials.
+    A stage whose randomness or arithmetic another CPU may change must stay per trial (the ``tio``
+    KLT tracker is: its trials differ in their seeds and input dither)."""
     needs_ground_truth: ClassVar[bool] = False
     """True for a stage whose metrics are computed against the ground-truth trajectory (odometry):
     ``harness regress`` then refuses a sequence without one, with the reader's reason."""

@@ -62,7 +62,7 @@ class OdometryConfig:
     """Front-end parameters; pixel values refer to the undistorted full-resolution image."""
 
     seed: int = 0
-    """RANSAC seed (a trial)."""
+    """RANSAC seed (from the trial's seed)."""
     init_parallax_px: float = 25.0
     """Median undistorted flow to the reference frame, over the tracks that move, needed to try
     initialising (px)."""

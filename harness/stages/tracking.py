@@ -1,6 +1,7 @@
 """Pipeline stages around the KLT tracker and the monocular odometry (the ``tio`` pipeline).
 
-* ``klt`` (:class:`KLTStage`): tracks each frame of its variant, writes the
+* ``klt`` (:class:`KLTStage`): tracks each frame of its variant (once per trial, on the frame plus
+  the trial's own sub-grey-level dither, see :class:`KLTStageConfig`), writes the
   :class:`~harness.core.tracks.TrackFrame` into ``fd.outputs["klt"]`` and accumulates the track
   statistics (features per frame, track length, inlier ratio, static-feature ratio) and the
   variant's ``flicker`` against the clean frames (:mod:`harness.eval.temporal`; NaN without them).
@@ -41,15 +42,42 @@ class KLTStageConfig(KLTConfig):
     reference_width: int = 640
     """``min_distance`` is for an image this wide and scales with the sequence's camera width, so
     a 320-px camera gets as many features, as evenly spread (0: use it as given)."""
+    dither_fraction: float = 0.01
+    """Share of the pixels that the tracker sees moved by +-1 grey level (random sign), a fresh draw
+    per trial and frame, seeded by the trial: the trials' perturbation of the whole front-end (an
+    RMS change of 0.1 grey level at 0.01). The odometry turns a 1e-7 change of one pose into a
+    different trajectory (bench/README.md, "Where the instrument's spread enters"), so a trial
+    must perturb what another CPU or build would, not only the RANSAC seeds. 0: no dither. The
+    flicker metric reads the undithered frame."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= float(self.dither_fraction) <= 0.5:
+            from harness.errors import HarnessError
+
+            raise HarnessError(f"klt: dither_fraction must be in [0, 0.5], got {self.dither_fraction}")
+
+
+def dither_u8(img: np.ndarray, fraction: float, rng: np.random.Generator) -> np.ndarray:
+    """``img`` (``[H, W]`` uint8) with ``round(fraction * H * W)`` pixels, drawn with replacement,
+    moved by +1 or -1 grey level (clipped to 0..255); ``img`` itself when ``fraction`` is 0."""
+    n = int(round(float(fraction) * img.size))
+    if n == 0:
+        return img
+    out = img.copy()
+    flat = out.reshape(-1)
+    idx = rng.integers(0, img.size, n)
+    step = rng.integers(0, 2, n, dtype=np.int16) * 2 - 1
+    flat[idx] = np.clip(flat[idx].astype(np.int16) + step, 0, 255).astype(np.uint8)
+    return out
 
 
 class KLTStage(Stage):
-    """KLT tracking of one variant, run once for all its trials (its F-RANSAC seed is the run's
-    seed; trials vary the odometry's seeds, where the spread comes from as much as from here)."""
+    """KLT tracking of one variant in one trial: the trial's seed selects its F-RANSAC samples and
+    its dither of the input (``dither_fraction``), so trials sample the tracker as well as the
+    odometry."""
 
     name = "klt"
     Config = KLTStageConfig
-    shared_across_trials = True
 
     def __init__(self, config: KLTStageConfig, ctx: StageContext) -> None:
         super().__init__(config, ctx)
@@ -58,6 +86,8 @@ class KLTStage(Stage):
         kcfg.seed = int(config.seed) + ctx.seed
         kcfg.min_distance = config.min_distance * _width_scale(ctx, config.reference_width)
         self.tracker = KLTTracker(kcfg, T_imu_cam=ctx.sequence.T_imu_cam)
+        self._dither_seed = int(config.seed) + ctx.seed
+        self._n = 0
         self.stats = TrackStatsAccumulator(
             TrackStatsConfig(static_px=config.static_px, min_track_len=config.static_min_track_len)
         )
@@ -70,7 +100,12 @@ class KLTStage(Stage):
     def process(self, fd: FrameData) -> None:
         seq = self.ctx.sequence
         self.flicker_per_frame.append(self.flicker.update(fd.image8, fd.clean8))
-        tf = self.tracker.track(fd.image8, seq.camera, fd.frame.t_ns, fd.frame.imu)
+        img = fd.image8
+        if self.config.dither_fraction > 0:
+            rng = np.random.default_rng([self._dither_seed, self._n])
+            img = dither_u8(img, self.config.dither_fraction, rng)
+        self._n += 1
+        tf = self.tracker.track(img, seq.camera, fd.frame.t_ns, fd.frame.imu)
         fd.outputs["klt"] = tf
         self.stats.update(tf, gt_pose=fd.frame.gt_pose, imu=fd.frame.imu, T_imu_cam=seq.T_imu_cam)
         live = tf.status != OUTLIER
