@@ -7,6 +7,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -14,6 +15,7 @@ from harness.cli import main
 from harness.errors import HarnessError
 from harness.regress import (
     DEFAULT_TOLERANCES,
+    band_verdict,
     SuiteResult,
     Tolerance,
     compare,
@@ -30,7 +32,8 @@ SMALL = {"klt": {"max_features": 150}, "odometry": {"init_min_points": 20}}  # p
 TINY = {
     "name": "tiny",
     "runs": [{
-        "pipeline": "tio", "variants": ["destripe", "clean"], "trials": 1, "params": SMALL,
+        "pipeline": "tio", "variants": ["destripe", "tidy", "clean"], "trials": 3, "baseline_trials": 5,
+        "params": SMALL,
         "sequences": [{"synthetic": {"scene": "corridor", "trajectory": "circle", "noise": "indoor_severe",
                                      "frames": 90, "width": 320, "height": 256, "seed": 0}, "label": "corridor"}],
     }],
@@ -121,6 +124,42 @@ def test_fail_rules():
     assert r.status == "regressed" and "never initialised" in r.diffs[0].note
 
 
+def _trow(ates, success=None, **kw):
+    """A row with per-trial values (what the band rule reads): median ATE and its trials."""
+    ok = [a for a in ates if a is not None]
+    row = _row(ate_rmse=float(np.median(ok)) if ok else None, **kw)
+    row["trials"] = {"ate_rmse": list(ates), "success": success or [int(a is not None) for a in ates]}
+    return row
+
+
+def test_band_rule_widens_the_baseline_trials_min_max():
+    base = _trow([0.10, 0.12, 0.20])  # band 0.10-0.20, median 0.12
+    # slack = 0.25 * 0.10 (band width) + max(0.002, 0.15 * 0.12) = 0.025 + 0.018 = 0.043
+    st, slack, band = band_verdict([0.10, 0.12, 0.20], 0.24, TOL["ate_rmse"], widen=0.25)
+    assert (st, band) == ("ok", (0.10, 0.20)) and slack == pytest.approx(0.043)
+    assert compare_row("k", base, _trow([0.23, 0.24, 0.26]), TOL).status == "ok"  # median 0.24 < 0.243
+    r = compare_row("k", base, _trow([0.20, 0.25, 0.40]), TOL)  # median 0.25 > 0.243
+    assert r.status == "regressed"
+    d = next(d for d in r.diffs if d.metric == "ate_rmse")
+    assert d.band == (0.10, 0.20) and d.allowed == pytest.approx(0.043) and "0.1-0.2" in compare(
+        SuiteResult("t", rows={"k": _trow([0.20, 0.25, 0.40])}), {"rows": {"k": base}}, TOL).table()
+    assert compare_row("k", base, _trow([0.03, 0.05, 0.06]), TOL).status == "improved"  # below 0.10 - 0.043
+    # the widening decides the first case: without it 0.24 lies beyond 0.20 + 0.018
+    assert compare_row("k", base, _trow([0.23, 0.24, 0.26]), TOL, widen=0.0).status == "regressed"
+    # without trials on the baseline side the tolerance rule applies
+    assert compare_row("k", _row(ate_rmse=0.12), _trow([0.23, 0.24, 0.26]), TOL).status == "regressed"
+
+
+def test_fail_rule_with_trials_follows_the_baseline_share_of_working_trials():
+    now_fail = _trow([None, None, 0.1], failed=True, reason="2 of 3 trials failed")
+    # every baseline trial worked: Fail now is a regression
+    r = compare_row("k", _trow([0.1, 0.1, 0.1]), now_fail, TOL)
+    assert r.status == "regressed" and "worked in all 3 trials" in r.diffs[0].note
+    # the baseline failed in 2 of 5 trials itself: Fail now is within its spread
+    r = compare_row("k", _trow([0.1, None, 0.1, None, 0.1]), now_fail, TOL)
+    assert r.status == "ok" and "failed in 2 of 5 trials too" in r.diffs[0].note
+
+
 def test_tolerance_scale_and_limits():
     assert compare_row("k", _row(), _row(ate_rmse=0.125), TOL, scale=2.0).status == "ok"
     assert compare_row("k", _row(), _row(ate_rmse=0.125), TOL, scale=1.0).status == "regressed"
@@ -191,8 +230,9 @@ def tiny_baseline(tmp_path_factory):
 def test_suite_is_deterministic(tiny_baseline):
     suite, base = tiny_baseline
     rows = load_baseline(base)["rows"]
-    again = run_suite(load_suite(suite)).rows
+    again = run_suite(load_suite(suite), update=True).rows  # the baseline's own 5 trials again
     assert json.dumps(again, sort_keys=True) == json.dumps(rows, sort_keys=True)
+    assert len(rows["tio/corridor/destripe"]["trials"]["ate_rmse"]) == 5
     # and the numbers are real: both variants track, the oracle better than destripe
     assert not rows["tio/corridor/clean"]["failed"] and not rows["tio/corridor/destripe"]["failed"]
     assert rows["tio/corridor/clean"]["ate_rmse"] < rows["tio/corridor/destripe"]["ate_rmse"]
@@ -206,6 +246,39 @@ def test_worse_variant_is_caught(tiny_baseline, capsys):
     assert "regressed" in err and "tio/corridor/destripe" in err
     assert "tio/corridor/clean" not in err  # the untouched variant still passes
     assert "REGRESSED" in out and "baseline" in out
+
+
+def test_a_weaker_denoiser_under_a_stronger_ones_row_is_caught(tiny_baseline, capsys):
+    """The destriper posing as TIDY: on this corridor the baseline's bands are apart, so the gate
+    must tell them apart (and leave the rows it did not touch alone)."""
+    suite, base = tiny_baseline
+    rows = load_baseline(base)["rows"]
+    assert max(rows["tio/corridor/tidy"]["trials"]["ate_rmse"]) < min(rows["tio/corridor/destripe"]["trials"]["ate_rmse"])
+    rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--swap", "tidy=destripe", "--quiet"])
+    out, err = capsys.readouterr()
+    assert rc == 1 and "tio/corridor/tidy" in err and "ate_rmse" in err
+    assert "tio/corridor/destripe" not in err and "tio/corridor/clean" not in err
+
+
+def test_a_broken_odometry_is_caught(tiny_baseline, capsys):
+    """The gyro prior dropped from the odometry (and so from the KLT's flow prediction's partner)."""
+    suite, base = tiny_baseline
+    rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--param", "odometry.use_gyro=false",
+               "--quiet"])
+    out, err = capsys.readouterr()
+    assert rc == 1 and "regressed" in err, out[-3000:]
+
+
+def test_self_test_flags_say_what_is_wrong(tiny_baseline, capsys):
+    suite, base = tiny_baseline
+    for args, words, code in ((["--swap", "tidy"], "expected ROW=VARIANT", 2),
+                              (["--swap", "bm3d=tidy"], "no run of suite", 1),
+                              (["--param", "odometry=1"], "STAGE.KEY=VALUE", 2),
+                              (["--param", "nostage.x=1"], "no run of suite", 1),
+                              (["--swap", "tidy=destripe", "--update"], "would record", 2)):
+        assert main(["regress", "--suite", str(suite), "--baseline", str(base), "--quiet", *args]) == code, args
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1, err
 
 
 def test_worsen_needs_a_known_variant():
@@ -233,14 +306,31 @@ def test_default_suite_passes_against_committed_baseline():
     for seq in sorted(tio):
         clean = result.rows[f"{seq}/clean"]
         assert not clean["failed"] and clean["coverage"] > 0.9 and clean["features_per_frame"] > 80, (seq, clean)
-        none, tidy = result.rows[f"{seq}/none"], result.rows.get(f"{seq}/tidy")
+        tidy = result.rows.get(f"{seq}/tidy")
         if tidy is not None:  # with the shipped weights
-            assert not tidy["failed"], (seq, tidy)
-            # "beats": a lower ATE, or tracking far more of the sequence. On room_eight, none tracks
-            # 49 % of the frames (ATE 0.085 over those) and tidy 99 % (ATE 0.126 with the stage-3 v2
-            # weights; v1 0.043, stage 1 0.063): bench/README.md "TIDY-lite v2, stage 3".
-            assert (none["failed"] or tidy["ate_rmse"] < none["ate_rmse"]
-                    or tidy["coverage"] > none["coverage"] + 0.3), (seq, tidy, none)
+            assert not tidy["failed"] and min(tidy["trials"]["success"]) == 1, (seq, tidy)
+    if f"{next(iter(tio))}/tidy" in result.rows:
+        _tidy_beats_the_noisy_input(result.rows)
+
+
+def _trial_vals(row, metric):
+    return [v for v in row["trials"][metric] if v is not None]
+
+
+def _tidy_beats_the_noisy_input(rows):
+    """What holds of "TIDY beats the noisy input" over 7 perturbation trials, on every CPU path tried
+    (bench/README.md, "Numbers that hold on another CPU"): on the corridor TIDY's whole ATE band lies
+    below the noisy input's; on the atrium the noisy input fails (most trials never initialise) and
+    TIDY works in every trial; on the room the ATE bands overlap (no result), but TIDY tracks the
+    whole sequence in every trial and the noisy input only about three quarters of it. On all three
+    TIDY's static-feature band (tracks stuck to the fixed pattern) lies below the noisy input's."""
+    c, a, r = ("tio/corridor_circle_320x256_indoor_severe_s0", "tio/atrium_circle_320x256_indoor_severe_s1",
+               "tio/room_eight_320x256_indoor_severe_s2")
+    assert max(_trial_vals(rows[f"{c}/tidy"], "ate_rmse")) < min(_trial_vals(rows[f"{c}/none"], "ate_rmse"))
+    assert rows[f"{a}/none"]["failed"] and not rows[f"{a}/tidy"]["failed"]
+    assert min(_trial_vals(rows[f"{r}/tidy"], "coverage")) > rows[f"{r}/none"]["coverage"] + 0.1
+    for seq in (c, a, r):
+        assert max(_trial_vals(rows[f"{seq}/tidy"], "static_ratio")) < min(_trial_vals(rows[f"{seq}/none"], "static_ratio")), seq
 
 
 def test_cli_regress_quiet_runs_and_reports(capsys, tiny_baseline):

@@ -1,4 +1,7 @@
-"""``harness regress [--suite FILE] [--baseline FILE] [--update] [--tolerance-scale X]``.
+"""``harness regress [--suite FILE] [--baseline FILE] [--update] [--tolerance-scale X] [self-tests]``.
+
+Self-tests (each must make the gate fail): ``--worsen VARIANTS``, ``--swap ROW=VARIANT``,
+``--param STAGE.KEY=VALUE`` (e.g. ``odometry.use_gyro=false``).
 
 A thin layer over :func:`harness.regress.regress`: runs the suite, prints the table of baseline,
 new value and delta per metric, and exits 1 listing the offending rows when anything regressed.
@@ -21,17 +24,62 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--worsen", default=None, metavar="VARIANTS",
                    help="self-test: run these comma-separated variants with the add_noise denoiser under their "
                         "own baseline rows; the suite must then report a regression")
+    p.add_argument("--swap", default=None, metavar="ROW=VARIANT[,...]",
+                   help="self-test: run VARIANT's denoiser under ROW's baseline rows (tidy=destripe: the "
+                        "destriper posing as TIDY); the suite must report it where the baseline separates them")
+    p.add_argument("--param", action="append", default=[], metavar="STAGE.KEY=VALUE",
+                   help="override a stage parameter in every run with that stage (VALUE is YAML: "
+                        "odometry.use_gyro=false); repeatable")
     p.add_argument("--changed-only", action="store_true", help="print only metrics that moved beyond their tolerance")
     p.add_argument("--quiet", action="store_true", help="no per-run progress lines")
     p.add_argument("--workers", type=int, default=1,
                    help="runs at once on a local process pool (harness sweep's executor; default 1)")
 
 
+def _pairs(text: str, flag: str) -> dict[str, str]:
+    from harness.errors import HarnessUsageError
+
+    out = {}
+    for item in (x.strip() for x in text.split(",") if x.strip()):
+        a, sep, b = item.partition("=")
+        if not sep or not a.strip() or not b.strip():
+            raise HarnessUsageError(f"{flag}: expected ROW=VARIANT, got {item!r}")
+        out[a.strip()] = b.strip()
+    if not out:
+        raise HarnessUsageError(f"{flag} is empty")
+    return out
+
+
+def _stage_params(items: list[str]) -> dict[str, dict]:
+    import yaml
+
+    from harness.errors import HarnessUsageError
+
+    out: dict[str, dict] = {}
+    for item in items:
+        key, sep, val = item.partition("=")
+        stage, dot, name = key.strip().partition(".")
+        if not sep or not dot or not stage or not name:
+            raise HarnessUsageError(f"--param: expected STAGE.KEY=VALUE, got {item!r}")
+        try:
+            value = yaml.safe_load(val)
+        except yaml.YAMLError:
+            raise HarnessUsageError(f"--param {item!r}: the value is not YAML") from None
+        out.setdefault(stage, {})[name] = value
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     from harness.errors import HarnessUsageError
-    from harness.regress import load_suite, regress, worsen
+    from harness.regress import impersonate, load_suite, regress, with_params, worsen
 
     suite = load_suite(args.suite)
+    if (args.swap or args.param) and args.update:
+        raise HarnessUsageError("--swap / --param with --update would record a changed suite as the baseline")
+    if args.swap:
+        suite = impersonate(suite, _pairs(args.swap, "--swap"))
+    if args.param:
+        suite = with_params(suite, _stage_params(args.param))
     if args.worsen:
         names = [v.strip() for v in args.worsen.split(",") if v.strip()]
         if not names:

@@ -62,20 +62,23 @@ from harness.regress.suite import (
     _parse_suite,
     _pipeline_label,
     available_suites,
+    impersonate,
     load_suite,
     parse_suite,
+    with_params,
     worsen,
 )
 from harness.regress.execute import SuiteResult, _clean_number, _resolve_pipeline, _row_metrics, _skip_reason, run_suite
 from harness.regress.baseline import BASELINE_FORMAT, _git_revision, load_baseline, write_baseline
-from harness.regress.compare import MetricDiff, RegressReport, RowReport, _fmt, _num, compare, compare_row
+from harness.regress.compare import (MetricDiff, RegressReport, RowReport, _fmt, _num, band_verdict, compare,
+                                     compare_row)
 
 __all__ = [
     "BASELINE_DIR", "BASELINE_FORMAT", "BETTER", "DEFAULT_TOLERANCES", "FAIL_KEY", "REPO_ROOT", "SUITE_DIR",
     "MetricDiff", "RegressReport", "RowReport", "RunSpec", "SequenceSpec", "SuiteConfig", "SuiteResult",
     "Tolerance", "VariantOverride",
-    "available_suites", "compare", "compare_row", "load_baseline", "load_suite", "parse_suite", "regress",
-    "run_suite", "worsen", "write_baseline",
+    "available_suites", "band_verdict", "compare", "compare_row", "load_baseline", "load_suite", "parse_suite", "regress",
+    "run_suite", "worsen", "impersonate", "with_params", "write_baseline",
 ]
 
 
@@ -98,8 +101,8 @@ def regress(suite: SuiteConfig | str | Path = "default", baseline: str | Path | 
             old = load_baseline(path)
         except HarnessError:
             old = None
-    result = run_suite(cfg, progress=progress, workers=workers)
+    result = run_suite(cfg, progress=progress, workers=workers, update=update)
     if update:
         write_baseline(result, path, keep=old)
         return None, result
-    return compare(result, old, cfg.all_tolerances(), tolerance_scale, path), result
+    return compare(result, old, cfg.all_tolerances(), tolerance_scale, path, widen=cfg.band_widen), result

@@ -18,7 +18,10 @@ from typing import Any
 from harness.errors import HarnessError
 from harness.regress.execute import SuiteResult
 
-BASELINE_FORMAT = "tidy-harness-regress-baseline-v1"
+BASELINE_FORMAT = "tidy-harness-regress-baseline-v2"
+READABLE_FORMATS = ("tidy-harness-regress-baseline-v1", BASELINE_FORMAT)
+"""v2 rows add ``trials`` (per-trial values, judged by the band rule); v1 rows are judged by the
+tolerances alone."""
 
 
 def load_baseline(path: str | Path) -> dict[str, Any]:
@@ -30,7 +33,7 @@ def load_baseline(path: str | Path) -> dict[str, Any]:
         raise HarnessError(f"{path}: baseline not found; create it with `harness regress --update`") from None
     except (OSError, ValueError) as exc:
         raise HarnessError(f"{path}: cannot read baseline ({exc})") from None
-    if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT or not isinstance(data.get("rows"), dict):
+    if not isinstance(data, dict) or data.get("format") not in READABLE_FORMATS or not isinstance(data.get("rows"), dict):
         raise HarnessError(f"{path}: not a regress baseline (expected format {BASELINE_FORMAT!r} with 'rows')")
     return data
 
@@ -66,6 +69,16 @@ def _baseline_rows(result: SuiteResult, keep: dict[str, Any] | None) -> tuple[di
     return rows, kept
 
 
+def _opencv_cpu() -> str:
+    """OpenCV's dispatched CPU features here (``?`` marks those switched off by ``OPENCV_CPU_DISABLE``)."""
+    try:
+        import cv2
+
+        return cv2.getCPUFeaturesLine()
+    except Exception:  # noqa: BLE001 - provenance only
+        return "unknown"
+
+
 def _baseline_doc(result: SuiteResult, rows: dict[str, Any], kept: list[str]) -> dict[str, Any]:
     """The baseline document, with where and when it was recorded."""
     return {
@@ -74,6 +87,7 @@ def _baseline_doc(result: SuiteResult, rows: dict[str, Any], kept: list[str]) ->
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "git_revision": _git_revision(),
         "machine": f"{platform.machine()} {platform.system()} python {platform.python_version()}",
+        "opencv_cpu": _opencv_cpu(),
         "kept_from_previous": sorted(kept),
         "rows": dict(sorted(rows.items())),
     }

@@ -1,21 +1,23 @@
 """Comparing a suite run with its baseline, and formatting the verdict.
 
-:func:`compare_row` judges one row metric by metric under its :class:`~harness.regress.suite.Tolerance` s
-(the rules are in the :mod:`harness.regress` docstring); :func:`compare` does every row of a run
-and returns a :class:`RegressReport`, whose :meth:`~RegressReport.table` prints baseline, now and
-delta per metric.
+:func:`compare_row` judges one row metric by metric (the rules are in the :mod:`harness.regress`
+docstring): a metric that both sides measured in several trials is judged by the baseline trials'
+band (:func:`band_verdict`), one without trials by its :class:`~harness.regress.suite.Tolerance`;
+:func:`compare` does every row of a run and returns a :class:`RegressReport`, whose
+:meth:`~RegressReport.table` prints baseline, band, now and delta per metric.
 """
 
 from __future__ import annotations
 
 import math
+import statistics
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from harness.errors import HarnessError
 from harness.regress.execute import SuiteResult
-from harness.regress.suite import FAIL_KEY, Tolerance
+from harness.regress.suite import FAIL_KEY, SUCCESS_KEY, TRIALS_KEY, Tolerance
 
 
 @dataclass
@@ -29,6 +31,9 @@ class MetricDiff:
     allowed: float | None = None
     status: str = "ok"  # ok | regressed | improved | new | missing
     note: str = ""
+    band: tuple[float, float] | None = None
+    """The baseline trials' min-max when the verdict came from the band rule (``allowed`` is then the
+    slack added on each side of it)."""
 
     @property
     def delta(self) -> float | None:
@@ -48,7 +53,7 @@ class RowReport:
 
 
 # The metric..allowed columns of a table line that has no metric to show.
-_BLANK = f"{'-':<19} {'':>10} {'':>10} {'':>10} {'':>9}"
+_BLANK = f"{'-':<19} {'':>10} {'':>17} {'':>10} {'':>10} {'':>9}"
 
 
 @dataclass
@@ -61,6 +66,7 @@ class RegressReport:
     tolerance_scale: float = 1.0
     notes: list[str] = field(default_factory=list)
     wall_s: float = 0.0
+    band_widen: float = 0.0
 
     @property
     def regressions(self) -> list[RowReport]:
@@ -89,7 +95,8 @@ class RegressReport:
     def _summary_line(self) -> str:
         c = self.counts()
         return (f"suite {self.suite}: {len(self.rows)} rows: " + ", ".join(f"{v} {k}" for k, v in sorted(c.items()))
-                + f" (tolerance scale {self.tolerance_scale:g}; baseline {self.baseline_path})")
+                + f" (band widening {self.band_widen:g}, tolerance scale {self.tolerance_scale:g}; "
+                  f"baseline {self.baseline_path})")
 
     def regression_lines(self) -> list[str]:
         """One line per offending row: what moved, from what to what."""
@@ -104,7 +111,8 @@ class RegressReport:
 
 def _table_header(kw: int) -> list[str]:
     """The column titles and a rule under them; ``kw`` is the width of the row column."""
-    head = f"{'row':<{kw}} {'metric':<19} {'baseline':>10} {'now':>10} {'delta':>10} {'allowed':>9}  verdict"
+    head = (f"{'row':<{kw}} {'metric':<19} {'baseline':>10} {'baseline band':>17} {'now':>10} {'delta':>10} "
+            f"{'allowed':>9}  verdict")
     return [head, "-" * len(head)]
 
 
@@ -125,7 +133,8 @@ def _diff_line(key: str, d: MetricDiff, kw: int) -> str:
     verdict = d.status.upper() if d.status == "regressed" else d.status
     if d.note:
         verdict += f" ({d.note})"
-    return (f"{key:<{kw}} {d.metric:<19} {_fmt(d.old):>10} {_fmt(d.new):>10} "
+    band = "-" if d.band is None else f"{_fmt(d.band[0])}-{_fmt(d.band[1])}"
+    return (f"{key:<{kw}} {d.metric:<19} {_fmt(d.old):>10} {band:>17} {_fmt(d.new):>10} "
             f"{_fmt(d.delta, True):>10} {_fmt(d.allowed):>9}  {verdict}")
 
 
@@ -154,8 +163,43 @@ def _num(x: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
+def _trial_values(row: dict[str, Any], metric: str) -> list[float]:
+    """The finite per-trial values of ``metric`` in a row (``[]`` when it has none)."""
+    vals = (row.get(TRIALS_KEY) or {}).get(metric) or []
+    return [f for f in (_num(v) for v in vals) if f is not None]
+
+
+def band_verdict(old_trials: list[float], new_median: float, tol: Tolerance, scale: float = 1.0,
+                 widen: float = 0.25) -> tuple[str, float, tuple[float, float]]:
+    """The band rule: ``(status, slack, (lo, hi))``.
+
+    ``lo``..``hi`` is the min-max of the baseline's trials; the slack on each side is
+    ``widen * (hi - lo) + max(abs, rel * |baseline median|) * scale``. The new trials' median beyond
+    ``hi + slack`` (for ``better: lower``; below ``lo - slack`` for ``higher``; either for ``both``)
+    is ``regressed``, beyond the other side ``improved``, else ``ok``.
+    """
+    lo, hi = min(old_trials), max(old_trials)
+    med = float(statistics.median(old_trials))
+    slack = widen * (hi - lo) + tol.allowed(med, scale)
+    eps = 1e-12 * max(1.0, abs(med))
+    above, below = new_median > hi + slack + eps, new_median < lo - slack - eps
+    if tol.better == "lower":
+        status = "regressed" if above else "improved" if below else "ok"
+    elif tol.better == "higher":
+        status = "regressed" if below else "improved" if above else "ok"
+    else:
+        status = "regressed" if (above or below) else "ok"
+    return status, slack, (lo, hi)
+
+
+SUCCESS_TOL = Tolerance(abs=0.0, better="higher")
+"""The per-trial success (1 = the trial was evaluated and did not fail) under the band rule: a row
+whose baseline trials all worked must keep a majority of working trials; one whose baseline failed
+in some trials may fail now."""
+
+
 def compare_row(key: str, old: dict[str, Any], new: dict[str, Any], tolerances: dict[str, Tolerance],
-                scale: float = 1.0) -> RowReport:
+                scale: float = 1.0, widen: float = 0.25) -> RowReport:
     """Verdict for one row (see the :mod:`harness.regress` docstring for the rules)."""
     old_fail = bool(old.get(FAIL_KEY, False))
     if new.get("oracle") and new.get(FAIL_KEY):
@@ -163,14 +207,15 @@ def compare_row(key: str, old: dict[str, Any], new: dict[str, Any], tolerances: 
         # front-end or the renderer, never a baseline to keep (not even Fail -> Fail).
         return RowReport(key, "regressed", [MetricDiff(key, FAIL_KEY, old_fail, True, status="regressed",
                                                        note="the noise-free oracle failed")])
-    fail = _fail_diff(key, old, new)
+    fail = _fail_diff(key, old, new, widen)
     diffs: list[MetricDiff] = [] if fail is None else [fail]
     if fail is not None and fail.status == "regressed":
         return RowReport(key, "regressed", diffs)
-    if fail is not None and fail.old and fail.new:
-        return RowReport(key, "ok", diffs, note="Fail in both")  # a Fail's numbers are NaN: nothing to compare
+    if fail is not None and fail.new:
+        # Fail now (in both, or allowed by the baseline's own failed trials): a Fail's numbers are NaN
+        return RowReport(key, "ok", diffs, note=fail.note or "Fail in both")
     for metric, tol in tolerances.items():
-        d = _metric_diff(key, metric, tol, old, new, old_fail, scale)
+        d = _metric_diff(key, metric, tol, old, new, old_fail, scale, widen)
         if d is not None:
             diffs.append(d)
     statuses = {d.status for d in diffs}
@@ -178,22 +223,38 @@ def compare_row(key: str, old: dict[str, Any], new: dict[str, Any], tolerances: 
     return RowReport(key, row_status, diffs)
 
 
-def _fail_diff(key: str, old: dict[str, Any], new: dict[str, Any]) -> MetricDiff | None:
-    """The ``failed`` verdict of a row, or None when neither side records it."""
+def _fail_diff(key: str, old: dict[str, Any], new: dict[str, Any], widen: float) -> MetricDiff | None:
+    """The ``failed`` verdict of a row, or None when neither side records it.
+
+    With per-trial successes on both sides the band rule judges the share of working trials;
+    without them a row that was not Fail must stay Fail-free.
+    """
     if FAIL_KEY not in old and FAIL_KEY not in new:
         return None
     old_fail, new_fail = bool(old.get(FAIL_KEY, False)), bool(new.get(FAIL_KEY, False))
-    if not old_fail and new_fail:
-        return MetricDiff(key, FAIL_KEY, False, True, status="regressed",
-                          note=f"now Fail: {new.get('reason', '')}".strip())
     if old_fail and not new_fail:
         return MetricDiff(key, FAIL_KEY, True, False, status="improved", note="was Fail, now works")
-    return MetricDiff(key, FAIL_KEY, old_fail, new_fail, status="ok")
+    if not new_fail:
+        return MetricDiff(key, FAIL_KEY, old_fail, new_fail, status="ok")
+    if old_fail:
+        return MetricDiff(key, FAIL_KEY, True, True, status="ok", note="Fail in both")
+    why = f"now Fail: {new.get('reason', '')}".strip()
+    old_s, new_s = _trial_values(old, SUCCESS_KEY), _trial_values(new, SUCCESS_KEY)
+    if old_s and new_s:
+        status, slack, band = band_verdict(old_s, float(statistics.median(new_s)), SUCCESS_TOL, 1.0, widen)
+        n_bad = sum(v < 0.5 for v in old_s)
+        if status != "regressed":
+            return MetricDiff(key, FAIL_KEY, False, True, status="ok", band=band, allowed=slack,
+                              note=f"Fail now; the baseline failed in {n_bad} of {len(old_s)} trials too")
+        return MetricDiff(key, FAIL_KEY, False, True, status="regressed", band=band, allowed=slack,
+                          note=f"{why}; the baseline worked in all {len(old_s)} trials")
+    return MetricDiff(key, FAIL_KEY, False, True, status="regressed", note=why)
 
 
 def _metric_diff(key: str, metric: str, tol: Tolerance, old: dict[str, Any], new: dict[str, Any],
-                 old_fail: bool, scale: float) -> MetricDiff | None:
-    """The verdict on one metric of a row, or None when neither side has it."""
+                 old_fail: bool, scale: float, widen: float = 0.25) -> MetricDiff | None:
+    """The verdict on one metric of a row, or None when neither side has it: the band rule when
+    the baseline has two or more trial values of it and the run has some, else the tolerance."""
     if metric not in old and metric not in new:
         return None
     o, n = _num(old.get(metric)), _num(new.get(metric))
@@ -206,6 +267,10 @@ def _metric_diff(key: str, metric: str, tol: Tolerance, old: dict[str, Any], new
         return MetricDiff(key, metric, None, n, status=status, note="no baseline value")
     if n is None:
         return MetricDiff(key, metric, o, None, status="regressed", note="no value now")
+    old_t, new_t = _trial_values(old, metric), _trial_values(new, metric)
+    if len(old_t) >= 2 and new_t:
+        status, slack, band = band_verdict(old_t, n, tol, scale, widen)
+        return MetricDiff(key, metric, o, n, allowed=slack, status=status, band=band)
     allowed = tol.allowed(o, scale)
     return MetricDiff(key, metric, o, n, allowed=allowed, status=_moved(o, n, allowed, tol.better))
 
@@ -225,7 +290,7 @@ def _moved(o: float, n: float, allowed: float, better: str) -> str:
 
 
 def compare(result: SuiteResult, baseline: dict[str, Any], tolerances: dict[str, Tolerance],
-            scale: float = 1.0, baseline_path: str | Path = "") -> RegressReport:
+            scale: float = 1.0, baseline_path: str | Path = "", widen: float = 0.25) -> RegressReport:
     """Compare a suite run with a baseline; see the :mod:`harness.regress` docstring for the rules."""
     if scale <= 0 or not math.isfinite(scale):
         raise HarnessError(f"--tolerance-scale must be a positive number, got {scale}")
@@ -239,8 +304,8 @@ def compare(result: SuiteResult, baseline: dict[str, Any], tolerances: dict[str,
         elif key not in base_rows:
             rows.append(RowReport(key, "new", note="no baseline row; run `harness regress --update` to record it"))
         else:
-            rows.append(compare_row(key, base_rows[key], result.rows[key], tolerances, scale))
+            rows.append(compare_row(key, base_rows[key], result.rows[key], tolerances, scale, widen))
     notes = list(result.notes)
     if baseline.get("suite") not in (None, result.suite):
         notes.append(f"baseline was written for suite {baseline.get('suite')!r}, not {result.suite!r}")
-    return RegressReport(result.suite, rows, str(baseline_path), scale, notes, result.wall_s)
+    return RegressReport(result.suite, rows, str(baseline_path), scale, notes, result.wall_s, band_widen=widen)

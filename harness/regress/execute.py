@@ -8,6 +8,7 @@ metrics (:func:`_row_metrics`) in a :class:`SuiteResult`.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -15,7 +16,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from harness.errors import HarnessError
-from harness.regress.suite import FAIL_KEY, REPO_ROOT, RunSpec, SuiteConfig, Tolerance, _check_synthetic_keys
+from harness.regress.suite import (FAIL_KEY, REPO_ROOT, SUCCESS_KEY, TRIALS_KEY, RunSpec, SuiteConfig, Tolerance,
+                                   _check_synthetic_keys)
 
 
 @dataclass
@@ -87,9 +89,27 @@ def _clean_number(x: Any) -> Any:
 SPREAD_KEYS = ("ate_trials", "ate_lo", "ate_hi", "ate_band")
 
 
-def _row_metrics(metrics: dict[str, Any], tolerances: dict[str, Tolerance], oracle: bool = False) -> dict[str, Any]:
+def _trial_table(trials: list[dict[str, Any]], tolerances: dict[str, Tolerance]) -> dict[str, list]:
+    """Per-trial values of the compared metrics, ``{metric: [value per trial]}``, plus ``success``
+    (1/0) when the trials were evaluated against ground truth. A failed trial has no trajectory
+    numbers (``None``); its tracking statistics still count."""
+    from harness.eval.trajectory import TrajectoryMetrics
+
+    traj = {f.name for f in dataclasses.fields(TrajectoryMetrics)}
+    out: dict[str, list] = {}
+    for k in tolerances:
+        if any(k in t for t in trials):
+            out[k] = [None if (k in traj and t.get(FAIL_KEY)) else _clean_number(t.get(k)) for t in trials]
+    if any(t.get("evaluated") for t in trials):
+        out[SUCCESS_KEY] = [int(bool(t.get("evaluated")) and not t.get(FAIL_KEY, False)) for t in trials]
+    return out
+
+
+def _row_metrics(metrics: dict[str, Any], tolerances: dict[str, Tolerance], oracle: bool = False,
+                 trials: list[dict[str, Any]] | None = None) -> dict[str, Any]:
     """The compared subset of one variant's metrics (NaN -> None), plus ``failed`` and ``reason``, the
-    trials' ATE spread, and ``oracle`` for the noise-free variant (which must never fail)."""
+    trials' ATE spread, ``oracle`` for the noise-free variant (which must never fail) and, with two or
+    more ``trials`` (the per-trial summaries), their values under ``trials``."""
     out: dict[str, Any] = {}
     if FAIL_KEY in metrics:
         out[FAIL_KEY] = bool(metrics[FAIL_KEY])
@@ -104,17 +124,20 @@ def _row_metrics(metrics: dict[str, Any], tolerances: dict[str, Tolerance], orac
             out[k] = [_clean_number(x) for x in v] if isinstance(v, list) else _clean_number(v)
     if oracle:
         out["oracle"] = True
+    if trials is not None and len(trials) >= 2:
+        out[TRIALS_KEY] = _trial_table(trials, tolerances)
     return out
 
 
 def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None,
-              workers: int | None = 1) -> SuiteResult:
+              workers: int | None = 1, update: bool = False) -> SuiteResult:
     """Run every pipeline x sequence of ``suite`` once; returns the compared metrics per row.
 
     ``progress``: called with a one-line message per run (the CLI prints it).
     ``workers``: runs (pipeline x sequence) at once on a local process pool
     (:func:`harness.sweep.executor.run_units`; 1 = in this process, one after the other). Every run
     is seeded by the suite, so the rows do not depend on the number of workers.
+    ``update``: run each run's ``baseline_trials`` (when set) instead of its ``trials``.
     """
     from harness.sweep.executor import UnitFailure, run_units
 
@@ -129,7 +152,8 @@ def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None,
             continue
         runnable = _runnable_variants(res, run, cfg)
         if runnable:
-            tasks += [_Task(cfg=cfg, seq=s, variants=tuple(runnable), trials=run.trials, seed=run.seed)
+            trials = run.baseline_trials if (update and run.baseline_trials) else run.trials
+            tasks += [_Task(cfg=cfg, seq=s, variants=tuple(runnable), trials=trials, seed=run.seed)
                       for s in run.sequences]  # fmt: skip
 
     def on_done(done: int, total: int, task: "_Task", out: Any) -> None:
@@ -152,7 +176,8 @@ def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None,
             res.warnings[f"{t.cfg.name}/{t.seq.key}"] = out["warnings"]
         for v in t.variants:
             oracle = t.cfg.variant(v).denoiser == "oracle_clean"
-            res.rows[f"{t.cfg.name}/{t.seq.key}/{v}"] = _row_metrics(out["metrics"][v], tolerances, oracle=oracle)
+            res.rows[f"{t.cfg.name}/{t.seq.key}/{v}"] = _row_metrics(out["metrics"][v], tolerances, oracle=oracle,
+                                                                     trials=out["trials"][v])
     res.wall_s = time.perf_counter() - t0
     return res
 
@@ -174,7 +199,8 @@ def _run_task(t: _Task) -> dict[str, Any]:
 
     rr = run_pipeline(t.cfg, t.seq.open(), variants=list(t.variants), max_frames=t.seq.max_frames, trials=t.trials,
                       seed=t.seed, sinks=False, out=None, require_gt=_needs_gt(t.cfg))  # fmt: skip
-    return {"warnings": dict(rr.warnings), "metrics": {v: dict(rr.variants[v].metrics) for v in t.variants}}
+    return {"warnings": dict(rr.warnings), "metrics": {v: dict(rr.variants[v].metrics) for v in t.variants},
+            "trials": {v: [dict(s) for s in rr.variants[v].trials] for v in t.variants}}
 
 
 def _resolve_and_check(suite: SuiteConfig) -> list[tuple[RunSpec, Any]]:

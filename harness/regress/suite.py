@@ -2,8 +2,10 @@
 
 A suite (YAML, loaded into :class:`SuiteConfig`) lists :class:`RunSpec` s: a pipeline, its
 :class:`SequenceSpec` s, the variants to compare, the trials and stage-parameter overrides; the
-per-metric :class:`Tolerance` s say how far each metric may move. :func:`worsen` derives a suite
-whose chosen variants run a deliberately worse denoiser (a self-test of the tolerances).
+per-metric :class:`Tolerance` s say how far each metric may move. :func:`worsen`,
+:func:`impersonate` and :func:`with_params` derive the gate's self-tests: a deliberately worse
+denoiser, a weaker denoiser under a stronger one's row, a stage parameter changed (a broken
+odometry).
 """
 
 from __future__ import annotations
@@ -79,6 +81,10 @@ DEFAULT_TOLERANCES: dict[str, Tolerance] = {
 """Metrics compared by default and their tolerances (a suite's ``tolerances:`` overrides them)."""
 
 FAIL_KEY = "failed"
+TRIALS_KEY = "trials"
+"""A row's per-trial values: ``{metric: [value per trial]}`` (``None`` where a trial has none)."""
+SUCCESS_KEY = "success"
+"""The per-trial success in ``trials``: 1 when the trial was evaluated and did not fail, else 0."""
 
 
 @dataclass
@@ -154,7 +160,11 @@ class RunSpec:
     variants: list[str] | None = None
     """Variants to compare (default: the pipeline's default_variants)."""
     trials: int | None = None
-    """RANSAC-seed trials (default: the pipeline's)."""
+    """Perturbation trials of a check (default: the pipeline's)."""
+    baseline_trials: int | None = None
+    """Trials when the baseline is written (``--update``; default: ``trials``). More trials than a
+    check runs make the baseline's band a better picture of the instrument's spread, so a check's
+    median leaves it by chance less often."""
     seed: int | None = None
     """Base seed (default: the pipeline's)."""
     params: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -176,7 +186,15 @@ class SuiteConfig:
     """Per-metric tolerances, merged over :data:`DEFAULT_TOLERANCES`; ``null`` drops a metric."""
     baseline: str | None = None
     """Baseline JSON (relative to the suite file); default ``tests/baselines/<name>.json``."""
+    band_widen: float = 0.25
+    """The band rule's widening: a metric measured in several trials regresses when the new trials'
+    median lies beyond the baseline trials' min-max band widened on each side by this share of its
+    width plus the metric's tolerance (see :func:`harness.regress.compare.band_verdict`)."""
     source: str = ""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.band_widen, (int, float)) and self.band_widen >= 0):
+            raise HarnessError(f"suite {self.name}: band_widen must be a number >= 0, got {self.band_widen!r}")
 
     def all_tolerances(self) -> dict[str, Tolerance]:
         out = dict(DEFAULT_TOLERANCES)
@@ -293,6 +311,60 @@ def parse_suite(data: dict, where: str = "suite") -> SuiteConfig:
 # Derived suites
 # ---------------------------------------------------------------------------------------------
 
+def _run_variants(r: RunSpec) -> list[str]:
+    if r.variants is not None:
+        return list(r.variants)
+    from harness.pipeline import load_pipeline
+
+    try:
+        return list(load_pipeline(r.pipeline).default_variants)
+    except HarnessError:
+        return []
+
+
+def impersonate(suite: SuiteConfig, swaps: dict[str, str]) -> SuiteConfig:
+    """A copy of ``suite`` in which each ``row variant -> other variant`` of ``swaps`` runs the other
+    variant's denoiser under the row's own baseline (``tidy=destripe``: the destriper posing as
+    TIDY): a self-test that the gate tells the two apart where the baseline separates them."""
+    from harness.pipeline import load_pipeline
+
+    out = copy.deepcopy(suite)
+    found = set()
+    for r in out.runs:
+        have = _run_variants(r)
+        for row, other in swaps.items():
+            if row in have:
+                vs = load_pipeline(r.pipeline).variant(other)
+                r.variant_overrides[row] = VariantOverride(vs.denoiser, dict(vs.params))
+                found.add(row)
+    missing = [v for v in swaps if v not in found]
+    if missing:
+        raise HarnessError(f"--swap: no run of suite {suite.name!r} has variant(s) {', '.join(missing)}")
+    return out
+
+
+def with_params(suite: SuiteConfig, params: dict[str, dict[str, Any]]) -> SuiteConfig:
+    """A copy of ``suite`` with stage parameters overridden in every run whose pipeline has the stage
+    (``{"odometry": {"use_gyro": False}}``: a broken odometry, which the gate must catch)."""
+    from harness.pipeline import load_pipeline
+
+    out = copy.deepcopy(suite)
+    used = set()
+    for r in out.runs:
+        try:
+            stages = {st.name for st in load_pipeline(r.pipeline).stages}
+        except HarnessError:
+            continue
+        for stage, kv in params.items():
+            if stage in stages:
+                r.params[stage] = {**r.params.get(stage, {}), **kv}
+                used.add(stage)
+    missing = sorted(set(params) - used)
+    if missing:
+        raise HarnessError(f"--param: no run of suite {suite.name!r} has stage(s) {', '.join(missing)}")
+    return out
+
+
 def worsen(suite: SuiteConfig, variants: list[str], sigma: float = 6.0, stripe_sigma: float = 6.0) -> SuiteConfig:
     """A copy of ``suite`` whose ``variants`` (in every run that has them) use the ``add_noise``
     denoiser instead of their own, under their own rows: a self-test that the suite and its
@@ -300,15 +372,8 @@ def worsen(suite: SuiteConfig, variants: list[str], sigma: float = 6.0, stripe_s
     out = copy.deepcopy(suite)
     found = set()
     for r in out.runs:
+        cfg_variants = _run_variants(r)
         for v in variants:
-            cfg_variants = r.variants
-            if cfg_variants is None:
-                from harness.pipeline import load_pipeline
-
-                try:
-                    cfg_variants = load_pipeline(r.pipeline).default_variants
-                except HarnessError:
-                    cfg_variants = []
             if v in cfg_variants:
                 r.variant_overrides[v] = VariantOverride("add_noise", {"sigma": sigma, "stripe_sigma": stripe_sigma})
                 found.add(v)

@@ -3,11 +3,29 @@
 # Baseline: tests/baselines/default.json (rewrite it with `harness regress --update` after a
 # deliberate change of the front-end, and commit it with that change).
 #
-# Keys (harness/regress/suite.py): name, description, baseline, tolerances, runs[]; a run: pipeline,
-# sequences[] (name: <registry name> or synthetic: {SyntheticSequence keywords}, label, max_frames),
-# variants, trials, seed, params {stage: {param: value}}, variant_overrides {variant: {denoiser,
-# params}}, optional (skip when the pipeline is not in this checkout).
+# Keys (harness/regress/suite.py): name, description, baseline, band_widen, tolerances, runs[]; a run:
+# pipeline, sequences[] (name: <registry name> or synthetic: {SyntheticSequence keywords}, label,
+# max_frames), variants, trials, baseline_trials, seed, params {stage: {param: value}},
+# variant_overrides {variant: {denoiser, params}}, optional (skip when the pipeline is not in this checkout).
+#
+# The gate (harness/regress/compare.py, README "Regression suite"). A tio trial perturbs the whole
+# front-end (its own seeds and a sub-grey-level dither of the frames the KLT sees), so the trials
+# sample what another CPU or run gives. The baseline keeps every trial's value of every metric.
+# * A metric measured in several trials regresses when the new trials' median lies beyond the
+#   baseline trials' min-max band, widened on each side by band_widen x its width plus the metric's
+#   tolerance max(abs, rel x baseline median), on its worse side; beyond the better side it is an
+#   improvement. A single median +-15 % is not the rule: the trials of one chaotic row spread over
+#   several times their median.
+# * Fail: the share of working trials is judged the same way, so a row that worked in every baseline
+#   trial must work in most trials now; a row that failed in some baseline trials may fail now. The
+#   noise-free oracle must never fail.
+# * A metric without trials (depth: deterministic) keeps the tolerance rule: a move beyond
+#   max(abs, rel x baseline) in its worse direction.
+# With 21 baseline trials and 7 check trials, a check's median leaves the widened band of the same
+# instrument by chance in about 1 of 3,000-6,000 metric-rows (simulated over log-normal spreads);
+# bench/README.md, "Perturbation trials", has what the gate catches.
 name: default
+band_widen: 0.25
 description: >
   tio (KLT + monocular odometry, ATE/RPE, track statistics) on three 320x256 synthetic sequences with
   indoor_severe noise, and stereo depth (SGBM, AbsRel/delta) on a 320x256 stereo corridor.
@@ -16,10 +34,11 @@ description: >
 runs:
   - pipeline: tio
     variants: [none, median, destripe, clean, tidy, fpn_video, tidy_video]
-    # Three RANSAC-seed trials, so the baseline records how far they spread (ate_trials, ate_lo..ate_hi);
-    # the KLT runs once per variant and is shared by the trials. The stages' pixel thresholds scale
-    # with the image width (reference_width 640), so the 320x256 frames need no overrides.
-    trials: 3
+    # Seven perturbation trials a check, 21 when the baseline is written (--update). The stages'
+    # pixel thresholds scale with the image width (reference_width 640), so the 320x256 frames need
+    # no overrides.
+    trials: 7
+    baseline_trials: 21
     sequences:
       - synthetic: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 0}
       - synthetic: {scene: atrium, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 1}
