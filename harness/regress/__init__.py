@@ -10,21 +10,30 @@ smaller pixel thresholds). Every (pipeline, sequence, variant) is one **row**, k
 :func:`run_suite` runs it (each pipeline x sequence once, all its variants in one pass of the
 reader, see :func:`harness.runner.run`); :func:`compare` checks every metric of every row against
 the **baseline** (``tests/baselines/<suite>.json``, written by :func:`write_baseline` /
-``--update``) under per-metric :class:`Tolerance` s:
+``--update`` with each run's ``baseline_trials``, every trial's value of every metric kept):
 
-* a metric regresses when it moved in its worse direction by more than
-  ``max(abs, rel * |baseline|) * tolerance_scale`` (``better: lower`` for errors such as ATE,
-  ``higher`` for features per frame or delta < 1.25; ``both`` flags either direction);
-  a move beyond the tolerance in the good direction is reported as an improvement, not a failure;
-* ``failed`` (the odometry's ``Fail``): a row that was not Fail must stay Fail-free; a row that was
-  Fail and now works is an improvement; Fail == Fail compares nothing else (its numbers are NaN);
+* a metric measured in several trials on both sides (the tio rows) is judged by the **band rule**
+  (:func:`~harness.regress.compare.band_verdict`): it regresses when the new trials' median lies
+  beyond the baseline trials' min-max band, widened on each side by ``band_widen`` (the suite's,
+  0.25) times its width plus ``max(abs, rel * |baseline median|) * tolerance_scale``, on its worse
+  side (``better: lower`` for errors such as ATE, ``higher`` for features per frame or delta < 1.25,
+  ``both`` either way); beyond the better side it is an improvement, not a failure;
+* a metric without trials (the deterministic depth rows, or a v1 baseline) keeps the tolerance
+  rule: a move beyond ``max(abs, rel * |baseline|) * tolerance_scale`` in its worse direction;
+* ``failed`` (the odometry's ``Fail``, most trials failed): with per-trial successes the band rule
+  judges the share of working trials, so a row that worked in every baseline trial must work in
+  most trials now, and one that failed in some baseline trials may fail now; a row that was Fail
+  and now works is an improvement; Fail == Fail compares nothing else (its numbers are NaN); the
+  noise-free oracle must never fail;
 * a baseline row that the run did not produce is a regression (``missing``), unless the suite
   skipped it on purpose (e.g. the ``tidy`` variant without shipped weights: ``skipped`` with the
   reason); a row without a baseline is ``new`` (run ``--update`` to record it).
 
-Determinism: the runner seeds every RANSAC and the synthetic world is a function of its seed, so
-the same suite on the same machine gives the same numbers (a test runs a suite twice). Other
-machines (other OpenCV builds, SIMD paths) may differ slightly; the tolerances absorb that.
+Determinism and other machines: every trial is seeded by the suite, so the same suite on the same
+machine gives the same numbers (a test runs a suite twice). Another CPU runs other SIMD code in
+OpenCV, which the odometry amplifies into another trajectory; the trials perturb the front-end as
+much (their own seeds and input dither), so another machine's run is one more draw of the baseline's
+distribution, and ``make test`` checks that with ``OPENCV_CPU_DISABLE=AVX2,FMA3``.
 
 The package is a one-way chain: :mod:`~harness.regress.suite` (the suite model, loading),
 :mod:`~harness.regress.execute` (running it), :mod:`~harness.regress.baseline` (baseline files)
