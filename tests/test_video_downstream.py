@@ -104,20 +104,25 @@ def test_each_stereo_camera_keeps_its_own_pattern_state(monkeypatch):
 
 
 @pytest.mark.slow
-def test_tio_on_a_strong_static_pattern_the_temporal_estimate_wins():
+def test_tio_on_a_strong_static_pattern_the_temporal_estimate_beats_single_frame_tidy():
     """Odometry on a camera whose static stripes dominate (640x512, pattern x3, 200 frames at 20 Hz,
-    distorted): the temporal pattern estimate beats the single-frame destriper and TIDY with
-    separated trial bands, and without its state it cannot track at all. TIDY after it (tidy_video)
-    has the lowest static-feature ratio but initialises late here (recorded in bench/README.md)."""
+    distorted), 5 perturbation trials. What holds on OpenCV's own paths and with AVX2/FMA3 off
+    (bench/README.md, "Numbers that hold on another CPU"; 7 trials each): the temporal pattern
+    estimate, alone (fpn_video) or before TIDY (tidy_video), beats single-frame TIDY with separate
+    bands; before TIDY it lowers the share of static tracks below TIDY's in every trial; without
+    its state it cannot track at all. Against the single-frame destriper the bands overlap on both paths
+    (fpn_video 0.123 (0.052-0.756) against 0.396 (0.198-0.642) plainly, 0.065 (0.039-0.417) against
+    0.375 (0.146-0.504) with SSE4): no ATE result, so none is claimed here."""
     cfg = load_pipeline("tio")
     nostate = {"time_constant": 1, "pixel_time_constant": 1, "warmup_frames": 0}
     cfg.variants["fpn_video_nostate"] = VariantSpec("fpn_video", nostate)
     seq = SyntheticSequence("atrium", "eight", frames=200, noise="indoor_severe", pattern_gain=3, distortion=True,
                             fps=20.0)
-    names = ["destripe", "tidy", "fpn_video", "fpn_video_nostate", "tidy_video"]
-    m = {v: r.metrics for v, r in harness.run(cfg, seq, variants=names, trials=3, sinks=False).variants.items()}
-    # measured 2026-12-14: fpn_video 0.098 (0.051-0.111), destripe 0.401 (0.361-0.406), tidy 0.251 (0.232-0.536)
-    assert not m["fpn_video"]["failed"]
-    assert m["fpn_video"]["ate_hi"] < min(m["destripe"]["ate_lo"], m["tidy"]["ate_lo"]), m
-    assert m["fpn_video_nostate"]["failed"]
-    assert m["tidy_video"]["static_ratio"] < 0.5 * min(m["tidy"]["static_ratio"], m["destripe"]["static_ratio"])
+    names = ["tidy", "fpn_video", "fpn_video_nostate", "tidy_video"]
+    res = harness.run(cfg, seq, variants=names, trials=5, sinks=False).variants
+    m = {v: r.metrics for v, r in res.items()}
+    for v in ("fpn_video", "tidy_video"):
+        assert not m[v]["failed"] and m[v]["ate_hi"] < m["tidy"]["ate_lo"], (v, m[v], m["tidy"])
+    static = {v: [t["static_ratio"] for t in res[v].trials] for v in ("tidy", "tidy_video")}
+    assert max(static["tidy_video"]) < min(static["tidy"]), static
+    assert m["fpn_video_nostate"]["failed"] and m["fpn_video_nostate"]["n_failed"] == 5
