@@ -46,7 +46,8 @@ def test_default_suite_parses_with_typed_entries():
     s = load_suite("default")
     assert s.name == "default" and s.runs[0].pipeline == "tio"
     assert s.runs[0].sequences[0].synthetic["width"] == 320
-    assert s.runs[0].trials == 3 and s.runs[0].params == {}
+    assert s.runs[0].trials == 7 and s.runs[0].baseline_trials == 21 and s.runs[0].params == {}
+    assert s.band_widen == 0.25
     assert s.baseline_path().name == "default.json"
 
 

@@ -45,6 +45,8 @@ def test_dither_moves_a_fixed_share_of_pixels_by_one_grey_level():
     assert out[0].min() == 0 and out[1].max() == 255  # clipped, never wrapped
     assert np.array_equal(dither_u8(img, 0.01, np.random.default_rng(3)), out)  # seeded
     assert dither_u8(img, 0.0, np.random.default_rng(3)) is img
+    flat = np.full((100, 200), 77, np.uint8)
+    assert dither_u8(flat, 0.01, np.random.default_rng(3)) is flat  # nothing to perturb
     with pytest.raises(harness.HarnessError, match="dither_fraction"):
         from harness.stages.tracking import KLTStageConfig
 

@@ -59,9 +59,11 @@ class KLTStageConfig(KLTConfig):
 
 def dither_u8(img: np.ndarray, fraction: float, rng: np.random.Generator) -> np.ndarray:
     """``img`` (``[H, W]`` uint8) with ``round(fraction * H * W)`` pixels, drawn with replacement,
-    moved by +1 or -1 grey level (clipped to 0..255); ``img`` itself when ``fraction`` is 0."""
+    moved by +1 or -1 grey level (clipped to 0..255); ``img`` itself when ``fraction`` is 0 or the
+    frame is constant (a flat frame has nothing to perturb: dithered, it would show the tracker
+    corners that are not there)."""
     n = int(round(float(fraction) * img.size))
-    if n == 0:
+    if n == 0 or img.size == 0 or int(img.min()) == int(img.max()):
         return img
     out = img.copy()
     flat = out.reshape(-1)
