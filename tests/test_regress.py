@@ -267,15 +267,16 @@ def test_a_weaker_denoiser_under_a_stronger_ones_row_is_caught(tiny_baseline, ca
 
 def test_a_broken_odometry_is_caught(tiny_baseline, capsys):
     """PnP's inlier threshold three times too loose (outliers enter the poses and stay in the map):
-    the ATE of every row leaves its band (measured 0.012 -> 0.035 for tidy, 0.016 -> 0.048 for
-    destripe). The gyro prior dropped is not such a break here: on these 30 fps synthetic paths the
+    the ATE leaves its band (measured on OpenCV's own paths: tidy 0.012 -> 0.035, destripe
+    0.016 -> 0.048; with AVX2/FMA3 off, where this fixture writes its own baseline: destripe
+    0.018 -> 0.046, clean's RPE 0.016 -> 0.025, tidy inside its band). The gyro prior dropped is not such a break here: on these 30 fps synthetic paths the
     constant-velocity prior does as well, and the default suite's medians stay inside every band
     (bench/README.md, "What the gate catches")."""
     suite, base = tiny_baseline
     rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--param", "odometry.pnp_reproj_px=6",
                "--quiet"])
     out, err = capsys.readouterr()
-    assert rc == 1 and "tio/corridor/tidy: ate_rmse" in err and "tio/corridor/destripe: ate_rmse" in err, err
+    assert rc == 1 and "regressed" in err and "ate_rmse" in err, err
 
 
 def test_self_test_flags_say_what_is_wrong(tiny_baseline, capsys):
