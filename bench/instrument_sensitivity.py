@@ -41,10 +41,10 @@ SEQUENCES = {  # the regress suite's tio sequences (harness/suites/default.yaml)
 CPUS = {"plain": "", "avx2": "AVX512-SKX,AVX512-CLX", "sse4": "AVX2,FMA3"}  # OPENCV_CPU_DISABLE values
 
 
-def _sequence(name: str):
+def _sequence(spec: dict):
     from harness.datasets.synthetic import SyntheticSequence
 
-    return SyntheticSequence(**SEQUENCES[name])
+    return SyntheticSequence(**spec)
 
 
 def make_frames(seq_name: str, variants: list[str], out: Path) -> None:
@@ -55,7 +55,7 @@ def make_frames(seq_name: str, variants: list[str], out: Path) -> None:
     from harness.tonemapping import StreamToneMapper
 
     cfg = load_pipeline("tio")
-    seq = _sequence(seq_name)
+    seq = _sequence(SEQUENCES[seq_name])
     noisy, clean = StreamToneMapper(cfg.tonemap), StreamToneMapper(cfg.tonemap)
     dens = {v: make_denoiser(cfg.variant(v).denoiser, cfg.variant(v).params) for v in variants
             if cfg.variant(v).denoiser != "oracle_clean"}
@@ -88,7 +88,7 @@ def run_klt(d: Path, variant: str, tag: str, dither: float, dither_seed: int) ->
     from harness.stages.tracking import KLTStage, dither_u8
 
     meta = pickle.load(open(d / "meta.pkl", "rb"))
-    seq = _sequence_from(meta)
+    seq = _sequence(meta["seq"])
     frames = np.load(d / f"frames_{variant}.npy")
     cfg = load_pipeline("tio")
     kcfg = from_dict(KLTStage.Config, {**cfg.stages[0].params, "dither_fraction": 0.0}, "klt")
@@ -103,12 +103,6 @@ def run_klt(d: Path, variant: str, tag: str, dither: float, dither_seed: int) ->
         pickle.dump(out, f)
 
 
-def _sequence_from(meta):
-    from harness.datasets.synthetic import SyntheticSequence
-
-    return SyntheticSequence(**meta["seq"])
-
-
 def run_odo(d: Path, variant: str, tracks_tag: str, tag: str, seeds: list[int], jitter: float, shuffle: bool) -> None:
     """The odometry over saved tracks, one run per seed -> ``odo_<v>_<tag>.json``."""
     import dataclasses
@@ -119,7 +113,7 @@ def run_odo(d: Path, variant: str, tracks_tag: str, tag: str, seeds: list[int], 
     from harness.stages.tracking import OdometryStage
 
     meta = pickle.load(open(d / "meta.pkl", "rb"))
-    seq = _sequence_from(meta)
+    seq = _sequence(meta["seq"])
     tracks = pickle.load(open(d / f"tracks_{variant}_{tracks_tag}.pkl", "rb"))
     cfg = load_pipeline("tio")
     ocfg = from_dict(OdometryStage.Config, cfg.stages[1].params, "odometry")

@@ -88,8 +88,7 @@ class KLTStage(Stage):
         kcfg.seed = int(config.seed) + ctx.seed
         kcfg.min_distance = config.min_distance * _width_scale(ctx, config.reference_width)
         self.tracker = KLTTracker(kcfg, T_imu_cam=ctx.sequence.T_imu_cam)
-        self._dither_seed = int(config.seed) + ctx.seed
-        self._n = 0
+        self._n = 0  # frames seen: with the trial's seed, it seeds each frame's dither
         self.stats = TrackStatsAccumulator(
             TrackStatsConfig(static_px=config.static_px, min_track_len=config.static_min_track_len)
         )
@@ -104,7 +103,7 @@ class KLTStage(Stage):
         self.flicker_per_frame.append(self.flicker.update(fd.image8, fd.clean8))
         img = fd.image8
         if self.config.dither_fraction > 0:
-            rng = np.random.default_rng([self._dither_seed, self._n])
+            rng = np.random.default_rng([self.tracker.config.seed, self._n])
             img = dither_u8(img, self.config.dither_fraction, rng)
         self._n += 1
         tf = self.tracker.track(img, seq.camera, fd.frame.t_ns, fd.frame.imu)
