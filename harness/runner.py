@@ -48,6 +48,7 @@ from harness.stages.base import StageContext
 from harness.stages.denoise import make_denoiser
 from harness.stages.registry import get_stage_class
 from harness.tonemapping import StreamToneMapper
+from tidy.fileio import git_revision
 
 DEFAULT_SEQUENCE = "synthetic/corridor_circle"
 
@@ -101,19 +102,6 @@ class RunResult:
         from harness.sinks.report import format_table
 
         return format_table(self)
-
-
-def _git_revision() -> str | None:
-    import subprocess
-
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).resolve().parent,
-            capture_output=True, text=True, timeout=5,
-        )
-        return out.stdout.strip() or None
-    except (OSError, subprocess.SubprocessError):
-        return None
 
 
 def combine_trials(summaries: list[dict[str, Any]]) -> dict[str, Any]:
@@ -196,7 +184,7 @@ class RunPlan:
             "max_frames": self.max_frames,
             "seed": self.base_seed,
             "version": __import__("harness").__version__,
-            "git_revision": _git_revision(),
+            "git_revision": git_revision(short=True),
         }
 
 

@@ -78,7 +78,7 @@ from harness.regress.suite import (
     worsen,
 )
 from harness.regress.execute import SuiteResult, _clean_number, _resolve_pipeline, _row_metrics, _skip_reason, run_suite
-from harness.regress.baseline import BASELINE_FORMAT, _git_revision, load_baseline, write_baseline
+from harness.regress.baseline import BASELINE_FORMAT, load_baseline, write_baseline
 from harness.regress.compare import (MetricDiff, RegressReport, RowReport, _fmt, _num, band_verdict, compare,
                                      compare_row)
 

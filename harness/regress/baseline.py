@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
-import os
 import platform
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from harness.errors import HarnessError
 from harness.regress.execute import SuiteResult
+from tidy.fileio import atomic_write, git_revision
 
 BASELINE_FORMAT = "tidy-harness-regress-baseline-v2"
 READABLE_FORMATS = ("tidy-harness-regress-baseline-v1", BASELINE_FORMAT)
@@ -36,12 +35,6 @@ def load_baseline(path: str | Path) -> dict[str, Any]:
     if not isinstance(data, dict) or data.get("format") not in READABLE_FORMATS or not isinstance(data.get("rows"), dict):
         raise HarnessError(f"{path}: not a regress baseline (expected format {BASELINE_FORMAT!r} with 'rows')")
     return data
-
-
-def _git_revision() -> str | None:
-    from harness.runner import _git_revision as g
-
-    return g()
 
 
 def write_baseline(result: SuiteResult, path: str | Path, keep: dict[str, Any] | None = None) -> Path:
@@ -85,7 +78,7 @@ def _baseline_doc(result: SuiteResult, rows: dict[str, Any], kept: list[str]) ->
         "format": BASELINE_FORMAT,
         "suite": result.suite,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "git_revision": _git_revision(),
+        "git_revision": git_revision(short=True),
         "machine": f"{platform.machine()} {platform.system()} python {platform.python_version()}",
         "opencv_cpu": _opencv_cpu(),
         "kept_from_previous": sorted(kept),
@@ -94,16 +87,8 @@ def _baseline_doc(result: SuiteResult, rows: dict[str, Any], kept: list[str]) ->
 
 
 def _write_json_atomically(path: Path, doc: dict[str, Any]) -> None:
-    """Write ``doc`` as JSON to a temporary file beside ``path``, then rename it over ``path``."""
+    """Write ``doc`` as JSON to ``path`` (atomically: a temporary file renamed over it)."""
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        atomic_write(path, json.dumps(doc, indent=1, sort_keys=False) + "\n")
     except OSError as exc:
         raise HarnessError(f"{path}: cannot write the baseline ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(json.dumps(doc, indent=1, sort_keys=False) + "\n")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
