@@ -8,50 +8,27 @@ keys when a key is unknown or a required one is missing.
 from __future__ import annotations
 
 import dataclasses
-import typing
-from typing import Any, TypeVar
+from typing import Any, Iterable, TypeVar
 
 from harness.errors import HarnessError
+from tidy.configdict import check_keys as _check_keys
+from tidy.configdict import from_dict as _from_dict
 
 T = TypeVar("T")
 
 
-def _is_dataclass_type(tp: Any) -> bool:
-    return isinstance(tp, type) and dataclasses.is_dataclass(tp)
-
-
 def from_dict(cls: type[T], data: Any, where: str) -> T:
-    """Build ``cls`` from ``data`` (a mapping); ``where`` names the file/section for messages."""
-    if data is None:
-        data = {}
-    if isinstance(data, cls):
-        return data
-    if not isinstance(data, dict):
-        raise HarnessError(f"{where}: expected a mapping, got {type(data).__name__}")
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-    unknown = sorted(set(data) - set(fields))
-    if unknown:
-        raise HarnessError(
-            f"{where}: unknown key{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
-            f"valid keys: {', '.join(sorted(fields))}"
-        )
-    hints = typing.get_type_hints(cls)
-    kwargs = {}
-    for name, value in data.items():
-        tp = hints.get(name)
-        if _is_dataclass_type(tp) and isinstance(value, dict):
-            value = from_dict(tp, value, f"{where}.{name}")
-        kwargs[name] = value
-    missing = [
-        n for n, f in fields.items()
-        if n not in kwargs and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
-    ]
-    if missing:
-        raise HarnessError(f"{where}: missing required key{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
-    try:
-        return cls(**kwargs)
-    except (TypeError, ValueError) as exc:
-        raise HarnessError(f"{where}: {exc}") from None
+    """Build ``cls`` from ``data`` (a mapping); ``where`` names the file/section for messages.
+
+    The validator is :func:`tidy.configdict.from_dict` (shared with tidy's configs), raising
+    :class:`HarnessError`.
+    """
+    return _from_dict(cls, data, where, error=HarnessError, typecheck=True)
+
+
+def check_keys(data: Any, valid: Iterable[str], where: str) -> dict:
+    """``data`` when it is a mapping whose keys are all in ``valid``; else a :class:`HarnessError`."""
+    return _check_keys(data, valid, where, error=HarnessError)
 
 
 def to_dict(obj: Any) -> Any:

@@ -323,7 +323,7 @@ def test_weights_that_do_not_fit_the_preset(tmp_path):
 
 
 def test_training_checkpoint_and_fp16_weights_load(tmp_path, den):
-    """The two files tidy/train.py writes: a full checkpoint and an fp16 weights-only export."""
+    """The two files tidy.train writes: a full checkpoint and an fp16 weights-only export."""
     m = random_tiny()
     ck = {"format": "tidy-checkpoint-v1", "preset": "tiny", "model_kwargs": m.config,
           "model": {"module." + k: v for k, v in m.state_dict().items()},

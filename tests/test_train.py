@@ -53,9 +53,9 @@ def tiny_cfg(clean_dir: Path, **top) -> TrainConfig:
 
 
 def test_unknown_keys_and_types_fail():
-    with pytest.raises(TidyError, match=r"unknown key\(s\) \['lr'\]; valid keys: \['name', 'seed'"):
+    with pytest.raises(TidyError, match=r"unknown key 'lr'; valid keys: name, seed, "):
         config_from_dict({"lr": 1e-3})
-    with pytest.raises(TidyError, match=r"optim: unknown key\(s\) \['momentum'\].*'grad_clip'"):
+    with pytest.raises(TidyError, match=r"optim: unknown key 'momentum'; valid keys: .*grad_clip"):
         config_from_dict({"optim": {"momentum": 0.9}})
     with pytest.raises(TidyError, match="data.crop: expected int"):
         config_from_dict({"data": {"crop": "big"}})
@@ -140,7 +140,7 @@ def test_resume_rejects_other_model(clean_dir, tmp_path):
 def test_init_from_starts_from_the_weights_with_a_fresh_schedule(clean_dir, tmp_path):
     first = train(tiny_cfg(clean_dir, max_steps=4), tmp_path / "a", progress=False)
     from tidy.model import build_model
-    from tidy.train import _init_weights
+    from tidy.train.loop import _init_weights
 
     m = build_model("tiny")
     _init_weights(m, "tiny", tmp_path / "a" / "weights.pt")

@@ -29,7 +29,7 @@ from harness.core.sequence import CameraModel, Frame, ImuBatch, Pose, Sequence, 
 from harness.datasets.imu_sim import IMU_NOISE_OFF, T_IMU_CAM, ImuModel, ImuNoiseConfig
 from harness.errors import HarnessError
 from tidy.errors import TidyError
-from tidy.sim.scene import Renderer
+from tidy.sim.render import Renderer
 from tidy.sim.world import OBV_LIKE_DISTORTION, SimWorld, WorldConfig, pinhole_K
 
 START_TIME_NS = 1_000_000_000  # frame 0 at t = 1 s on the camera clock (writers dislike t = 0)

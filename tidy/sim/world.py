@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tidy.errors import TidyError
-from tidy.sim.scene import SCENES, Renderer, Scene, build_scene
+from tidy.sim.render import Renderer
+from tidy.sim.scene import SCENES, Scene, build_scene
 from tidy.sim.trajectories import TRAJECTORIES, CameraPath, make_path
 
 # Milder than the OdomBeyondVision calibration (k1 -0.448, k2 0.280, k3 -0.106): that polynomial

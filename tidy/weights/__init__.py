@@ -20,7 +20,7 @@ writes)::
      "state_dict": {name: tensor},           # float16 or float32 (loaded as float32)
      "metadata": {...}}                      # plain data: step, git revision, data, metrics, ...
 
-:func:`load_weights` also reads training checkpoints (``tidy-checkpoint-v1`` of ``tidy/train.py``:
+:func:`load_weights` also reads training checkpoints (``tidy-checkpoint-v1`` of :mod:`tidy.train.checkpoint`:
 weights under ``"model"``) and, more loosely, any dict with the weights under ``"state_dict"``,
 ``"model"``, ``"model_state"`` or ``"ema"`` and the preset under ``"preset"`` or the config's
 ``model.preset``. Files are read with ``weights_only=True`` first; a file that only a full unpickle

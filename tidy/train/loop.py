@@ -1,4 +1,4 @@
-"""Training TIDY: typed config, the loop, validation, checkpoints, resume and DDP.
+"""The training loop of TIDY: the schedule, validation, resume and DDP.
 
 The recipe follows the paper (Sec. IV-A "Implementation Detail": AdamW, lr 1e-3, cosine annealing
 over the first half of the iterations, batch 8, 80k iterations; loss Eq. L_net =
@@ -29,31 +29,20 @@ alone validates, logs and saves; stop decisions (time budget) are broadcast from
 Files written to ``out_dir`` (rank 0): ``config.yaml`` (the resolved config), ``log.jsonl`` (one
 JSON object per log/validation event), ``last.pt`` (full checkpoint, atomic write, refreshed every
 ``ckpt_every`` steps / ``ckpt_every_minutes`` and at the end), ``weights.pt`` (weights-only export
-for shipping) and ``val.json`` (the last validation).
-
-Checkpoint format ``tidy-checkpoint-v1`` (a dict saved with ``torch.save``): ``format``,
-``preset``, ``model_kwargs``, ``model`` (state_dict), ``optimizer``, ``step``, ``elapsed_s``,
-``config`` (plain dict), ``git``, ``data`` (description: folders, counts, split rule), ``val``
-(latest metrics), ``val_history``, ``rng`` (torch CPU RNG state), ``world_size``, ``created``.
-Weights format ``tidy-weights-v1``: ``format``, ``preset``, ``model_kwargs``, ``state_dict`` (fp16
-or fp32), ``metadata`` (step, config name, git, data description, validation metrics, recipe).
-:func:`load_model` reads either.
+for shipping) and ``val.json`` (the last validation). Their formats: :mod:`tidy.train.checkpoint`.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import datetime as _dt
 import json
 import math
 import os
 import signal
-import subprocess
 import sys
 import threading
 import time
-import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -62,289 +51,9 @@ import torch
 import yaml
 
 from tidy.errors import TidyError
-
-CHECKPOINT_FORMAT = "tidy-checkpoint-v1"
-WEIGHTS_FORMAT = "tidy-weights-v1"
-_REPO_ROOT = Path(__file__).resolve().parents[1]
-
-
-# --------------------------------------------------------------------------------------------
-# Config
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass
-class ModelConfig:
-    preset: str = "lite"
-    """Name in :data:`tidy.model.PRESETS` (paper, base, lite, tiny)."""
-    overrides: dict[str, Any] = field(default_factory=dict)
-    """Keyword overrides of the preset, e.g. ``{dwt_levels: 0}`` or ``{film: false}`` (ablations)."""
-    init_from: str | None = None
-    """Weights or checkpoint file to start from (fine-tuning): only the network weights are taken;
-    the optimizer, schedule and step count start fresh. Relative paths resolve like ``clean_dirs``."""
-
-
-@dataclass
-class DataConfig:
-    clean_dirs: list[str] = field(
-        default_factory=lambda: ["../shared/data/thermal/clean/roadscene", "../shared/data/thermal/clean/infrared100"]
-    )
-    """Folders of clean 8-bit or 16-bit images (relative: to the working directory, else the repo root)."""
-    paired_dirs: list[str] = field(default_factory=list)
-    """Real pair folders in the SCaN-TIR layout (left_clean/, right_noisy/); need noise_mix.paired > 0."""
-    synthetic_frames: int = 0
-    """Clean raw frames rendered from the synthetic world (tidy.sim) and added to the clean images."""
-    crop: int = 128
-    """Side of the square training crops (pixels)."""
-    batch_size: int = 8
-    """Crops per step and per process (the global batch is batch_size * world_size)."""
-    noise_mix: dict[str, float] = field(
-        default_factory=lambda: {"raw16": 0.5, "stripe8": 0.3, "gaussian": 0.15, "clean": 0.05}
-    )
-    """Relative weights of the noise kinds (raw16, stripe8, gaussian, clean, paired); see tidy/data.py."""
-    wide8: dict[str, Any] = field(default_factory=dict)
-    """Overrides of the ``wide8`` family's ranges (fields of tidy.noise_wide.WideNoiseConfig,
-    e.g. ``strength: [0.01, 4.0]``); empty: the defaults."""
-    flips: bool = True
-    """Random horizontal and vertical flips (no rotations: stripes stay column-oriented)."""
-    tone_source: str = "noisy"
-    """Which raw image sets the shared linear tone mapping of a raw16 pair: noisy or clean."""
-    holdout_modulo: int = 10
-    """Held-out rule: sha1(file name) % holdout_modulo == 0."""
-    num_workers: int = 0
-    """DataLoader worker processes (0: generate in the training process)."""
-    val_presets: list[str] = field(default_factory=lambda: ["gaussian15", "stripes", "indoor_severe"])
-    """Noise presets for validation (tidy.data.VALIDATION_PRESETS)."""
-    val_crop: int | None = 256
-    """Centre crop of the held-out images for periodic validation (null: full images)."""
-    val_max_files: int | None = 12
-    """Evenly spaced subset of held-out files for periodic validation (null: all)."""
-    final_val_full: bool = True
-    """At the end, validate on all held-out files at full size (the numbers for the model card)."""
-
-
-@dataclass
-class OptimConfig:
-    lr: float = 1e-3
-    """AdamW initial learning rate (paper)."""
-    betas: list[float] = field(default_factory=lambda: [0.9, 0.9])
-    """AdamW betas (NAFNet)."""
-    weight_decay: float = 0.0
-    """AdamW weight decay (NAFNet: 0)."""
-    eta_min: float = 1e-7
-    """Final learning rate of the cosine schedule (NAFNet)."""
-    schedule: str = "cosine"
-    """cosine or constant."""
-    cosine_steps: int | None = None
-    """Steps over which the cosine anneals (paper: half the iterations); null: max_steps."""
-    schedule_clock: str = "steps"
-    """steps (progress = step / cosine_steps) or time (progress = elapsed / max_minutes)."""
-    warmup_steps: int = 0
-    """Linear warm-up steps from 0 (0: none, as the paper)."""
-    grad_clip: float | None = 0.01
-    """Global gradient-norm clip (NAFNet: 0.01); null disables it."""
-
-
-@dataclass
-class LossConfig:
-    lambda_we: float = 0.2
-    """Weight of the Wavelet Entropy term (paper: 0.2)."""
-    lambda_wdsi: float = 0.4
-    """Weight of the WDSI term (paper: 0.4)."""
-    levels: int = 3
-    """Haar levels J of WE/WDSI (paper: 3)."""
-    gamma: float = 1.0
-    """WE power transform (not given in the paper)."""
-    mode: str = "prediction"
-    """prediction (paper's literal form) or target_distance (see tidy.losses.TidyLoss)."""
-
-
-@dataclass
-class TrainConfig:
-    name: str = "tidy"
-    """Run name (goes into checkpoints and the weights' metadata)."""
-    seed: int = 0
-    """Seeds the model initialisation and the sample stream."""
-    max_steps: int = 1000
-    """Optimizer steps to run (the stop condition together with max_minutes)."""
-    max_minutes: float | None = None
-    """Wall-clock budget of the training loop (null: none); the run then validates and saves."""
-    threads: int | None = 2
-    """torch.set_num_threads (null: leave torch's default)."""
-    device: str = "auto"
-    """auto (CUDA when available), cpu, cuda or cuda:N."""
-    amp: bool = False
-    """bfloat16 autocast on CUDA."""
-    log_every: int = 50
-    """Steps between log.jsonl records."""
-    val_every: int = 1000
-    """Steps between validations (0: only at the end)."""
-    ckpt_every: int = 0
-    """Steps between checkpoints (0: only by time and at the end)."""
-    ckpt_every_minutes: float | None = 10.0
-    """Minutes between checkpoints (null: only by steps and at the end)."""
-    export_dtype: str = "float16"
-    """dtype of weights.pt: float16 or float32."""
-    model: ModelConfig = field(default_factory=ModelConfig)
-    data: DataConfig = field(default_factory=DataConfig)
-    optim: OptimConfig = field(default_factory=OptimConfig)
-    loss: LossConfig = field(default_factory=LossConfig)
-
-    def validate(self) -> "TrainConfig":
-        """Check values once (raises TidyError naming the key)."""
-        from tidy.data import NOISE_KINDS, VALIDATION_PRESETS
-        from tidy.losses import MODES
-        from tidy.model import PRESETS
-        from tidy.noise_wide import wide_noise_config
-
-        def need(ok: bool, msg: str) -> None:
-            if not ok:
-                raise TidyError(f"train config: {msg}")
-
-        need(self.model.preset in PRESETS, f"model.preset {self.model.preset!r}; choose one of {sorted(PRESETS)}")
-        need(self.max_steps >= 1, f"max_steps must be >= 1, got {self.max_steps}")
-        need(self.max_minutes is None or self.max_minutes > 0, "max_minutes must be > 0 or null")
-        need(self.threads is None or self.threads >= 1, "threads must be >= 1 or null")
-        need(self.log_every >= 1, "log_every must be >= 1")
-        need(self.val_every >= 0 and self.ckpt_every >= 0, "val_every and ckpt_every must be >= 0")
-        need(self.export_dtype in ("float16", "float32"), f"export_dtype {self.export_dtype!r}; choose float16 or float32")
-        d = self.data
-        need(d.crop >= 16 and d.batch_size >= 1, "data.crop must be >= 16 and data.batch_size >= 1")
-        need(d.num_workers >= 0, "data.num_workers must be >= 0")
-        bad = sorted(set(d.noise_mix) - set(NOISE_KINDS))
-        need(not bad, f"data.noise_mix has unknown kind(s) {bad}; valid: {list(NOISE_KINDS)}")
-        try:
-            wide_noise_config(d.wide8)
-        except TidyError as e:
-            need(False, f"data.wide8: {e}")
-        bad = sorted(set(d.val_presets) - set(VALIDATION_PRESETS))
-        need(not bad, f"data.val_presets has unknown preset(s) {bad}; valid: {list(VALIDATION_PRESETS)}")
-        need(d.tone_source in ("noisy", "clean"), f"data.tone_source {d.tone_source!r}; choose noisy or clean")
-        o = self.optim
-        need(o.lr > 0 and 0 <= o.eta_min <= o.lr, "optim.lr must be > 0 and 0 <= eta_min <= lr")
-        need(len(o.betas) == 2 and all(0 <= b < 1 for b in o.betas), "optim.betas must be two numbers in [0, 1)")
-        need(o.schedule in ("cosine", "constant"), f"optim.schedule {o.schedule!r}; choose cosine or constant")
-        need(o.schedule_clock in ("steps", "time"), f"optim.schedule_clock {o.schedule_clock!r}; choose steps or time")
-        need(o.schedule_clock != "time" or self.max_minutes is not None, "optim.schedule_clock time needs max_minutes")
-        need(o.cosine_steps is None or o.cosine_steps >= 1, "optim.cosine_steps must be >= 1 or null")
-        need(o.grad_clip is None or o.grad_clip > 0, "optim.grad_clip must be > 0 or null")
-        need(self.loss.mode in MODES, f"loss.mode {self.loss.mode!r}; choose one of {list(MODES)}")
-        return self
-
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
-
-
-def _type_ok(value: Any, tp: Any) -> bool:
-    origin = typing.get_origin(tp)
-    if tp is Any:
-        return True
-    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
-        return any(_type_ok(value, a) for a in typing.get_args(tp))
-    if tp is type(None):
-        return value is None
-    if tp is float:
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
-    if tp is int:
-        return isinstance(value, int) and not isinstance(value, bool)
-    if origin is list:
-        (arg,) = typing.get_args(tp) or (Any,)
-        return isinstance(value, (list, tuple)) and all(_type_ok(v, arg) for v in value)
-    if origin is dict:
-        k, v = typing.get_args(tp) or (Any, Any)
-        return isinstance(value, dict) and all(_type_ok(a, k) and _type_ok(b, v) for a, b in value.items())
-    if isinstance(tp, type):
-        return isinstance(value, tp)
-    return True
-
-
-def _coerce(value: Any, tp: Any) -> Any:
-    """ints where floats are declared become floats; tuples become lists."""
-    args = typing.get_args(tp)
-    wants_float = tp is float or float in args
-    if wants_float and isinstance(value, str):  # PyYAML reads 1e-3 (no dot) as a string
-        try:
-            return float(value)
-        except ValueError:
-            return value
-    if isinstance(value, int) and not isinstance(value, bool) and (tp is float or (float in args and int not in args)):
-        return float(value)
-    if isinstance(value, (list, tuple)):
-        inner = args[0] if typing.get_origin(tp) is list and args else Any
-        return [_coerce(v, inner) for v in value]
-    return value
-
-
-def _from_dict(cls: type, data: Any, where: str) -> Any:
-    if not isinstance(data, dict):
-        raise TidyError(f"{where}: expected a mapping, got {type(data).__name__}")
-    hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(data) - set(names))
-    if unknown:
-        raise TidyError(f"{where}: unknown key(s) {unknown}; valid keys: {names}")
-    kwargs = {}
-    for name in names:
-        if name not in data:
-            continue
-        tp, value = hints[name], data[name]
-        key = f"{where}.{name}" if where else name
-        if dataclasses.is_dataclass(tp):
-            kwargs[name] = _from_dict(tp, value, key)
-            continue
-        value = _coerce(value, tp)
-        if not _type_ok(value, tp):
-            raise TidyError(f"{key}: expected {getattr(tp, '__name__', str(tp))}, got {value!r}")
-        kwargs[name] = value
-    return cls(**kwargs)
-
-
-def config_from_dict(data: dict, where: str = "train config") -> TrainConfig:
-    """A validated :class:`TrainConfig` from a plain dict (unknown keys fail, listing valid ones)."""
-    return _from_dict(TrainConfig, data or {}, where).validate()
-
-
-def load_config(path: str | Path) -> TrainConfig:
-    """Read a training YAML file into a validated :class:`TrainConfig`."""
-    p = Path(path)
-    if not p.is_file():
-        raise TidyError(f"{p}: training config not found")
-    try:
-        data = yaml.safe_load(p.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise TidyError(f"{p}: invalid YAML ({str(exc).splitlines()[0]})") from None
-    if not isinstance(data, dict):
-        raise TidyError(f"{p}: a training config must be a mapping at top level")
-    return _from_dict(TrainConfig, data, str(p)).validate()
-
-
-def resolve_path(p: str | Path) -> Path:
-    """Expand ``~`` and ``$VARS``; a relative path that does not exist from the working directory
-    is tried relative to the repository root (so configs work from any directory)."""
-    q = Path(os.path.expandvars(os.path.expanduser(str(p))))
-    if q.is_absolute() or q.exists():
-        return q
-    alt = _REPO_ROOT / q
-    return alt if alt.exists() else q
-
-
-# --------------------------------------------------------------------------------------------
-# Small helpers
-# --------------------------------------------------------------------------------------------
-
-
-def git_revision() -> str:
-    """``git describe``-like revision of the package checkout (``<sha>[-dirty]``), or ``unknown``."""
-    try:
-        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=_REPO_ROOT, capture_output=True, text=True,
-                             timeout=10).stdout.strip()
-        if not sha:
-            return "unknown"
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=_REPO_ROOT,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        return sha + ("-dirty" if dirty else "")
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+from tidy.fileio import atomic_write, git_revision
+from tidy.train.checkpoint import CHECKPOINT_FORMAT, atomic_save, export_weights, load_checkpoint
+from tidy.train.config import TrainConfig, resolve_path
 
 
 def learning_rate(cfg: TrainConfig, step: int, elapsed_s: float) -> float:
@@ -364,24 +73,6 @@ def learning_rate(cfg: TrainConfig, step: int, elapsed_s: float) -> float:
     return (o.eta_min + (o.lr - o.eta_min) * 0.5 * (1.0 + math.cos(math.pi * p))) * warm
 
 
-def atomic_save(obj: Any, path: str | Path) -> None:
-    """``torch.save`` to a temporary file in the same folder, then rename over ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        torch.save(obj, tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def _atomic_write_text(text: str, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
 
 def _device(name: str, local_rank: int) -> torch.device:
     if name == "auto":
@@ -391,6 +82,7 @@ def _device(name: str, local_rank: int) -> torch.device:
     if name == "cuda":
         return torch.device(f"cuda:{local_rank}")
     return torch.device(name)
+
 
 
 # --------------------------------------------------------------------------------------------
@@ -441,58 +133,6 @@ def _fmt_val(val: dict) -> str:
             continue
         parts.append(f"{preset}: {m['psnr']:.2f} dB/{m['ssim']:.3f} (noisy {m['noisy_psnr']:.2f}/{m['noisy_ssim']:.3f})")
     return "; ".join(parts)
-
-
-# --------------------------------------------------------------------------------------------
-# Checkpoints and weights
-# --------------------------------------------------------------------------------------------
-
-
-def load_checkpoint(path: str | Path) -> dict:
-    """A full training checkpoint (``tidy-checkpoint-v1``) as a dict; TidyError when it is not one."""
-    p = Path(path)
-    if not p.is_file():
-        raise TidyError(f"{p}: checkpoint not found")
-    try:
-        ck = torch.load(p, map_location="cpu", weights_only=False)
-    except Exception as exc:  # noqa: BLE001 - any unpickling failure is a bad file
-        raise TidyError(f"{p}: cannot read checkpoint ({type(exc).__name__}: {exc})") from None
-    if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
-        raise TidyError(f"{p}: not a {CHECKPOINT_FORMAT} training checkpoint")
-    return ck
-
-
-def export_weights(ckpt: dict | str | Path, path: str | Path, dtype: str = "float16") -> Path:
-    """Write the weights-only file (``tidy-weights-v1``) for shipping from a checkpoint."""
-    if not isinstance(ckpt, dict):
-        ckpt = load_checkpoint(ckpt)
-    dt = {"float16": torch.float16, "float32": torch.float32}[dtype]
-    sd = {k: (v.to(dt) if v.is_floating_point() else v) for k, v in ckpt["model"].items()}
-    cfg = ckpt.get("config", {})
-    meta = {
-        "name": cfg.get("name"), "step": ckpt["step"], "git": ckpt.get("git"), "created": ckpt.get("created"),
-        "elapsed_s": ckpt.get("elapsed_s"), "world_size": ckpt.get("world_size"), "data": ckpt.get("data"),
-        "val": ckpt.get("val"), "loss": cfg.get("loss"), "optim": cfg.get("optim"),
-        "batch_size": cfg.get("data", {}).get("batch_size"), "crop": cfg.get("data", {}).get("crop"),
-        "dtype": dtype,
-    }  # fmt: skip
-    out = {"format": WEIGHTS_FORMAT, "preset": ckpt["preset"], "model_kwargs": ckpt["model_kwargs"],
-           "state_dict": sd, "metadata": meta}
-    atomic_save(out, path)
-    return Path(path)
-
-
-def load_model(path: str | Path, device: str | torch.device = "cpu") -> tuple[torch.nn.Module, dict]:
-    """``(model in eval mode, metadata)`` from a weights file or a full checkpoint.
-
-    A thin wrapper of :func:`tidy.weights.load_weights` (the one reader of both formats); the
-    metadata adds ``preset``, ``model_kwargs`` and the file's ``format``.
-    """
-    from tidy.weights import build_from_weights, load_weights
-
-    w = load_weights(path)
-    meta = dict(w.meta, preset=w.preset, model_kwargs=w.model_kwargs)
-    return build_from_weights(w).to(device).eval(), meta
 
 
 # --------------------------------------------------------------------------------------------
@@ -653,8 +293,8 @@ class _Trainer:
         """Rank 0: the output folder, ``config.yaml`` (the resolved config), ``log.jsonl`` (appended)."""
         if self.is_main:
             self.out.mkdir(parents=True, exist_ok=True)
-            _atomic_write_text(yaml.safe_dump(self.cfg.to_dict(), sort_keys=False), self.out / "config.yaml")
-        self.git = git_revision() if self.is_main else "unknown"
+            atomic_write(self.out / "config.yaml", yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
+        self.git = (git_revision() or "unknown") if self.is_main else "unknown"
         self.log_f = open(self.out / "log.jsonl", "a") if self.is_main else None
 
     # ---- files and validation --------------------------------------------------------------
@@ -855,7 +495,7 @@ class _Trainer:
         if self.valset is not None and self.stopped_by != "signal":  # after a signal: save first, fast
             val = self._validate_and_record(full=cfg.data.final_val_full)
             print(f"[{cfg.name}] final (step {self.step}) val: {_fmt_val(val)}", file=sys.stderr)
-            _atomic_write_text(json.dumps(val, indent=1) + "\n", out / "val.json")
+            atomic_write(out / "val.json", json.dumps(val, indent=1) + "\n")
         ck_path = out / "last.pt"
         w_path = export_weights(self.checkpoint(elapsed), out / "weights.pt", cfg.export_dtype)
         self.log({"event": "end", "step": self.step, "elapsed_s": round(elapsed, 1), "it_s": round(rate, 3),
