@@ -47,6 +47,7 @@ from typing import Any, Callable
 import numpy as np
 
 from harness.errors import HarnessError
+from tidy.fileio import atomic_write
 
 IMAGE_TYPE = "sensor_msgs/msg/Image"
 DenoiseFn = Callable[[np.ndarray], np.ndarray]
@@ -476,9 +477,7 @@ def _finish(kind: str, src: Path, dst: Path, inner: Path, tmpdir: Path, force: b
 
         for side_src, side_dst in zip(calibration_beside(src), calibration_beside(dst)):
             if side_src.is_file():
-                tmp_side = tmpdir / side_dst.name
-                shutil.copyfile(side_src, tmp_side)
-                os.replace(tmp_side, side_dst)
+                atomic_write(side_dst, lambda tmp, src_file=side_src: shutil.copyfile(src_file, tmp))
     _place(inner, dst, force, tmpdir / ".previous")
 
 

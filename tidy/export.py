@@ -22,11 +22,11 @@ Example:
 from __future__ import annotations
 
 import os
-import tempfile
 import warnings
 from pathlib import Path
 
 from tidy.errors import TidyError
+from tidy.fileio import atomic_path
 
 __all__ = ["export_onnx", "export_form"]
 
@@ -197,29 +197,24 @@ def export_onnx(
         raise TidyError(f"tidy/export.py: output folder {path.parent} does not exist")
     in_ch = int(getattr(model, "in_channels", 1))
     net = export_form(model, nhwc_layernorm=nhwc_layernorm, rewrite=fast_form)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
     try:
-        dummy = torch.rand(1, in_ch, int(sample_hw[0]), int(sample_hw[1]))
-        with torch.no_grad(), warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # tracer / deprecation warnings about the legacy exporter
-            torch.onnx.export(
-                net,
-                (dummy,),
-                tmp,
-                opset_version=opset,
-                input_names=["image"],
-                output_names=["denoised"],
-                dynamic_axes={"image": {0: "batch", 2: "height", 3: "width"},
-                              "denoised": {0: "batch", 2: "height", 3: "width"}},
-                do_constant_folding=True,
-                dynamo=False,
-            )
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            dummy = torch.rand(1, in_ch, int(sample_hw[0]), int(sample_hw[1]))
+            with torch.no_grad(), warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # tracer / deprecation warnings about the legacy exporter
+                torch.onnx.export(
+                    net,
+                    (dummy,),
+                    tmp,
+                    opset_version=opset,
+                    input_names=["image"],
+                    output_names=["denoised"],
+                    dynamic_axes={"image": {0: "batch", 2: "height", 3: "width"},
+                                  "denoised": {0: "batch", 2: "height", 3: "width"}},
+                    do_constant_folding=True,
+                    dynamo=False,
+                )
     except Exception as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
         if isinstance(exc, TidyError):
             raise
         raise TidyError(f"tidy/export.py: ONNX export to {path} failed: {exc}") from exc

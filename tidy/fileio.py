@@ -9,8 +9,8 @@ the old file (or none), never a truncated one. The argument order is always ``(p
 from __future__ import annotations
 
 import os
+import secrets
 import subprocess
-import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
@@ -18,16 +18,15 @@ from typing import Callable, Iterator
 
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on a clean exit rename it over ``path``.
+    """Yield a temporary path beside ``path`` (not yet created); on a clean exit rename it over ``path``.
 
-    On an exception the temporary file is removed and ``path`` is left as it was. The parent
-    folder is created if missing.
+    The writer creates the temporary file itself, so it gets the usual permissions (the umask's),
+    not a private temporary file's. On an exception the temporary file is removed and ``path`` is
+    left as it was. The parent folder is created if missing.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp_name)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.part")
     try:
         yield tmp
         os.replace(tmp, path)

@@ -20,11 +20,11 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from tidy.errors import TidyError, TidyUsageError
+from tidy.fileio import atomic_write
 
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp", ".pgm")
 
@@ -92,19 +92,9 @@ def write_png_atomic(path: Path, img) -> None:
     if not ok:
         raise TidyError(f"{path}: PNG encoding failed")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
+        atomic_write(path, buf.tobytes())
     except OSError as exc:
         raise TidyError(f"{path}: cannot write ({exc.strerror})") from None
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(buf.tobytes())
-        os.replace(tmp, path)
-    except OSError as exc:
-        raise TidyError(f"{path}: cannot write ({exc.strerror})") from None
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def plan(inp: Path, out: Path, recursive: bool, out_arg: str) -> list[tuple[Path, Path]]:

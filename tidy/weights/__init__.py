@@ -34,12 +34,12 @@ from __future__ import annotations
 import hashlib
 import os
 import pickle
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from tidy.errors import TidyError
+from tidy.fileio import atomic_write
 
 __all__ = [
     "FORMAT",
@@ -246,16 +246,7 @@ def save_weights(model, path: str | os.PathLike, preset: str, meta: dict[str, An
     import torch
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     sd = {k: v.detach().cpu().clone() for k, v in _strip_prefixes(model.state_dict()).items()}
     doc = {"format": FORMAT, "preset": preset, "model_kwargs": dict(getattr(model, "config", {})),
            "state_dict": sd, "metadata": dict(meta or {})}
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        torch.save(doc, tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return atomic_write(path, lambda tmp: torch.save(doc, tmp))
