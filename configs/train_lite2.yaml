@@ -1,4 +1,4 @@
-# TIDY-lite v2, stage 1 (issue 15; tidy/weights/README.md has the exact commands and results).
+# TIDY-lite v2, training stage 1 (tidy/weights/README.md has the exact commands and results).
 # The preset chosen by the design study (bench/README.md "TIDY-lite v2"), trained from scratch on
 # the wide v2 noise mix; model selection by the held-out *files* of the training families
 # (val_presets); the held-out *families* (bench/heldout_noise.py) are never seen here.

@@ -1,8 +1,8 @@
-# TIDY-lite v2, stage 2 (issue 15): a fine-tune of stage 1 (train_state/lite2/last.pt) with a
-# fresh, lower cosine schedule, another seed, and twice the weight on Gaussian noise, where stage 1
-# trails BM3D by 0.8 dB. Started at the end of the session that trained stage 1 (25 minutes, both
-# cores); its checkpoint is committed as train_state/lite2_ft/ for the next session to evaluate or
-# continue (not shipped yet).
+# TIDY-lite v2, training stage 2 (not shipped): a fine-tune of stage 1 with a fresh, lower cosine
+# schedule, another seed, and twice the weight on Gaussian noise (0.25), for 25 minutes on 2 threads.
+# It gained 0.09 dB on Gaussian noise and moved the rest by less than 0.05 dB (tidy/weights/README.md).
+# init_from is where stage 1's command writes its checkpoint (or restore it from the git history:
+# tidy/weights/README.md, "Earlier checkpoints").
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2_ft.yaml --out runs/train/lite2_ft
 name: lite2_ft
 seed: 1
@@ -17,7 +17,7 @@ ckpt_every_minutes: 10
 export_dtype: float16
 model:
   preset: lite2
-  init_from: train_state/lite2/last.pt
+  init_from: runs/train/lite2/last.pt
 data:
   clean_dirs: [../shared/data/thermal/clean/roadscene, ../shared/data/thermal/clean/infrared100]
   crop: 128

@@ -221,7 +221,7 @@ def test_presets_are_plain_data(big_models):
         assert {k: net.config[k] for k in kw} == kw
 
 
-# ------------------------------------------------------------------ v2 options (issue 15)
+# ------------------------------------------------------------------ v2 options
 
 
 def test_strip_context_and_deep_film_start_as_the_identity():

@@ -1,4 +1,4 @@
-"""Readers on fixtures laid out like the real datasets (issue 16; facts: ../shared/notes/datasets.md,
+"""Readers on fixtures laid out like the real datasets (facts: docs/datasets.md,
 "Checked against the real layouts"). Each test writes a tiny copy of a real layout and checks
 hand-written expectations: frame counts, stamps, where the GT was found, what is said when not."""
 

@@ -1,4 +1,4 @@
-"""ViViD readers on fixtures laid out like the real data (shared/notes/datasets.md, "Checked against
+"""ViViD readers on fixtures laid out like the real data (docs/datasets.md, "Checked against
 the real layouts"): Shin et al.'s folders (``indoor_robust_dark/Thermal/000003.png``, speed-subsampled
 1-based numbers, ``Depth_T`` at its own size) and ViViD++ bags with ``pose/indoor_aggresive_*_gt.csv``
 and ``calibration_results.zip``. Expectations are written by hand."""

@@ -3,7 +3,7 @@
 Sources of clean images
     Folders of single-channel PNG/TIFF images, 8-bit (tone-mapped, e.g. ``clean/roadscene``) or
     16-bit (raw radiometric counts), optionally synthetic raw renders
-    (:class:`harness.datasets.synthetic.SyntheticSequence`), and real paired folders in the
+    (:func:`render_synthetic_clean`, from the world of :mod:`tidy.sim`), and real paired folders in the
     SCaN-TIR layout (``left_clean/``, ``right_noisy/``, same file names).
 
 Held-out split (fixed, by file)

@@ -366,7 +366,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     # per level, two middle blocks, and LayerNorm only in the middle blocks (plain_levels=3): in
     # onnxruntime the norms cost about a third of the frame, the convolutions less.
     "lite": dict(width=16, enc_blocks=[1, 1, 1], middle_blocks=2, dec_blocks=[1, 1, 1], plain_levels=3),
-    # TIDY-lite v2 (issue 15; bench/README.md "TIDY-lite v2"): a level-2 Haar DWT front (16 bands at
+    # TIDY-lite v2 (bench/README.md "TIDY-lite v2"): a level-2 Haar DWT front (16 bands at
     # a quarter of lite's pixels, so width 32 costs what width 16 did), two encoder levels, the
     # column/row StripContext, the nonlinear DeepFiLM, and a global residual (the network predicts
     # the noise, so leaving a clean frame alone is the easy default).

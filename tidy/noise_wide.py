@@ -1,4 +1,4 @@
-"""The wide 8-bit training noise of TIDY-lite v2 (``noise_mix`` kind ``wide8``; issue 15).
+"""The wide 8-bit training noise of TIDY-lite v2 (``noise_mix`` kind ``wide8``).
 
 The v1 model fitted this project's own noise generator (:mod:`tidy.noise`) and lost to
 destripe + BM3D on stripe models it had not seen. ``wide8`` draws every sample from a broad

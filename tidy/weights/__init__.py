@@ -67,17 +67,18 @@ PRETRAINED: dict[str, dict[str, Any]] = {
         "sha256": "38a0714c6cc40774d4aa2de03346e63866761e95d40614b4889edca0f3a15445",
         "train": "tidy train --config configs/train_lite.yaml --out runs/train/lite, then tidy train --config configs/train_lite_ft.yaml --out runs/train/lite_ft",
     },
-    # TIDY-lite v2 (issue 15), stage 1: preset lite2 on the wide v2 noise mix (tidy/weights/README.md).
+    # TIDY-lite v2: preset lite2 on the wide v2 noise mix, training stage 3 (a fine-tune of stage 1;
+    # tidy/weights/README.md).
     "lite2": {
         "file": "lite2.pt",
         "sha256": "4ac763824bb34429b0478db8fe2b85f93c3a1002d8d224c0019385604d5f96a1",
-        "train": "tidy train --config configs/train_lite2.yaml --out runs/train/lite2",
+        "train": "tidy train --config configs/train_lite2.yaml --out runs/train/lite2, then tidy train --config configs/train_lite2_s3.yaml --out runs/train/lite2_s3",
     },
 }
 DEFAULT_MODEL = "lite2"
 """The shipped weights that every default uses (``Denoiser.from_pretrained()``, ``tidy denoise``,
 the harness's ``tidy`` / ``tidy_video`` variants, ``harness denoise-bag``): TIDY-lite v2, chosen
-over ``lite`` by the held-out quality table and the speed study (bench/README.md, issue 15)."""
+over ``lite`` by the held-out quality table and the speed study (bench/README.md, "TIDY-lite v2")."""
 TRAIN_HINT = "tidy train --config configs/train_{name}.yaml"
 
 
