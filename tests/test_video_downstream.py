@@ -15,9 +15,8 @@ import harness
 from harness.datasets.synthetic import SyntheticSequence
 from harness.pipeline import VariantSpec, load_pipeline
 
-# Both network generations: the temporal claims were first measured with TIDY-lite v1 (the tidy /
-# tidy_video variants until 2026-12-15, now tidy_v1 / tidy_video_v1); the variants tidy / tidy_video
-# now run TIDY-lite v2 (lite2).
+# Both network generations: TIDY-lite v1 (variants tidy_v1 / tidy_video_v1, weights lite.pt) and
+# TIDY-lite v2 (variants tidy / tidy_video, weights lite2.pt).
 VARIANTS = ["destripe", "tidy", "tidy_v1", "fpn_video", "tidy_video", "tidy_video_v1", "tidy_video_nostate",
             "tidy_video_v1_nostate", "clean"]
 
@@ -44,14 +43,14 @@ def independent():
 
 
 def test_tidy_video_beats_single_frame_methods_and_its_stateless_self(own):
-    # measured 2026-12-15 (v1 network): AbsRel tidy_video_v1 0.108, tidy_v1 0.127, fpn_video 0.142,
+    # measured (v1 network): AbsRel tidy_video_v1 0.108, tidy_v1 0.127, fpn_video 0.142,
     # stateless 0.149, destripe 0.319
     a = {v: m["abs_rel"] for v, m in own.items()}
     for other in ("destripe", "tidy_v1", "fpn_video", "tidy_video_v1_nostate"):
         assert a["tidy_video_v1"] < 0.92 * a[other], (other, a)
     assert own["tidy_video_v1"]["density"] > own["tidy_v1"]["density"]
     assert own["tidy_video_v1"]["flicker"] < own["tidy_v1"]["flicker"]
-    # v2 (stage 3 weights, measured 2026-12-15): tidy_video 0.109 against its stateless self 0.145.
+    # v2 (shipped lite2.pt, measured): tidy_video 0.109 against its stateless self 0.145.
     # Single-frame v2 is better still here (0.096): with v2 the temporal gain on depth is gone.
     assert a["tidy_video"] < 0.85 * a["tidy_video_nostate"], a
     assert own["tidy_video"]["density"] > own["tidy_video_nostate"]["density"]
@@ -67,7 +66,7 @@ def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(indepen
     assert independent["tidy_video_v1"]["a1"] >= independent["fpn_video"]["a1"]
     assert independent["tidy_video_v1"]["flicker"] < min(independent["tidy_v1"]["flicker"],
                                                          independent["fpn_video"]["flicker"])
-    # v2 (stage 3 weights, measured 2026-12-15): tidy_video 0.100, fpn_video 0.117, stateless 0.154;
+    # v2 (shipped lite2.pt, measured): tidy_video 0.100, fpn_video 0.117, stateless 0.154;
     # single-frame tidy 0.103 is within 3 %: no temporal claim against it
     for other in ("destripe", "fpn_video", "tidy_video_nostate"):
         assert a["tidy_video"] < 0.95 * a[other], (other, a)
