@@ -48,8 +48,8 @@ def main() -> int:
     from harness.pipeline import load_pipeline
     from harness.prefetch import lookahead_map
     from harness.stages.denoise import make_denoiser
-    from harness.stages.klt import KLTConfig, KLTTracker
-    from harness.stages.odometry import MonoOdometry, OdometryConfig
+    from harness.vo.klt import KLTConfig, KLTTracker
+    from harness.vo.odometry import MonoOdometry, OdometryConfig
     from harness.tonemapping import StreamToneMapper
 
     cfg = load_pipeline("tio")

@@ -14,7 +14,7 @@ from harness.errors import HarnessError
 from harness.eval.track_stats import TrackStatsAccumulator, TrackStatsConfig
 from harness.core.so3 import gyro_rotation
 from harness.core.tracks import NEW, OUTLIER, PERSISTENT
-from harness.stages.klt import KLTConfig, KLTTracker
+from harness.vo.klt import KLTConfig, KLTTracker
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,8 @@ import pytest
 
 import scenes
 from harness.eval.trajectory import evaluate_trajectory
-from harness.stages.klt import KLTConfig, KLTTracker
-from harness.stages.odometry import MonoOdometry, OdometryConfig
+from harness.vo.klt import KLTConfig, KLTTracker
+from harness.vo.odometry import MonoOdometry, OdometryConfig
 
 N = 60
 ODO = OdometryConfig(init_parallax_px=15.0)  # 320x256 images: half the 640-px default parallax

@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from harness.stages.ransac import essential_magsac, fundamental_ransac
+from harness.vo.ransac import essential_magsac, fundamental_ransac
 
 K = np.array([[420.0, 0, 320], [0, 420.0, 256], [0, 0, 1]])
 
@@ -56,7 +56,7 @@ def test_degenerate_input_returns_none():
 
 
 def test_pnp_seed_reproduces_varies_and_maps_inliers_back():
-    from harness.stages.ransac import pnp_ransac
+    from harness.vo.ransac import pnp_ransac
 
     rng = np.random.default_rng(3)
     n, n_out = 120, 30

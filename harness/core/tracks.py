@@ -1,6 +1,6 @@
 """What a feature tracker hands downstream: one frame's features and their status codes.
 
-The KLT stage (:mod:`harness.stages.klt`) writes :class:`TrackFrame`; odometry, the track
+The KLT tracker (:mod:`harness.vo.klt`) writes :class:`TrackFrame`; odometry, the track
 statistics (:mod:`harness.eval.track_stats`) and the recording sinks read it, so it lives below all
 of them.
 """

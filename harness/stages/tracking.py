@@ -6,7 +6,7 @@
   statistics (features per frame, track length, inlier ratio, static-feature ratio) and the
   variant's ``flicker`` against the clean frames (:mod:`harness.eval.temporal`; NaN without them).
 * ``odometry`` (:class:`OdometryStage`): feeds the track frames to
-  :class:`~harness.stages.odometry.MonoOdometry` (never ground truth), and at the end evaluates the
+  :class:`~harness.vo.odometry.MonoOdometry` (never ground truth), and at the end evaluates the
   estimate against the sequence's ground truth with :func:`harness.eval.trajectory.evaluate_trajectory`;
   trials combine with :func:`~harness.eval.trajectory.median_of_trials` (a variant that fails in most
   trials is ``Fail``).
@@ -27,8 +27,8 @@ from harness.eval.trajectory import TrajectoryMetrics, ate_spread, evaluate_traj
 from harness.core.run_types import FrameData
 from harness.stages.base import Stage, StageContext
 from harness.core.tracks import OUTLIER
-from harness.stages.klt import KLTConfig, KLTTracker
-from harness.stages.odometry import MonoOdometry, OdometryConfig
+from harness.vo.klt import KLTConfig, KLTTracker
+from harness.vo.odometry import MonoOdometry, OdometryConfig
 
 
 @dataclass

@@ -29,7 +29,7 @@ from harness.core.sequence import CameraModel, ImuBatch
 from harness.core.so3 import gyro_rotation
 from harness.core.tracks import NEW, OUTLIER, PERSISTENT, TrackFrame
 from harness.errors import HarnessError
-from harness.stages.ransac import fundamental_ransac
+from harness.vo.ransac import fundamental_ransac
 
 
 @dataclass

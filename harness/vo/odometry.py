@@ -34,7 +34,7 @@ States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again)
   duration), so it is generally wrong: a Sim(3) evaluation of the whole trajectory shows it.
 
 Randomness: the essential-matrix RANSAC is seeded through ``cv2.UsacParams`` and the PnP RANSAC
-through the order of its correspondences (see :mod:`harness.stages.ransac`; ``cv2.setRNGSeed``
+through the order of its correspondences (see :mod:`harness.vo.ransac`; ``cv2.setRNGSeed``
 reaches neither in OpenCV 5), so a seed gives one result and trials with other seeds differ.
 Poses are ``T_world_cam`` with the world = the first reference camera.
 """
@@ -52,7 +52,7 @@ from harness.core.sequence import CameraModel, ImuBatch, Trajectory
 from harness.core.so3 import gyro_rotation, so3_project
 from harness.core.tracks import OUTLIER
 from harness.errors import HarnessError
-from harness.stages.ransac import essential_magsac, pnp_ransac
+from harness.vo.ransac import essential_magsac, pnp_ransac
 
 STATUSES = ("initialising", "tracking", "lost")
 
