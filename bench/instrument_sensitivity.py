@@ -85,7 +85,7 @@ def run_klt(d: Path, variant: str, tag: str, dither: float, dither_seed: int) ->
     from harness.core.run_types import FrameData
     from harness.pipeline import load_pipeline
     from harness.config import from_dict
-    from harness.stages.tracking import KLTStage, dither_u8
+    from harness.stages.klt_stage import KLTStage, dither_u8
 
     meta = pickle.load(open(d / "meta.pkl", "rb"))
     seq = _sequence(meta["seq"])
@@ -110,7 +110,7 @@ def run_odo(d: Path, variant: str, tracks_tag: str, tag: str, seeds: list[int], 
     from harness.config import from_dict
     from harness.core.run_types import FrameData
     from harness.pipeline import load_pipeline
-    from harness.stages.tracking import OdometryStage
+    from harness.stages.klt_stage import OdometryStage
 
     meta = pickle.load(open(d / "meta.pkl", "rb"))
     seq = _sequence(meta["seq"])
@@ -180,7 +180,7 @@ def run_trace(d: Path, variant: str, tag: str) -> None:
             return out
 
         setattr(cv2, name, wrapped)
-    import harness.stages.tracking as tracking
+    import harness.stages.klt_stage as tracking
 
     orig = tracking.OdometryStage.process
 

@@ -34,7 +34,7 @@ def test_ate_spread_is_the_min_max_of_the_working_trials():
 
 
 def test_dither_moves_a_fixed_share_of_pixels_by_one_grey_level():
-    from harness.stages.tracking import dither_u8
+    from harness.stages.klt_stage import dither_u8
 
     img = np.full((100, 200), 128, np.uint8)
     img[0, :] = 0
@@ -48,7 +48,7 @@ def test_dither_moves_a_fixed_share_of_pixels_by_one_grey_level():
     flat = np.full((100, 200), 77, np.uint8)
     assert dither_u8(flat, 0.01, np.random.default_rng(3)) is flat  # nothing to perturb
     with pytest.raises(harness.HarnessError, match="dither_fraction"):
-        from harness.stages.tracking import KLTStageConfig
+        from harness.stages.klt_stage import KLTStageConfig
 
         KLTStageConfig(dither_fraction=0.9)
 

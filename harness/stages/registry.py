@@ -16,8 +16,8 @@ from importlib.metadata import entry_points
 from harness.errors import HarnessError
 
 BUILTIN_STAGES: dict[str, str] = {
-    "klt": "harness.stages.tracking:KLTStage",
-    "odometry": "harness.stages.tracking:OdometryStage",
+    "klt": "harness.stages.klt_stage:KLTStage",
+    "odometry": "harness.stages.klt_stage:OdometryStage",
     "depth": "harness.stages.depth_stage:DepthStage",
     "rerun": "harness.sinks.rerun_sink:RerunSink",
     "mcap": "harness.sinks.mcap_sink:McapSink",
