@@ -110,7 +110,7 @@ def run_odo(d: Path, variant: str, tracks_tag: str, tag: str, seeds: list[int], 
     from harness.config import from_dict
     from harness.core.run_types import FrameData
     from harness.pipeline import load_pipeline
-    from harness.stages.klt_stage import OdometryStage
+    from harness.stages.odometry_stage import OdometryStage
 
     meta = pickle.load(open(d / "meta.pkl", "rb"))
     seq = _sequence(meta["seq"])
@@ -180,15 +180,15 @@ def run_trace(d: Path, variant: str, tag: str) -> None:
             return out
 
         setattr(cv2, name, wrapped)
-    import harness.stages.klt_stage as tracking
+    import harness.stages.odometry_stage as odometry_stage
 
-    orig = tracking.OdometryStage.process
+    orig = odometry_stage.OdometryStage.process
 
     def counting(self, fd):
         orig(self, fd)
         frame[0] += 1
 
-    tracking.OdometryStage.process = counting
+    odometry_stage.OdometryStage.process = counting
     run_odo(d, variant, "plain", f"trace_{tag}", [0], 0.0, False)
     (d / f"trace_{variant}_{tag}.json").write_text(json.dumps(log))
 

@@ -124,7 +124,7 @@ def test_median_of_trials():
 
 
 def test_representative_trial_is_the_non_failed_one_nearest_the_median():
-    from harness.stages.klt_stage import OdometryStage
+    from harness.stages.odometry_stage import OdometryStage
 
     def s(ate, failed=False):
         return {"evaluated": True, "failed": failed, "ate_rmse": math.nan if failed else ate}

@@ -31,6 +31,11 @@ class StageContext:
     ground_truth: Trajectory | None
     out_dir: Path | None = None
 
+    def width_scale(self, reference_width: int) -> float:
+        """Camera width / ``reference_width`` (1 when ``reference_width`` is 0): the factor by which
+        a pixel threshold tuned for an image ``reference_width`` wide scales to this sequence."""
+        return self.sequence.camera.width / reference_width if reference_width else 1.0
+
 
 class Stage(abc.ABC):
     """A per-variant, per-trial stage."""

@@ -17,7 +17,7 @@ from harness.errors import HarnessError
 
 BUILTIN_STAGES: dict[str, str] = {
     "klt": "harness.stages.klt_stage:KLTStage",
-    "odometry": "harness.stages.klt_stage:OdometryStage",
+    "odometry": "harness.stages.odometry_stage:OdometryStage",
     "depth": "harness.stages.depth_stage:DepthStage",
     "rerun": "harness.sinks.rerun_sink:RerunSink",
     "mcap": "harness.sinks.mcap_sink:McapSink",

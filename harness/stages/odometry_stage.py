@@ -1,0 +1,118 @@
+"""The ``odometry`` stage (:class:`OdometryStage`): the monocular odometry (:mod:`harness.vo.odometry`) in a pipeline.
+
+It feeds the track frames of the ``klt`` stage to :class:`~harness.vo.odometry.MonoOdometry` (never
+ground truth), and at the end evaluates the estimate against the sequence's ground truth with
+:func:`harness.eval.trajectory.evaluate_trajectory`; trials combine with
+:func:`~harness.eval.trajectory.median_of_trials` (a variant that fails in most trials is ``Fail``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from harness.eval.trajectory import TrajectoryMetrics, ate_spread, evaluate_trajectory, median_of_trials
+from harness.stages.base import Stage, StageContext
+from harness.core.run_types import FrameData
+from harness.vo.odometry import MonoOdometry, OdometryConfig
+
+
+@dataclass
+class OdometryStageConfig(OdometryConfig):
+    """:class:`OdometryConfig` plus how the estimate is evaluated."""
+
+    max_diff_s: float = 0.01
+    """Largest time difference when associating estimate and ground-truth poses (s)."""
+    align: str = "sim3"
+    """Alignment before ATE: sim3 (monocular scale), se3 or none."""
+    reference_width: int = 640
+    """The parallax thresholds (``init_parallax_px``, ``init_static_px``, ``kf_parallax_px``) are for
+    an image this wide and scale with the sequence's camera width (0: use them as given)."""
+
+
+_TM_FIELDS = {f.name for f in dataclasses.fields(TrajectoryMetrics)}
+
+
+class OdometryStage(Stage):
+    name = "odometry"
+    needs_ground_truth = True
+    Config = OdometryStageConfig
+
+    def __init__(self, config: OdometryStageConfig, ctx: StageContext) -> None:
+        super().__init__(config, ctx)
+        ocfg_fields = {f.name for f in dataclasses.fields(OdometryConfig)}
+        ocfg = OdometryConfig(**{k: v for k, v in dataclasses.asdict(config).items() if k in ocfg_fields})
+        ocfg.seed = int(config.seed) + ctx.seed
+        s = ctx.width_scale(config.reference_width)
+        ocfg.init_parallax_px, ocfg.init_static_px, ocfg.kf_parallax_px = (
+            config.init_parallax_px * s, config.init_static_px * s, config.kf_parallax_px * s)
+        self.odo = MonoOdometry(ocfg, ctx.sequence.camera, T_imu_cam=ctx.sequence.T_imu_cam)
+        self._result = None
+        self._t_span: tuple[int, int] | None = None  # first and last frame stamps seen
+
+    def process(self, fd: FrameData) -> None:
+        tf = fd.outputs.get("klt")
+        if tf is None:
+            from harness.errors import HarnessError
+
+            raise HarnessError("stage 'odometry' needs the 'klt' stage before it in the pipeline")
+        fd.outputs["odometry"] = self.odo.step(tf, fd.frame.imu)
+        t = int(fd.frame.t_ns)
+        self._t_span = (t, t) if self._t_span is None else (self._t_span[0], t)
+
+    def _final(self):
+        if self._result is None:
+            self._result = self.odo.result()
+        return self._result
+
+    def summary(self) -> dict[str, Any]:
+        res = self._final()
+        out = res.summary()
+        gt = self.ctx.ground_truth
+        if gt is not None and self._t_span is not None:
+            # Only the frames this run processed (``--max-frames``): coverage and path length are
+            # of that part, not of the whole sequence.
+            pad = int(self.config.max_diff_s * 1e9)
+            gt = gt.between(self._t_span[0] - pad, self._t_span[1] + pad)
+        if gt is None or len(gt) < 2:
+            why = getattr(self.ctx.sequence, "gt_missing_reason", None)
+            tm = TrajectoryMetrics(failed=False, reason=f"no ground truth ({why})" if why else "no ground truth")
+            out.update(tm.as_dict())
+            out["evaluated"] = False
+            return out
+        tm = evaluate_trajectory(gt, res.trajectory, max_diff_s=self.config.max_diff_s, align=self.config.align)
+        out.update(tm.as_dict())
+        out["evaluated"] = True
+        return out
+
+    def artifacts(self) -> dict[str, Any]:
+        return {"trajectory": self._final().trajectory}
+
+    def warnings(self) -> dict[str, int]:
+        return dict(self._final().warnings)
+
+    @staticmethod
+    def representative_trial(summaries: list[dict[str, Any]]) -> int:
+        """The trial whose files stand for the variant: the non-failed trial whose ATE is nearest
+        the reported median (trial 0 when every trial failed or nothing was evaluated)."""
+        ok = [(i, float(s["ate_rmse"])) for i, s in enumerate(summaries)
+              if s.get("evaluated") and not s.get("failed") and math.isfinite(float(s.get("ate_rmse", math.nan)))]
+        if not ok:
+            return 0
+        med = float(np.median([a for _, a in ok]))
+        return min(ok, key=lambda ia: (abs(ia[1] - med), ia[0]))[0]
+
+    @staticmethod
+    def combine(summaries: list[dict[str, Any]]) -> dict[str, Any]:
+        """ATE/RPE: median over non-failed trials, ``Fail`` when most trials failed."""
+        if not summaries or not summaries[0].get("evaluated", False):
+            return {}
+        trials = [TrajectoryMetrics(**{k: v for k, v in s.items() if k in _TM_FIELDS}) for s in summaries]
+        combined = median_of_trials(trials).as_dict()
+        combined["evaluated"] = True
+        combined.update(ate_spread(trials))
+        return combined
