@@ -73,9 +73,9 @@ def main() -> None:
     from harness.runner import run
     from harness.sinks.mcap_sink import McapSink, McapSinkConfig
     from harness.sinks.rerun_sink import RerunSink, RerunSinkConfig
-    from harness.stages import registry
+    from harness.sinks import registry
 
-    registry.BUILTIN_STAGES["capture"] = f"{__name__}:Capture"
+    registry.BUILTIN_SINKS["capture"] = f"{__name__}:Capture"
     seq = SyntheticSequence(scene="corridor", trajectory="circle", frames=args.frames, noise="indoor_severe")
     variants = [v.strip() for v in args.variants.split(",")]
     tmp = Path(tempfile.mkdtemp(prefix="logging_cost_"))

@@ -110,12 +110,13 @@ def validate(cfg: PipelineConfig) -> None:
     """Check stage names, stage params, variant denoisers and defaults; raise HarnessError."""
     from harness.config import from_dict as _fd
     from harness.stages.denoise import DENOISERS
+    from harness.sinks.registry import get_sink_class
     from harness.stages.registry import get_stage_class
 
     where = cfg.source or f"pipeline {cfg.name!r}"
-    for kind, specs in (("stages", cfg.stages), ("sinks", cfg.sinks)):
+    for kind, specs, get_class in (("stages", cfg.stages, get_stage_class), ("sinks", cfg.sinks, get_sink_class)):
         for spec in specs:
-            cls = get_stage_class(spec.name, where)
+            cls = get_class(spec.name, where)
             _fd(cls.Config, spec.params, f"{where}: {kind}.{spec.name}.params")
     for name, v in cfg.variants.items():
         if v.denoiser not in DENOISERS:

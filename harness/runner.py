@@ -44,6 +44,7 @@ from harness.errors import HarnessError
 from harness.pipeline import PipelineConfig, VariantSpec, load_pipeline
 from harness.prefetch import lookahead_map
 from harness.sinks.base import Sink
+from harness.sinks.registry import get_sink_class
 from harness.stages.base import StageContext
 from harness.stages.denoise import make_denoiser
 from harness.stages.registry import get_stage_class
@@ -330,7 +331,7 @@ def build_sinks(plan: RunPlan, out_dir: Path, sinks: bool | list[str] = True,
         spec = specs.get(sname)
         params = dict(spec.params) if spec else {}
         params.update((sink_params or {}).get(sname, {}))
-        cls = get_stage_class(sname, plan.where)
+        cls = get_sink_class(sname, plan.where)
         objs.append(cls(from_dict(cls.Config, params, f"{cfg.name}: sinks.{sname}.params"), rctx))
     return objs
 

@@ -1,4 +1,4 @@
-"""Pipeline YAML -> typed config, validation messages, the stage registry and the runner's plumbing."""
+"""Pipeline YAML -> typed config, validation messages, the stage and sink registries and the runner's plumbing."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.errors import HarnessError
 from harness.pipeline import available_pipelines, load_pipeline
 from harness.runner import combine_trials, run
+from harness.sinks import registry as sink_registry
 from harness.stages import registry
 from harness.core.run_types import FrameData
 from harness.stages.base import Stage
@@ -39,6 +40,18 @@ def test_unknown_stage_lists_valid_stages(tmp_path):
         load_pipeline(path)
     msg = str(exc.value)
     assert "unknown stage 'kltt'" in msg and "klt" in msg and "odometry" in msg
+
+
+def test_unknown_sink_lists_valid_sinks_and_sinks_are_not_stages(tmp_path):
+    base = {"name": "x", "variants": {"none": {"denoiser": "none"}}, "default_variants": ["none"]}
+    with pytest.raises(HarnessError) as exc:
+        load_pipeline(_write(tmp_path, {**base, "sinks": [{"name": "rerunn"}]}))
+    msg = str(exc.value)
+    assert "\n" not in msg and "unknown sink 'rerunn'; valid sinks: mcap, rerun" in msg
+    with pytest.raises(HarnessError, match=r"unknown sink 'klt'; valid sinks: mcap, rerun"):
+        load_pipeline(_write(tmp_path, {**base, "sinks": [{"name": "klt"}]}))
+    with pytest.raises(HarnessError, match=r"unknown stage 'rerun'; valid stages: depth, klt, odometry"):
+        load_pipeline(_write(tmp_path, {**base, "stages": [{"name": "rerun"}]}))
 
 
 def test_unknown_key_lists_valid_keys(tmp_path):
@@ -150,3 +163,16 @@ def test_entry_point_stage_is_found(monkeypatch):
 
     monkeypatch.setattr(registry, "entry_points", lambda group: [EP()] if group == registry.ENTRY_POINT_GROUP else [])
     assert registry.get_stage_class("plugin_stage") is MeanStage
+
+
+def test_entry_point_sink_is_found(monkeypatch):
+    from harness.sinks.rerun_sink import RerunSink
+
+    class EP:
+        name, value = "plugin_sink", "harness.sinks.rerun_sink:RerunSink"
+
+    monkeypatch.setattr(sink_registry, "entry_points",
+                        lambda group: [EP()] if group == sink_registry.ENTRY_POINT_GROUP else [])
+    assert sink_registry.ENTRY_POINT_GROUP == "harness.sinks"
+    assert sink_registry.get_sink_class("plugin_sink") is RerunSink
+    assert "plugin_sink" not in registry.available_stages()

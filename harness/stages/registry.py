@@ -5,8 +5,9 @@ A third party adds a stage by declaring, in its own package::
     [project.entry-points."harness.stages"]
     my_stage = "my_pkg.stages:MyStage"
 
-where ``MyStage`` subclasses :class:`harness.stages.base.Stage` (or ``Sink``) and has a
-``Config`` dataclass. Built-ins are listed by import path so nothing heavy loads at start-up.
+where ``MyStage`` subclasses :class:`harness.stages.base.Stage` and has a ``Config`` dataclass.
+Sinks have their own registry one layer up (:mod:`harness.sinks.registry`). Built-ins are listed by
+import path so nothing heavy loads at start-up.
 """
 
 from __future__ import annotations
@@ -19,8 +20,6 @@ BUILTIN_STAGES: dict[str, str] = {
     "klt": "harness.stages.klt_stage:KLTStage",
     "odometry": "harness.stages.odometry_stage:OdometryStage",
     "depth": "harness.stages.depth_stage:DepthStage",
-    "rerun": "harness.sinks.rerun_sink:RerunSink",
-    "mcap": "harness.sinks.mcap_sink:McapSink",
 }
 
 ENTRY_POINT_GROUP = "harness.stages"
@@ -35,6 +34,8 @@ def available_stages() -> dict[str, str]:
 
 
 def get_stage_class(name: str, where: str = "pipeline"):
+    """The stage class registered as ``name``; an unknown name is a one-line :class:`HarnessError`
+    naming ``where`` and listing the valid stages."""
     stages = available_stages()
     if name not in stages:
         raise HarnessError(f"{where}: unknown stage {name!r}; valid stages: {', '.join(sorted(stages))}")
