@@ -45,7 +45,7 @@ from harness.pipeline import PipelineConfig, VariantSpec, load_pipeline
 from harness.prefetch import lookahead_map
 from harness.sinks.base import Sink
 from harness.sinks.registry import get_sink_class
-from harness.stages.base import StageContext
+from harness.stages.base import StageContext, combine_trials
 from harness.stages.denoise import make_denoiser
 from harness.stages.registry import get_stage_class
 from harness.tonemapping import StreamToneMapper
@@ -103,30 +103,6 @@ class RunResult:
         from harness.sinks.report import format_table
 
         return format_table(self)
-
-
-def combine_trials(summaries: list[dict[str, Any]]) -> dict[str, Any]:
-    """Generic combination: numbers -> median of finite values (ints that are None in some trials:
-    median of the others), bools -> majority, else trial 0."""
-    if not summaries:
-        return {}
-    out: dict[str, Any] = {}
-    for key in summaries[0]:
-        vals = [s.get(key) for s in summaries]
-        if all(isinstance(v, bool) for v in vals):
-            out[key] = sum(vals) * 2 > len(vals)
-        elif all(v is None or (isinstance(v, int) and not isinstance(v, bool)) for v in vals) and any(
-            v is not None for v in vals
-        ):  # e.g. init_frame: None where a trial never initialised
-            ints = [v for v in vals if v is not None]
-            out[key] = int(round(float(np.median(ints))))
-        elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
-            finite = [float(v) for v in vals if math.isfinite(float(v))]
-            med = float(np.median(finite)) if finite else math.nan
-            out[key] = int(round(med)) if all(isinstance(v, int) for v in vals) and finite else med
-        else:
-            out[key] = vals[0]
-    return out
 
 
 def _open_sequence(seq: str | Sequence | None, dataset: str | None, root: str | Path | None, **opts: Any) -> Sequence:
@@ -540,14 +516,14 @@ def summarise_variant(plan: RunPlan, name: str, trials: list[list], denoise_ms: 
             s.update(st.summary())
         summaries.append(s)
     classes = [cls for _, cls in plan.stage_classes]
-    rep = next((int(cls.representative_trial(summaries)) for cls in classes if hasattr(cls, "representative_trial")), 0)
+    picks = (cls.representative_trial(summaries) for cls in classes)
+    rep = next((int(r) for r in picks if r is not None), 0)
     arts: dict[str, Any] = {"representative_trial": rep}
     for st in trials[rep]:
         arts.update(st.artifacts())
     combined: dict[str, Any] = {}
     for cls in classes:
-        if hasattr(cls, "combine"):
-            combined.update(cls.combine(summaries))
+        combined.update(cls.combine(summaries))
     for k, v in combine_trials(summaries).items():
         combined.setdefault(k, v)
     warned: Counter = Counter()

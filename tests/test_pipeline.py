@@ -12,11 +12,11 @@ import yaml
 from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.errors import HarnessError
 from harness.pipeline import available_pipelines, load_pipeline
-from harness.runner import combine_trials, run
+from harness.runner import run
 from harness.sinks import registry as sink_registry
 from harness.stages import registry
 from harness.core.run_types import FrameData
-from harness.stages.base import Stage
+from harness.stages.base import Stage, combine_trials
 
 
 def _write(tmp_path, data) -> str:
@@ -176,3 +176,52 @@ def test_entry_point_sink_is_found(monkeypatch):
     assert sink_registry.ENTRY_POINT_GROUP == "harness.sinks"
     assert sink_registry.get_sink_class("plugin_sink") is RerunSink
     assert "plugin_sink" not in registry.available_stages()
+
+
+@dataclass
+class TrialConfig:
+    pass
+
+
+class TrialStage(Stage):
+    """Reports its trial and the trial's seed; declares both hooks."""
+
+    name = "trial"
+    Config = TrialConfig
+
+    def process(self, fd: FrameData) -> None:
+        pass
+
+    def summary(self):
+        return {"trial_no": self.ctx.trial, "seed_seen": self.ctx.seed}
+
+    @classmethod
+    def representative_trial(cls, summaries):
+        return len(summaries) - 1
+
+    @classmethod
+    def combine(cls, summaries):
+        return {"trial_no": max(s["trial_no"] for s in summaries)}
+
+
+def test_stage_hooks_default_to_no_preference_and_no_keys():
+    assert Stage.combine([{"a": 1.0}, {"a": 3.0}]) == {}
+    assert Stage.representative_trial([{"a": 1.0}, {"a": 3.0}]) is None
+    assert MeanStage.combine([{"a": 1.0}]) == {} and MeanStage.representative_trial([{"a": 1.0}]) is None
+
+
+def test_runner_asks_the_declared_hooks(tmp_path, monkeypatch):
+    monkeypatch.setitem(registry.BUILTIN_STAGES, "mean", f"{__name__}:MeanStage")
+    monkeypatch.setitem(registry.BUILTIN_STAGES, "trial", f"{__name__}:TrialStage")
+    base = {"name": "toy", "variants": {"none": {"denoiser": "none"}}, "default_variants": ["none"], "trials": 3,
+            "seed": 7}
+    plain = run(_write(tmp_path, {**base, "stages": [{"name": "mean"}]}), ToySequence(), max_frames=4).variants["none"]
+    assert plain.metrics["representative_trial"] == 0  # no stage names one: trial 0
+    assert plain.metrics["frames_seen"] == 4
+    both = run(_write(tmp_path, {**base, "stages": [{"name": "mean"}, {"name": "trial"}]}), ToySequence(),
+               max_frames=4).variants["none"]
+    assert both.metrics["representative_trial"] == 2  # the mean stage has no preference, the trial stage picks 2
+    assert both.metrics["trial_no"] == 2  # its own combination (max), not the generic median (1)
+    assert both.metrics["seed_seen"] == 1007  # the generic median of 7, 1007, 2007
+    assert [t["seed_seen"] for t in both.trials] == [7, 1007, 2007]
+

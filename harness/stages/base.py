@@ -7,17 +7,49 @@ contributes to ``metrics.json``. The other kind of component, which sees every v
 at once, is a sink (:mod:`harness.sinks.base`).
 
 Each stage class declares a ``Config`` dataclass; its YAML ``params`` are validated against it.
+
+Trials: the runner merges each trial's stage summaries into one dict per trial and asks every stage
+class, in pipeline order, two questions about that list: :meth:`Stage.representative_trial` (whose
+files stand for the variant) and :meth:`Stage.combine` (its own combination of keys); every key no
+stage combined is combined by :func:`combine_trials`.
 """
 
 from __future__ import annotations
 
 import abc
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
+import numpy as np
+
 from harness.core.run_types import FrameData
 from harness.core.sequence import Sequence, Trajectory
+
+
+def combine_trials(summaries: list[dict[str, Any]]) -> dict[str, Any]:
+    """Generic combination: numbers -> median of finite values (ints that are None in some trials:
+    median of the others), bools -> majority, else trial 0."""
+    if not summaries:
+        return {}
+    out: dict[str, Any] = {}
+    for key in summaries[0]:
+        vals = [s.get(key) for s in summaries]
+        if all(isinstance(v, bool) for v in vals):
+            out[key] = sum(vals) * 2 > len(vals)
+        elif all(v is None or (isinstance(v, int) and not isinstance(v, bool)) for v in vals) and any(
+            v is not None for v in vals
+        ):  # e.g. init_frame: None where a trial never initialised
+            ints = [v for v in vals if v is not None]
+            out[key] = int(round(float(np.median(ints))))
+        elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+            finite = [float(v) for v in vals if math.isfinite(float(v))]
+            med = float(np.median(finite)) if finite else math.nan
+            out[key] = int(round(med)) if all(isinstance(v, int) for v in vals) and finite else med
+        else:
+            out[key] = vals[0]
+    return out
 
 
 @dataclass
@@ -75,3 +107,19 @@ class Stage(abc.ABC):
         """Counts of events worth a user's attention (e.g. a non-finite motion prior dropped); the
         runner sums them over trials into the variant's metrics and the run's ``warnings``."""
         return {}
+
+    @classmethod
+    def combine(cls, summaries: list[dict[str, Any]]) -> dict[str, Any]:
+        """This stage's own combination of the trials' summaries (one merged dict per trial, all
+        stages' keys), for keys the generic rule gets wrong (e.g. an ATE that is the median of the
+        non-failed trials only). Default: ``{}``, nothing of its own; the runner combines every key
+        no stage returned with :func:`combine_trials`. Where two stages return a key, the later
+        stage in the pipeline wins."""
+        return {}
+
+    @classmethod
+    def representative_trial(cls, summaries: list[dict[str, Any]]) -> int | None:
+        """The trial whose files (trajectory, per-frame series) stand for the variant, given the
+        trials' merged summaries. Default: ``None``, no preference; the first stage in pipeline
+        order that names a trial decides, trial 0 when none does."""
+        return None

@@ -95,8 +95,8 @@ class OdometryStage(Stage):
     def warnings(self) -> dict[str, int]:
         return dict(self._final().warnings)
 
-    @staticmethod
-    def representative_trial(summaries: list[dict[str, Any]]) -> int:
+    @classmethod
+    def representative_trial(cls, summaries: list[dict[str, Any]]) -> int:
         """The trial whose files stand for the variant: the non-failed trial whose ATE is nearest
         the reported median (trial 0 when every trial failed or nothing was evaluated)."""
         ok = [(i, float(s["ate_rmse"])) for i, s in enumerate(summaries)
@@ -106,8 +106,8 @@ class OdometryStage(Stage):
         med = float(np.median([a for _, a in ok]))
         return min(ok, key=lambda ia: (abs(ia[1] - med), ia[0]))[0]
 
-    @staticmethod
-    def combine(summaries: list[dict[str, Any]]) -> dict[str, Any]:
+    @classmethod
+    def combine(cls, summaries: list[dict[str, Any]]) -> dict[str, Any]:
         """ATE/RPE: median over non-failed trials, ``Fail`` when most trials failed."""
         if not summaries or not summaries[0].get("evaluated", False):
             return {}
