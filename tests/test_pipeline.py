@@ -1,4 +1,4 @@
-"""Pipeline YAML -> typed config, validation messages, the stage registry and the runner's plumbing."""
+"""Pipeline YAML -> typed config, validation messages, the stage and sink registries and the runner's plumbing."""
 
 from __future__ import annotations
 
@@ -12,10 +12,11 @@ import yaml
 from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.errors import HarnessError
 from harness.pipeline import available_pipelines, load_pipeline
-from harness.runner import combine_trials, run
+from harness.runner import run
+from harness.sinks import registry as sink_registry
 from harness.stages import registry
 from harness.core.run_types import FrameData
-from harness.stages.base import Stage
+from harness.stages.base import Stage, combine_trials
 
 
 def _write(tmp_path, data) -> str:
@@ -39,6 +40,18 @@ def test_unknown_stage_lists_valid_stages(tmp_path):
         load_pipeline(path)
     msg = str(exc.value)
     assert "unknown stage 'kltt'" in msg and "klt" in msg and "odometry" in msg
+
+
+def test_unknown_sink_lists_valid_sinks_and_sinks_are_not_stages(tmp_path):
+    base = {"name": "x", "variants": {"none": {"denoiser": "none"}}, "default_variants": ["none"]}
+    with pytest.raises(HarnessError) as exc:
+        load_pipeline(_write(tmp_path, {**base, "sinks": [{"name": "rerunn"}]}))
+    msg = str(exc.value)
+    assert "\n" not in msg and "unknown sink 'rerunn'; valid sinks: mcap, rerun" in msg
+    with pytest.raises(HarnessError, match=r"unknown sink 'klt'; valid sinks: mcap, rerun"):
+        load_pipeline(_write(tmp_path, {**base, "sinks": [{"name": "klt"}]}))
+    with pytest.raises(HarnessError, match=r"unknown stage 'rerun'; valid stages: depth, klt, odometry"):
+        load_pipeline(_write(tmp_path, {**base, "stages": [{"name": "rerun"}]}))
 
 
 def test_unknown_key_lists_valid_keys(tmp_path):
@@ -150,3 +163,65 @@ def test_entry_point_stage_is_found(monkeypatch):
 
     monkeypatch.setattr(registry, "entry_points", lambda group: [EP()] if group == registry.ENTRY_POINT_GROUP else [])
     assert registry.get_stage_class("plugin_stage") is MeanStage
+
+
+def test_entry_point_sink_is_found(monkeypatch):
+    from harness.sinks.rerun_sink import RerunSink
+
+    class EP:
+        name, value = "plugin_sink", "harness.sinks.rerun_sink:RerunSink"
+
+    monkeypatch.setattr(sink_registry, "entry_points",
+                        lambda group: [EP()] if group == sink_registry.ENTRY_POINT_GROUP else [])
+    assert sink_registry.ENTRY_POINT_GROUP == "harness.sinks"
+    assert sink_registry.get_sink_class("plugin_sink") is RerunSink
+    assert "plugin_sink" not in registry.available_stages()
+
+
+@dataclass
+class TrialConfig:
+    pass
+
+
+class TrialStage(Stage):
+    """Reports its trial and the trial's seed; declares both hooks."""
+
+    name = "trial"
+    Config = TrialConfig
+
+    def process(self, fd: FrameData) -> None:
+        pass
+
+    def summary(self):
+        return {"trial_no": self.ctx.trial, "seed_seen": self.ctx.seed}
+
+    @classmethod
+    def representative_trial(cls, summaries):
+        return len(summaries) - 1
+
+    @classmethod
+    def combine(cls, summaries):
+        return {"trial_no": max(s["trial_no"] for s in summaries)}
+
+
+def test_stage_hooks_default_to_no_preference_and_no_keys():
+    assert Stage.combine([{"a": 1.0}, {"a": 3.0}]) == {}
+    assert Stage.representative_trial([{"a": 1.0}, {"a": 3.0}]) is None
+    assert MeanStage.combine([{"a": 1.0}]) == {} and MeanStage.representative_trial([{"a": 1.0}]) is None
+
+
+def test_runner_asks_the_declared_hooks(tmp_path, monkeypatch):
+    monkeypatch.setitem(registry.BUILTIN_STAGES, "mean", f"{__name__}:MeanStage")
+    monkeypatch.setitem(registry.BUILTIN_STAGES, "trial", f"{__name__}:TrialStage")
+    base = {"name": "toy", "variants": {"none": {"denoiser": "none"}}, "default_variants": ["none"], "trials": 3,
+            "seed": 7}
+    plain = run(_write(tmp_path, {**base, "stages": [{"name": "mean"}]}), ToySequence(), max_frames=4).variants["none"]
+    assert plain.metrics["representative_trial"] == 0  # no stage names one: trial 0
+    assert plain.metrics["frames_seen"] == 4
+    both = run(_write(tmp_path, {**base, "stages": [{"name": "mean"}, {"name": "trial"}]}), ToySequence(),
+               max_frames=4).variants["none"]
+    assert both.metrics["representative_trial"] == 2  # the mean stage has no preference, the trial stage picks 2
+    assert both.metrics["trial_no"] == 2  # its own combination (max), not the generic median (1)
+    assert both.metrics["seed_seen"] == 1007  # the generic median of 7, 1007, 2007
+    assert [t["seed_seen"] for t in both.trials] == [7, 1007, 2007]
+
