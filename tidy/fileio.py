@@ -4,13 +4,17 @@ Every writer of a result file (reports, baselines, checkpoints, caches, exported
 through :func:`atomic_write`: the content goes to a temporary file in the destination's folder,
 which is renamed over the destination only once it is complete, so an interrupted write leaves
 the old file (or none), never a truncated one. The argument order is always ``(path, content)``.
+A folder of many files (a dataset tree, a cache entry) is built with :func:`atomic_folder` the
+same way: in a temporary folder beside it, renamed into place once complete.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import tempfile
+import uuid
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterator
@@ -51,6 +55,30 @@ def atomic_write(path: str | Path, content: str | bytes | Callable[[Path], None]
         else:
             content(tmp)
     return path
+
+
+@contextmanager
+def atomic_folder(path: str | Path, exist_ok: bool = False) -> Iterator[Path]:
+    """Yield an empty temporary folder beside ``path``; on a clean exit rename it to ``path``.
+
+    On an exception the temporary folder is removed and ``path`` is left as it was. The parent
+    folder is created if missing. When ``path`` exists by the time of the rename (another process
+    built it first), ``exist_ok`` keeps that folder; otherwise the ``OSError`` is raised.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # mkdir, not mkdtemp: the folder gets the umask's permissions, as a folder made in place would
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.part")
+    tmp.mkdir()
+    try:
+        yield tmp
+        try:
+            os.rename(tmp, path)
+        except OSError:
+            if not (exist_ok and path.is_dir()):
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def git_revision(short: bool = False, where: str | Path | None = None) -> str | None:
