@@ -44,7 +44,7 @@ def main() -> int:
                     help="onnxruntime thread spinning (default: the variant's setting)")
     args = ap.parse_args()
 
-    from harness.datasets.registry import open_sequence
+    from harness.datasets import open_sequence
     from harness.pipeline import load_pipeline
     from harness.prefetch import lookahead_map
     from harness.stages.denoise import make_denoiser

@@ -131,7 +131,7 @@ def combine_trials(summaries: list[dict[str, Any]]) -> dict[str, Any]:
 def _open_sequence(seq: str | Sequence | None, dataset: str | None, root: str | Path | None, **opts: Any) -> Sequence:
     if isinstance(seq, Sequence):
         return seq
-    from harness.datasets.registry import open_sequence
+    from harness.datasets import open_sequence
 
     return open_sequence(seq or DEFAULT_SEQUENCE, dataset=dataset, root=root, **opts)
 

@@ -70,9 +70,9 @@ def synthetic_image() -> np.ndarray:
 @pytest.fixture
 def isolated_registry(tmp_path, monkeypatch):
     """The package registry alone: no user datasets.yaml, data and cache roots under ``tmp_path``."""
-    from harness.datasets import registry as reg_mod
+    from harness.datasets import clear_caches
 
     monkeypatch.setenv("TIDY_DATASETS", str(tmp_path / "no-user-file.yaml"))
     monkeypatch.setenv("TIDY_DATA", str(tmp_path / "data"))
     monkeypatch.setenv("TIDY_CACHE", str(tmp_path / "cache"))
-    reg_mod.clear_caches()
+    clear_caches()

@@ -104,7 +104,7 @@ def test_obv_bag_acceptance(env, monkeypatch):
     import yaml
 
     from harness.config import to_dict
-    from harness.datasets import registry
+    from harness.datasets import clear_caches
 
     pipe = env["dir"] / "tio_small.yaml"
     pipe.write_text(yaml.safe_dump({k: v for k, v in to_dict(_tio()).items() if k != "source"}))
@@ -113,7 +113,7 @@ def test_obv_bag_acceptance(env, monkeypatch):
         "roots": [str(dst.parent)],
         "sequences": {"corridor_tidy": {"file": dst.name, "topics": {"image": TOPIC + "_denoised"}}}}}}))
     monkeypatch.setenv("TIDY_DATASETS", str(user))
-    registry.clear_caches()
+    clear_caches()
     rc = main(["run", str(pipe), "--seq", "corridor_tidy", "--dataset", "obv", "--variants", "none", "--trials", "1",
                "--out", str(env["dir"] / "runs"), "--no-progress", "--no-rerun", "--no-mcap"])
     assert rc == 0

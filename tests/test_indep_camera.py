@@ -189,7 +189,7 @@ def test_synth_command_accepts_indep_noise(tmp_path):
 
 
 def test_registry_declares_the_indep_sequences():
-    from harness.datasets.registry import load_registry
+    from harness.datasets import load_registry
 
     seqs = load_registry().datasets["synthetic"].sequences
     assert seqs["corridor_circle_indep"].params == {"scene": "corridor", "trajectory": "circle", "noise": "indep_v1",

@@ -1,4 +1,4 @@
-"""Readers on fixtures laid out like the real datasets (issue 16; facts: ../shared/notes/datasets.md,
+"""Readers on fixtures laid out like the real datasets (facts: ../shared/notes/datasets.md,
 "Checked against the real layouts"). Each test writes a tiny copy of a real layout and checks
 hand-written expectations: frame counts, stamps, where the GT was found, what is said when not."""
 
@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 from fixtures_formats import DT, T0, obv_messages, pattern, write_ros1
 
-from harness.datasets import registry as reg_mod
-from harness.datasets.registry import open_sequence
+from harness.datasets import clear_caches, open_sequence
 from harness.errors import HarnessError
 
 
@@ -104,7 +103,7 @@ def test_obv_extracted_folder_gt_from_the_gt_bag(tmp_path):
     assert type(seq).__name__ == "ObvExtractedSequence"
     assert len(seq.ground_truth()) == 3
     (root / "gt" / "gt_44.bag").unlink()
-    reg_mod.clear_caches()
+    clear_caches()
     seq = open_sequence("H_atrium")
     assert seq.ground_truth() is None and "_slash_aft_mapped_to_init.csv" in seq.gt_missing_reason
 
@@ -143,7 +142,7 @@ def test_scantir_sequence_layout(tmp_path, capsys):
     with pytest.raises(HarnessError, match=r"no thermal_14bit_left_image_raw/ in this SCaN-TIR sequence folder \(found a\)"):
         (tmp_path / "bad" / "a").mkdir(parents=True)
         ScanTirRawSequence(tmp_path / "bad")
-    from harness.datasets.registry import load_registry
+    from harness.datasets import load_registry
 
     assert "not public" not in load_registry().datasets["scantir"].url
 
@@ -178,7 +177,7 @@ def test_stamp_files_counted_from_zero_in_nanoseconds_and_in_seconds(tmp_path):
 
 
 def test_dataset_and_sequence_names_ignore_case_where_unambiguous():
-    from harness.datasets.registry import load_registry
+    from harness.datasets import load_registry
 
     reg = load_registry()
     assert reg.dataset("MS2").name == "ms2" and reg.dataset("Obv").name == "obv"
@@ -216,7 +215,7 @@ def test_folder_trees_are_recognised(tmp_path):
     from fixtures_formats import TinySequence
 
     from harness.datasets.ms2 import write_ms2
-    from harness.datasets.registry import recognise_layout
+    from harness.datasets import recognise_layout
 
     write_ms2(TinySequence(3, stereo=True), tmp_path / "ms2", "_s")
     seq = open_sequence(str(tmp_path / "ms2" / "sync_data" / "_s"))
@@ -296,7 +295,7 @@ def test_obv_extrinsics_composed_through_the_rgb_camera(tmp_path, monkeypatch):
     user = tmp_path / "user.yaml"
     user.write_text("version: 1\ndatasets:\n  obv:\n    sequences:\n      H_new: {file: h.bag}\n")
     monkeypatch.setenv("TIDY_DATASETS", str(user))
-    reg_mod.clear_caches()
+    clear_caches()
     seq = open_sequence("H_new", root=root)
     T_ic = np.array([[0, 0, 1, 0.05], [-1, 0, 0, 0], [0, -1, 0, 0.10], [0, 0, 0, 1.0]])
     T_rt = np.eye(4)
@@ -341,6 +340,6 @@ datasets:
       G_test: {{file: g.bag, topics: {{gt: /odom}}}}
 """)
     monkeypatch.setenv("TIDY_DATASETS", str(yaml))
-    reg_mod.clear_caches()
+    clear_caches()
     assert main(["info", "--seq", "G_test", "--root", str(root)]) == 0
     assert "wheel_odometry (UGV /odom: not ground truth)" in capsys.readouterr().out

@@ -14,7 +14,7 @@ import pytest
 from fixtures_formats import image_msg, ros1_store, write_ros1
 
 from harness.core.run_types import FrameData
-from harness.datasets.registry import clear_caches, open_sequence
+from harness.datasets import clear_caches, open_sequence
 from harness.datasets.vivid import ShinVividSequence, VividBagSequence, read_calibration_zip, read_pose_csv
 from harness.depth import base as depth_base
 from harness.errors import HarnessError

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from fixtures_formats import DT, T0, THERMAL_TXT, obv_messages, pattern, write_ros1
 
-from harness.datasets import registry as reg_mod
-from harness.datasets.registry import expand, load_registry, open_sequence
+from harness.datasets import load_registry, open_sequence, present
+from harness.datasets.registry import expand
 from harness.errors import HarnessError
 
 
@@ -111,8 +111,8 @@ def test_open_obv_by_alias_found_anywhere_under_root(tmp_path):
     fr = list(seq.frames())
     assert [f.t_ns - T0 for f in fr] == [0, DT, 2 * DT] and [len(f.imu) for f in fr] == [3, 3, 3]
     np.testing.assert_array_equal(fr[1].image, pattern(1))
-    assert reg.present(reg.datasets["obv"], reg.datasets["obv"].sequences["H_a_circle_1"])
-    assert not reg.present(reg.datasets["obv"], reg.datasets["obv"].sequences["H_a_circle_2"])
+    assert present(reg.datasets["obv"], reg.datasets["obv"].sequences["H_a_circle_1"])
+    assert not present(reg.datasets["obv"], reg.datasets["obv"].sequences["H_a_circle_2"])
     # a calibration text beside the bag wins over the inline values
     (root / "2020-02-07-17-11-56_thermal.txt").write_text(THERMAL_TXT.replace("418.36655225", "400.5"))
     assert open_sequence("H_a_circle_1", registry=reg).camera.fx == 400.5

@@ -15,7 +15,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from harness.datasets.registry import open_sequence
+    from harness.datasets import open_sequence
 
     opts = {"image_topic": args.topic} if args.topic else {}
     bar = _progress()

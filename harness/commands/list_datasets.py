@@ -15,7 +15,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from harness.datasets.registry import load_registry
+    from harness.datasets import load_registry, present as on_disk
 
     reg = load_registry()
     names = [args.dataset] if args.dataset else list(reg.datasets)
@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
             for t in ts:
                 aliases.setdefault(t, []).append(a)
         for s in ds.sequences.values():
-            present = reg.present(ds, s, args.root)
+            present = on_disk(ds, s, args.root)
             rows.append({
                 "dataset": ds.name, "sequence": s.name, "aliases": aliases.get(s.name, []),
                 "present": present, "split": s.split, "file": s.file[0] if s.file else None,
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _gt_status(reg, ds, seq, root) -> str:
     """``"GT"`` or ``"no GT: <why>"`` for a sequence on disk (synthetic ones always carry GT)."""
-    from harness.datasets.registry import open_sequence
+    from harness.datasets import open_sequence
     from harness.errors import HarnessError
 
     if ds.reader == "synthetic":

@@ -1,1 +1,14 @@
-"""Dataset readers: real on-disk formats (OdomBeyondVision, ViViD++, MS2, folders, ROS bags) and the synthetic world, all yielding :mod:`harness.core.sequence` frames."""
+"""Dataset readers: real on-disk formats (OdomBeyondVision, ViViD++, MS2, SCaN-TIR, folders, ROS bags) and the
+synthetic world, all yielding :mod:`harness.core.sequence` frames.
+
+The public API: :func:`open_sequence` (a name or path to a Sequence), :func:`load_registry` (the
+datasets.yaml registry), :func:`present` (is a registered sequence on disk), :func:`recognise_layout`
+(which reader a path is for) and :func:`clear_caches` (forget the bag scans of the roots).
+"""
+
+from harness.datasets.locate import clear_caches
+from harness.datasets.opener import open_sequence, present
+from harness.datasets.registry import Registry, load_registry
+from harness.datasets.sniff import recognise_layout
+
+__all__ = ["Registry", "clear_caches", "load_registry", "open_sequence", "present", "recognise_layout"]

@@ -127,7 +127,7 @@ class SequenceSpec:
 
             _check_synthetic_keys(self)
             return SyntheticSequence(**self.synthetic)
-        from harness.datasets.registry import open_sequence
+        from harness.datasets import open_sequence
 
         return open_sequence(self.name, dataset=self.dataset)
 

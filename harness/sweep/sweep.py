@@ -87,7 +87,7 @@ class SweepConfig:
 
 def dataset_sequences(dataset: str, split: str | None = None, registry=None) -> list[str]:
     """The registered sequences of ``dataset`` (those of ``split`` only, when given)."""
-    from harness.datasets.registry import load_registry
+    from harness.datasets import load_registry
 
     reg = registry or load_registry()
     ds = reg.dataset(dataset)

@@ -1,0 +1,98 @@
+"""The synthetic reader: rendered sequences, cached as OBV-style bags and read back through the OBV reader.
+
+A sequence is rendered on first use by :class:`harness.datasets.synthetic.SyntheticSequence` from
+its ``datasets.yaml`` parameters, written with :func:`harness.datasets.obv.write_obv_bag` into
+``<root>/<name>-<params hash>/`` (root ``${TIDY_CACHE:-~/.cache/tidy-harness}/synthetic``; built
+in a temporary folder and renamed, so an interrupted first use leaves no broken cache), and then
+read back as an OBV bag, so the real reader path is exercised.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable
+
+from harness.core.sequence import Sequence
+from harness.datasets.reader import OpenOptions, ReaderBase
+from harness.errors import HarnessError
+
+if TYPE_CHECKING:
+    from harness.datasets.registry import DatasetConfig, SequenceConfig
+
+
+class SyntheticReader(ReaderBase):
+    """:meth:`locate` finds the cached bag only; :meth:`open` renders it first when missing."""
+
+    def locate(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None) -> Path:
+        bag = synthetic_dir(ds, seq, root) / f"{seq.name}.bag"
+        if not bag.is_file():
+            raise HarnessError(f"{ds.name}/{seq.name}: not rendered yet (looked for {bag}); opening it renders it")
+        return bag
+
+    def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
+        from harness.datasets.obv import ObvBagSequence, ObvTopics, load_calibration
+
+        bag = ensure_synthetic(ds, seq, root, progress=options.progress)
+        cal = load_calibration(bag, None, None, None)  # the calibration text written beside the bag
+        # The synthetic bag's GT topic holds the camera pose itself: no body-to-camera transform.
+        return ObvBagSequence(bag, cal, ObvTopics(), name=seq.name, dataset=ds.name, T_body_cam=None, gt_frame="camera")
+
+
+def synthetic_dir(ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None) -> Path:
+    """Cache folder of a synthetic sequence: ``<root>/<name>-<hash of its parameters>``."""
+    digest = hashlib.sha1(json.dumps(seq.params, sort_keys=True).encode()).hexdigest()[:10]
+    return ds.search_roots(root)[0] / f"{seq.name}-{digest}"
+
+
+class _NoDepth(Sequence):
+    """Wraps a sequence and drops ``gt_depth`` (synthetic params ``depth: false``)."""
+
+    def __init__(self, inner: Sequence):
+        self.inner = inner
+        for k in ("name", "dataset", "camera", "stereo", "T_imu_cam", "bit_depth", "has_imu", "source",
+                  "imu_time_offset_s"):
+            if hasattr(inner, k):
+                setattr(self, k, getattr(inner, k))
+        self.has_depth = False
+
+    def __len__(self) -> int:
+        return len(self.inner)
+
+    def frames(self, max_frames=None):
+        for fr in self.inner.frames(max_frames):
+            fr.gt_depth = None
+            yield fr
+
+    def ground_truth(self):
+        return self.inner.ground_truth()
+
+
+def ensure_synthetic(ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None,
+                     progress: Callable[[int, int], None] | None = None) -> Path:
+    """Render and write the synthetic bag unless cached; returns the bag path. The cache folder
+    appears whole or not at all; when two processes render it at once, the first one's is kept."""
+    from harness.datasets.obv import write_obv_bag
+    from tidy.fileio import atomic_folder
+
+    final = synthetic_dir(ds, seq, root)
+    bag = final / f"{seq.name}.bag"
+    if bag.is_file():
+        return bag
+    try:
+        from harness.datasets.synthetic import SyntheticSequence
+    except ImportError as exc:
+        raise HarnessError(f"synthetic/{seq.name}: the synthetic world is not available ({exc})") from None
+    params = dict(seq.params)
+    depth = bool(params.pop("depth", True))
+    try:
+        src: Sequence = SyntheticSequence(**params)
+    except TypeError as exc:
+        raise HarnessError(f"{ds.name}/{seq.name}: bad synthetic parameters {params}: {exc}") from None
+    if not depth:
+        src = _NoDepth(src)
+    with atomic_folder(final, exist_ok=True) as tmp:
+        write_obv_bag(src, tmp / bag.name, progress=progress, compression="lz4")
+        (tmp / "params.json").write_text(json.dumps(seq.params, sort_keys=True, indent=1) + "\n")
+    return bag
