@@ -8,10 +8,12 @@
 #
 # Paths expand ${VAR} and ${VAR:-default} and a leading ~.
 #
-# Dataset keys: reader, root, roots, url, description, topics, calibration, T_body_cam, tonemap,
-# fps, sequences, aliases.   Sequence keys: file, folder, gt_csv, gt_bag, split, topics, calibration,
+# Dataset keys: reader, root, roots, url, description, topics, calibration, T_body_cam, fps,
+# sequences, aliases.   Sequence keys: file, folder, gt_csv, gt_bag, split, topics, calibration,
 # T_body_cam, fps, and for synthetic ones scene, trajectory, noise, frames, seed, stereo, depth,
-# width, height.
+# width, height. `reader:` names a built-in reader (obv, ms2, vivid_folder, scantir_raw, vivid_bag,
+# synthetic; harness/datasets/reader_registry.py) or one installed through the `harness.readers`
+# entry points. How 16-bit frames become 8-bit is the pipeline's `tonemap:` section, not the dataset's.
 
 version: 1
 
@@ -53,7 +55,6 @@ datasets:
         - [0.03814202, -0.99921, 0.01116079, -0.06891609]
         - [0.0, 0.0, 0.0, 1.0]
       imu_time_offset_s: -0.0288   # t_imu = t_cam + offset (Kalibr timeshift)
-    tonemap: fieldscale_video
     # UGV (G_*) and UAV sequences use other GT topics, calibration and T_body_cam (the values above
     # are the handheld rig's: give each platform its own); UGV /odom is wheel odometry. Add them like
     #   G_some_sequence: {file: <start time>.bag, topics: {gt: /odom}, calibration: {file: calibration/UGV_thermal.txt}}
@@ -84,7 +85,6 @@ datasets:
     root: ${TIDY_DATA:-~/datasets}/ViViD++
     topics:
       image: /thermal/image_raw   # handheld topic name not confirmed: change it here if needed
-    tonemap: fieldscale_video
     # Intrinsics: an inline calibration {K, dist} here wins; else the official calibration_results.zip
     # is read when it lies beside the bags, one folder up, or at the root (member names and keys
     # assumed, unverified: see harness/datasets/vivid.py); else a nominal pinhole (odometry needs a real one).
@@ -114,7 +114,6 @@ datasets:
     url: https://github.com/UkcheolShin/ThermalMonoDepth
     root: ${TIDY_DATA:-~/datasets}/ViViD
     fps: 30.0   # the raw frame rate (unverified); file numbers keep the raw 1-based index of speed-subsampled frames
-    tonemap: percentile
     # Folder names and splits as common/data_prepare/VIVID_raw_loader.py lists them (indoor_test_list,
     # indoor_train_list, outdoor_*_list); "aggresive" is the dataset's spelling, "aggressive" an alias.
     sequences:
@@ -156,7 +155,6 @@ datasets:
     url: https://github.com/UkcheolShin/MS2-MultiSpectralStereoDataset
     root: ${TIDY_DATA:-~/datasets}/MS2
     fps: 15.0
-    tonemap: percentile
     sequences:
       _2021-08-06-10-59-33: {split: train}
       _2021-08-06-11-37-46: {split: train}
@@ -184,7 +182,6 @@ datasets:
     description: SCaN-TIR (TIDY authors); per sequence left_clean/ right_noisy/ (8-bit pairs) and thermal_14bit_{left,right}_image_raw/
     url: https://huggingface.co/datasets/williamrhee/SCaN-TIR (layout from github.com/williamrheeth/TIDY README)
     root: ${TIDY_DATA:-~/datasets}/SCaN-TIR
-    tonemap: fieldscale_video
     sequences:
       303_floor7: {folder: 303_floor7}
       test_300: {folder: test_300, split: test}
@@ -195,7 +192,6 @@ datasets:
     description: rendered stand-ins (harness.datasets.synthetic), generated on first use as OBV-style bags
     url: (generated locally)
     root: ${TIDY_CACHE:-~/.cache/tidy-harness}/synthetic
-    tonemap: fieldscale_video
     sequences:
       corridor_circle: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 300, seed: 0}
       atrium_circle: {scene: atrium, trajectory: circle, noise: indoor_severe, frames: 300, seed: 1}

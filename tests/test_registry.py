@@ -45,7 +45,6 @@ def test_package_registry(tmp_path):
     with pytest.raises(HarnessError, match="'indoor_aggresive_dark' is ambiguous: candidates vivid/indoor_aggresive_dark, "
                                            "vivid_shin/indoor_aggresive_dark"):
         reg.resolve("indoor_aggresive_dark")
-    assert reg.datasets["obv"].tonemap.name == "fieldscale_video"
     assert reg.datasets["obv"].calibration.imu_time_offset_s == -0.0288
     with pytest.raises(HarnessError, match=r"'H_' is ambiguous: candidates obv/H_atrium_circle_bright_2, obv/H_hallway"):
         reg.resolve("H_")
@@ -85,9 +84,9 @@ def test_bad_keys_and_names(tmp_path):
     p = write_yaml(tmp_path / "r.yaml", BASE.replace("reader: obv", "reader: obvv"))
     with pytest.raises(HarnessError, match="unknown reader 'obvv'; valid: ms2, obv"):
         load_registry(p)
-    p = write_yaml(tmp_path / "r.yaml", BASE.replace("    url:", "    tonemap: magic\n    url:"))
-    with pytest.raises(HarnessError, match="unknown tone map 'magic'; valid: .*fieldscale_video"):
-        load_registry(p)
+    p = write_yaml(tmp_path / "r.yaml", BASE.replace("    url:", "    tonemap: fieldscale_video\n    url:"))
+    with pytest.raises(HarnessError, match=r"datasets\.obv: unknown key\(s\) tonemap; valid: reader, root"):
+        load_registry(p)  # tone mapping is the pipeline's choice (pipelines/*.yaml tonemap:)
     p = write_yaml(tmp_path / "r.yaml", BASE.replace("first: H_a_circle_1", "first: H_b"))
     with pytest.raises(HarnessError, match=r"aliases\.first: unknown sequence\(s\) \['H_b'\]"):
         load_registry(p)
@@ -254,5 +253,4 @@ def test_obv_extracted_folder_named_after_bag(tmp_path):
         cv2.imwrite(str(d / f"{T0 + i * DT}.png"), pattern(i))
     seq = open_sequence("H_a_circle_1", registry=reg)
     assert type(seq).__name__ == "ObvExtractedSequence" and seq.gt_frame == "lidar_odometry_body"
-    assert seq.tonemap.name == "fieldscale_video"
     assert [f.t_ns - T0 for f in seq.frames()] == [0, DT]

@@ -42,9 +42,7 @@ def open_sequence(name: str, dataset: str | None = None, root: str | Path | None
         return open_path(p, options, dataset=dataset, registry=reg)
     reg = reg or load_registry()
     ds, seq = reg.resolve(name, dataset)
-    out = _reader(ds).open(ds, seq, root, options)
-    out.tonemap = ds.tonemap  # the dataset's tone-mapping choice (TonemapConfig), for the runner
-    return out
+    return _reader(ds).open(ds, seq, root, options)
 
 
 def locate(ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None) -> Path:

@@ -21,7 +21,6 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -68,14 +67,6 @@ class CalibrationConfig:
 
 
 @dataclass
-class TonemapConfig:
-    """A tone map from ``tidy.tonemap.TONEMAPS`` and its options."""
-
-    name: str = "fieldscale_video"
-    options: dict = field(default_factory=dict)
-
-
-@dataclass
 class SequenceConfig:
     name: str
     file: list[str] = field(default_factory=list)  #: bag file names (any one found under a root)
@@ -101,7 +92,6 @@ class DatasetConfig:
     topics: dict = field(default_factory=dict)
     calibration: CalibrationConfig | None = None
     T_body_cam: list | None = None
-    tonemap: TonemapConfig = field(default_factory=TonemapConfig)
     fps: float | None = None
     sequences: dict[str, SequenceConfig] = field(default_factory=dict)
     aliases: dict[str, list[str]] = field(default_factory=dict)
@@ -140,22 +130,6 @@ def _calibration(d: dict | None, where: str) -> CalibrationConfig | None:
     if cal.T_imu_cam is not None and np.asarray(cal.T_imu_cam, dtype=float).shape != (4, 4):
         raise HarnessError(f"{where}: T_imu_cam must be 4x4")
     return cal
-
-
-def _tonemap(v: Any, where: str) -> TonemapConfig:
-    if v is None:
-        return TonemapConfig()
-    cfg = TonemapConfig(name=v) if isinstance(v, str) else None
-    if cfg is None:
-        _check_keys(v, ("name", "options"), where)
-        cfg = TonemapConfig(**v)
-    try:
-        from tidy.tonemap import TONEMAPS
-    except ImportError:  # tone maps not installed: accept the name, the user of it will fail
-        return cfg
-    if cfg.name not in TONEMAPS:
-        raise HarnessError(f"{where}: unknown tone map {cfg.name!r}; valid: {', '.join(sorted(TONEMAPS))}")
-    return cfg
 
 
 def _topics(d: dict | None, where: str) -> dict:
@@ -202,7 +176,7 @@ def _dataset(name: str, d: dict, where: str) -> DatasetConfig:
         url=str(d.get("url", "")), description=str(d.get("description", "")),
         topics=_topics(d.get("topics"), f"{where}.topics"),
         calibration=_calibration(d.get("calibration"), f"{where}.calibration"),
-        T_body_cam=d.get("T_body_cam"), tonemap=_tonemap(d.get("tonemap"), f"{where}.tonemap"),
+        T_body_cam=d.get("T_body_cam"),
         fps=d.get("fps"), sequences=seqs, aliases=aliases,
     )
 
