@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from fixtures_formats import DT, T0, THERMAL_TXT, obv_messages, pattern, write_ros1
 
-from harness.datasets import registry as reg_mod
-from harness.datasets.registry import expand, load_registry, open_sequence
+from harness.datasets import load_registry, open_sequence, present
+from harness.datasets.registry import expand
 from harness.errors import HarnessError
 
 
@@ -45,7 +45,6 @@ def test_package_registry(tmp_path):
     with pytest.raises(HarnessError, match="'indoor_aggresive_dark' is ambiguous: candidates vivid/indoor_aggresive_dark, "
                                            "vivid_shin/indoor_aggresive_dark"):
         reg.resolve("indoor_aggresive_dark")
-    assert reg.datasets["obv"].tonemap.name == "fieldscale_video"
     assert reg.datasets["obv"].calibration.imu_time_offset_s == -0.0288
     with pytest.raises(HarnessError, match=r"'H_' is ambiguous: candidates obv/H_atrium_circle_bright_2, obv/H_hallway"):
         reg.resolve("H_")
@@ -77,17 +76,17 @@ datasets:
 
 def test_bad_keys_and_names(tmp_path):
     p = write_yaml(tmp_path / "r.yaml", BASE.replace("    url:", "    colour: red\n    url:"))
-    with pytest.raises(HarnessError, match=r"datasets\.obv: unknown key\(s\) colour; valid: reader, root"):
+    with pytest.raises(HarnessError, match=r"datasets\.obv: unknown key 'colour'; valid keys: reader, root"):
         load_registry(p)
     p = write_yaml(tmp_path / "r.yaml", BASE.replace("{file: 2020-02-07-17-11-56.bag}", "{fiel: x.bag}"))
-    with pytest.raises(HarnessError, match=r"sequences\.H_a_circle_1: unknown key\(s\) fiel; valid: file, folder"):
+    with pytest.raises(HarnessError, match=r"sequences\.H_a_circle_1: unknown key 'fiel'; valid keys: file, folder"):
         load_registry(p)
     p = write_yaml(tmp_path / "r.yaml", BASE.replace("reader: obv", "reader: obvv"))
     with pytest.raises(HarnessError, match="unknown reader 'obvv'; valid: ms2, obv"):
         load_registry(p)
-    p = write_yaml(tmp_path / "r.yaml", BASE.replace("    url:", "    tonemap: magic\n    url:"))
-    with pytest.raises(HarnessError, match="unknown tone map 'magic'; valid: .*fieldscale_video"):
-        load_registry(p)
+    p = write_yaml(tmp_path / "r.yaml", BASE.replace("    url:", "    tonemap: fieldscale_video\n    url:"))
+    with pytest.raises(HarnessError, match=r"datasets\.obv: unknown key 'tonemap'; valid keys: reader, root"):
+        load_registry(p)  # tone mapping is the pipeline's choice (pipelines/*.yaml tonemap:)
     p = write_yaml(tmp_path / "r.yaml", BASE.replace("first: H_a_circle_1", "first: H_b"))
     with pytest.raises(HarnessError, match=r"aliases\.first: unknown sequence\(s\) \['H_b'\]"):
         load_registry(p)
@@ -111,8 +110,8 @@ def test_open_obv_by_alias_found_anywhere_under_root(tmp_path):
     fr = list(seq.frames())
     assert [f.t_ns - T0 for f in fr] == [0, DT, 2 * DT] and [len(f.imu) for f in fr] == [3, 3, 3]
     np.testing.assert_array_equal(fr[1].image, pattern(1))
-    assert reg.present(reg.datasets["obv"], reg.datasets["obv"].sequences["H_a_circle_1"])
-    assert not reg.present(reg.datasets["obv"], reg.datasets["obv"].sequences["H_a_circle_2"])
+    assert present(reg.datasets["obv"], reg.datasets["obv"].sequences["H_a_circle_1"])
+    assert not present(reg.datasets["obv"], reg.datasets["obv"].sequences["H_a_circle_2"])
     # a calibration text beside the bag wins over the inline values
     (root / "2020-02-07-17-11-56_thermal.txt").write_text(THERMAL_TXT.replace("418.36655225", "400.5"))
     assert open_sequence("H_a_circle_1", registry=reg).camera.fx == 400.5
@@ -254,5 +253,4 @@ def test_obv_extracted_folder_named_after_bag(tmp_path):
         cv2.imwrite(str(d / f"{T0 + i * DT}.png"), pattern(i))
     seq = open_sequence("H_a_circle_1", registry=reg)
     assert type(seq).__name__ == "ObvExtractedSequence" and seq.gt_frame == "lidar_odometry_body"
-    assert seq.tonemap.name == "fieldscale_video"
     assert [f.t_ns - T0 for f in seq.frames()] == [0, DT]
