@@ -41,6 +41,7 @@ from harness.core.sequence import (
 )
 from harness.datasets.calib import ThermalCalibration, format_kalibr_report, format_thermal_txt, parse_thermal_txt
 from harness.errors import HarnessError
+from tidy.fileio import atomic_write
 
 Progress = Callable[[int, int], None] | None
 
@@ -584,7 +585,7 @@ def write_obv_bag(seq: Sequence, path: str | Path, progress: Progress = None, to
     topics = topics or ObvTopics()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.part{os.getpid()}.bag")
+    tmp = path.with_name(f".{path.stem}.part{os.getpid()}.bag")  # the ROS1 writer wants a .bag name
     if tmp.exists():
         tmp.unlink()
     ts = rb.typestore_for(False)
@@ -641,17 +642,11 @@ def write_obv_bag(seq: Sequence, path: str | Path, progress: Progress = None, to
         stereo = getattr(seq, "stereo", None)
         cal = format_thermal_txt(seq.camera.K, seq.camera.dist, None if stereo is None else stereo.R,
                                  None if stereo is None else stereo.t)
-        _atomic_text(calibration_beside(path)[0], cal)
+        atomic_write(calibration_beside(path)[0], cal)
         if getattr(seq, "T_imu_cam", None) is not None:
-            _atomic_text(calibration_beside(path)[1], format_kalibr_report(seq.T_imu_cam, offset_s))
+            atomic_write(calibration_beside(path)[1], format_kalibr_report(seq.T_imu_cam, offset_s))
         tmp.replace(path)
     finally:
         if tmp.exists():
             tmp.unlink()
     return path
-
-
-def _atomic_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(text)
-    tmp.replace(path)

@@ -19,8 +19,6 @@ assumed; the README gives none) and that the raw PNGs hold the 14-bit counts uns
 
 from __future__ import annotations
 
-import os
-import shutil
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -29,6 +27,7 @@ import numpy as np
 from harness.core.sequence import Sequence
 from harness.datasets.folder import FolderSequence, list_images
 from harness.errors import HarnessError
+from tidy.fileio import atomic_folder
 
 CLEAN_DIR = "left_clean"
 NOISY_DIR = "right_noisy"
@@ -142,17 +141,14 @@ def write_pairs(seq: Sequence, folder: str | Path, progress: Callable[[int, int]
     folder = Path(folder)
     if folder.exists():
         raise HarnessError(f"{folder}: already exists; remove it or choose another folder")
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = folder.with_name(f".{folder.name}.part{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    (tmp / CLEAN_DIR).mkdir(parents=True)
-    (tmp / NOISY_DIR).mkdir(parents=True)
     try:
         total = len(seq)
     except TypeError:
         total = 0
     n = 0
-    try:
+    with atomic_folder(folder) as tmp:
+        (tmp / CLEAN_DIR).mkdir(parents=True)
+        (tmp / NOISY_DIR).mkdir(parents=True)
         for fr in seq.frames(max_frames=max_frames):
             if fr.clean is None:
                 raise HarnessError(f"{seq.source or seq.name}: frame {fr.index} has no clean image; pairs need one")
@@ -165,7 +161,4 @@ def write_pairs(seq: Sequence, folder: str | Path, progress: Callable[[int, int]
                 progress(n, max(total, n))
         if n == 0:
             raise HarnessError(f"{folder}: sequence {seq.name!r} yielded no frames; nothing written")
-        tmp.rename(folder)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return folder

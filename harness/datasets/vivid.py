@@ -37,8 +37,6 @@ does (:attr:`ShinVividSequence.resize_depth_prediction_to_gt`).
 from __future__ import annotations
 
 import csv
-import os
-import shutil
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -48,6 +46,7 @@ from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.datasets.calib import ThermalCalibration
 from harness.datasets.rosbag import BagSequence, check_shape, read_frame_image
 from harness.errors import HarnessError
+from tidy.fileio import atomic_folder
 
 DEFAULT_FPS = 30.0
 
@@ -523,17 +522,14 @@ def write_vivid(seq: Sequence, folder: str | Path, progress: Callable[[int, int]
     folder = Path(folder)
     if folder.exists():
         raise HarnessError(f"{folder}: already exists; remove it or choose another folder")
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = folder.with_name(f".{folder.name}.part{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    (tmp / "Thermal").mkdir(parents=True)
     try:
         total = len(seq)
     except TypeError:
         total = 0
     poses = []
     n = 0
-    try:
+    with atomic_folder(folder) as tmp:
+        (tmp / "Thermal").mkdir(parents=True)
         for fr in seq.frames(max_frames=max_frames):
             if not cv2.imwrite(str(tmp / "Thermal" / f"{n:06d}.png"), fr.image):
                 raise HarnessError(f"{tmp}: cannot write image {n}")
@@ -552,7 +548,4 @@ def write_vivid(seq: Sequence, folder: str | Path, progress: Callable[[int, int]
                 raise HarnessError(f"{folder}: {len(poses)} of {n} frames have a pose; poses_T.txt needs all")
             np.savetxt(tmp / "poses_T.txt", np.array(poses), fmt="%.9e")
         np.savetxt(tmp / "cam_T.txt", np.asarray(seq.camera.K), fmt="%.9f")
-        tmp.rename(folder)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return folder
