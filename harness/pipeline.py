@@ -1,4 +1,4 @@
-"""Pipeline definitions (``pipelines/*.yaml``) loaded into typed dataclasses.
+"""Pipeline definitions (``harness/pipelines/*.yaml``, shipped in the package) loaded into typed dataclasses.
 
 A pipeline names its branch stages (run per variant, per trial, in order), its sinks (see every
 variant of a frame), the tone mapping applied to 16-bit input, and the *variants* it can compare;
@@ -20,7 +20,8 @@ from typing import Any
 from harness.config import from_dict
 from harness.errors import HarnessError
 
-PIPELINE_DIR = Path(__file__).resolve().parents[1] / "pipelines"
+# Package data: the presets travel with the code (a wheel too), found beside this file.
+PIPELINE_DIR = Path(__file__).resolve().parent / "pipelines"
 
 
 @dataclass

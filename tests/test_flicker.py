@@ -17,7 +17,7 @@ from harness.errors import HarnessError
 from harness.eval.temporal import FlickerAccumulator
 from harness.pipeline import VariantSpec, load_pipeline
 from harness.regress import DEFAULT_TOLERANCES, SuiteResult, compare, compare_row, load_baseline
-from harness.regress.suite import BASELINE_DIR
+from harness.regress.suite import load_suite
 from harness.runner import run
 from harness.sinks.frame_stats import VariantLogState
 from harness.sinks.report import DEPTH_COLUMNS, TIO_COLUMNS
@@ -191,7 +191,7 @@ def test_a_metric_missing_from_the_baseline_is_new_not_a_regression():
 
 def test_a_baseline_written_before_flicker_still_passes():
     """A baseline from before the metric existed (the committed one with its flicker removed)."""
-    path = BASELINE_DIR / "default.json"
+    path = load_suite("default").baseline_path()
     if not path.exists():
         pytest.skip("no committed baseline")
     base = load_baseline(path)

@@ -1,5 +1,5 @@
 """``harness regress``: suite parsing, comparison rules, determinism, a deliberately worse variant,
-and the default suite against the committed baseline (tests/baselines/default.json)."""
+and the default suite against the committed baseline (harness/suites/default.json)."""
 
 from __future__ import annotations
 

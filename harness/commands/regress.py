@@ -11,14 +11,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--suite", default="default",
                    help="suite name (harness/suites/<name>.yaml) or a path to a suite YAML (default: default)")
     p.add_argument("--baseline", default=None,
-                   help="baseline JSON (default: the suite's 'baseline', else tests/baselines/<suite>.json)")
-    p.add_argument("--update", action="store_true", help="run the suite and rewrite the baseline with its results")
+                   help="baseline JSON to compare with or, with --update, to write (default: the suite's "
+                        "'baseline', else <suite>.json beside the suite file: harness/suites/default.json)")
+    p.add_argument("--update", action="store_true",
+                   help="run the suite and rewrite the baseline with its results (in a checkout, the committed "
+                        "file the suite names; the path written is printed)")
     p.add_argument("--tolerance-scale", type=float, default=1.0,
                    help="multiply every tolerance by this factor (e.g. 2 on a noisier machine)")
     p.add_argument("--worsen", default=None, metavar="VARIANTS",
@@ -95,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     for where, w in result.warnings.items():
         print(f"warnings in {where}: " + ", ".join(f"{k}={v}" for k, v in w.items()))
     if report is None:
-        path = args.baseline or suite.baseline_path()
+        path = Path(args.baseline) if args.baseline else suite.baseline_path()
         print(f"baseline updated: {path} ({len(result.rows)} rows, {len(result.skipped)} skipped, "
               f"{result.wall_s:.1f} s)")
         return 0

@@ -9,8 +9,9 @@ smaller pixel thresholds). Every (pipeline, sequence, variant) is one **row**, k
 
 :func:`run_suite` runs it (each pipeline x sequence once, all its variants in one pass of the
 reader, see :func:`harness.runner.run`); :func:`compare` checks every metric of every row against
-the **baseline** (``tests/baselines/<suite>.json``, written by :func:`write_baseline` /
-``--update`` with each run's ``baseline_trials``, every trial's value of every metric kept):
+the **baseline** (``<suite>.json`` beside the suite file: ``harness/suites/default.json`` for the
+default suite), written by :func:`write_baseline` / ``--update`` with each run's
+``baseline_trials``, every trial's value of every metric kept:
 
 * a metric measured in several trials on both sides (the tio rows) is judged by the **band rule**
   (:func:`~harness.regress.compare.band_verdict`): it regresses when the new trials' median lies
@@ -56,11 +57,9 @@ from harness.errors import HarnessError
 
 # The private names are re-exported too: tests and code from before the split import them from here.
 from harness.regress.suite import (
-    BASELINE_DIR,
     BETTER,
     DEFAULT_TOLERANCES,
     FAIL_KEY,
-    REPO_ROOT,
     SUITE_DIR,
     RunSpec,
     SequenceSpec,
@@ -83,7 +82,7 @@ from harness.regress.compare import (MetricDiff, RegressReport, RowReport, _fmt,
                                      compare_row)
 
 __all__ = [
-    "BASELINE_DIR", "BASELINE_FORMAT", "BETTER", "DEFAULT_TOLERANCES", "FAIL_KEY", "REPO_ROOT", "SUITE_DIR",
+    "BASELINE_FORMAT", "BETTER", "DEFAULT_TOLERANCES", "FAIL_KEY", "SUITE_DIR",
     "MetricDiff", "RegressReport", "RowReport", "RunSpec", "SequenceSpec", "SuiteConfig", "SuiteResult",
     "Tolerance", "VariantOverride",
     "available_suites", "band_verdict", "compare", "compare_row", "load_baseline", "load_suite", "parse_suite", "regress",

@@ -1,8 +1,8 @@
 """Baseline files of ``harness regress``: reading them and (``--update``) writing them.
 
 A baseline is JSON: ``{"format", "suite", "created", "git_revision", "machine",
-"kept_from_previous", "rows": {row key: {metric: value}}}``; by default it lives at
-``tests/baselines/<suite>.json``.
+"kept_from_previous", "rows": {row key: {metric: value}}}``; by default it lives beside its suite
+file as ``<suite>.json`` (:meth:`~harness.regress.suite.SuiteConfig.baseline_path`).
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from harness.errors import HarnessError
-from harness.regress.suite import (FAIL_KEY, REPO_ROOT, SUCCESS_KEY, TRIALS_KEY, RunSpec, SuiteConfig, Tolerance,
+from harness.regress.suite import (FAIL_KEY, SUCCESS_KEY, TRIALS_KEY, RunSpec, SuiteConfig, Tolerance,
                                    _check_synthetic_keys)
 
 
@@ -72,7 +72,7 @@ def _skip_reason(cfg, variant: str) -> str | None:
     if model in W.PRETRAINED:
         path = W.pretrained_path(model)
         if not path.is_file():
-            return f"shipped weights {path.relative_to(REPO_ROOT) if path.is_relative_to(REPO_ROOT) else path} not found"
+            return f"shipped weights {path} not found"
     return None
 
 

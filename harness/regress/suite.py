@@ -20,11 +20,8 @@ from typing import Any
 from harness.config import from_dict
 from harness.errors import HarnessError
 
-# This file is harness/regress/suite.py: parents[1] is harness/ (where suites/ ships as package
-# data), parents[2] the checkout.
+# Package data: harness/suites/ holds each suite's YAML and, beside it, its baseline JSON.
 SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"
-REPO_ROOT = Path(__file__).resolve().parents[2]
-BASELINE_DIR = REPO_ROOT / "tests" / "baselines"
 BETTER = ("lower", "higher", "both")
 
 
@@ -185,7 +182,7 @@ class SuiteConfig:
     tolerances: dict[str, Tolerance] = field(default_factory=dict)
     """Per-metric tolerances, merged over :data:`DEFAULT_TOLERANCES`; ``null`` drops a metric."""
     baseline: str | None = None
-    """Baseline JSON (relative to the suite file); default ``tests/baselines/<name>.json``."""
+    """Baseline JSON (relative to the suite file); default ``<name>.json`` beside the suite file."""
     band_widen: float = 0.25
     """The band rule's widening: a metric measured in several trials regresses when the new trials'
     median lies beyond the baseline trials' min-max band widened on each side by this share of its
@@ -206,12 +203,16 @@ class SuiteConfig:
         return out
 
     def baseline_path(self) -> Path:
+        """Where the baseline is read and (``--update``) written: ``baseline`` if set (relative to the
+        suite file), else ``<name>.json`` beside the suite file; a suite built in memory has no file,
+        so its default is ``harness/suites/<name>.json``. A built-in suite in a checkout (editable
+        install) therefore reads and rewrites the committed ``harness/suites/<name>.json``."""
+        from_file = self.source.endswith((".yaml", ".yml"))  # load_suite sets source to the file's path
+        folder = Path(self.source).parent if from_file else SUITE_DIR
         if self.baseline:
             p = Path(os.path.expanduser(self.baseline))
-            if not p.is_absolute() and self.source:
-                p = Path(self.source).parent / p
-            return p
-        return BASELINE_DIR / f"{self.name}.json"
+            return p if p.is_absolute() else folder / p
+        return folder / f"{self.name}.json"
 
 
 def _pipeline_label(p: str) -> str:

@@ -1,6 +1,6 @@
 # The default `harness regress` suite: small synthetic sequences at fixed seeds, sized so the whole
 # suite runs in about a minute on 2 CPU cores (it runs inside `make test` / .ci/run).
-# Baseline: tests/baselines/default.json (rewrite it with `harness regress --update` after a
+# Baseline: default.json beside this file (rewrite it with `harness regress --update` after a
 # deliberate change of the front-end, and commit it with that change).
 #
 # Keys (harness/regress/suite.py): name, description, baseline, band_widen, tolerances, runs[]; a run:
