@@ -55,7 +55,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-CLASSICAL = ["median", "bilateral", "nlm", "wavelet", "bm3d", "destripe", "destripe_bm3d"]
 CLEAN_FOLDERS = ["clean/roadscene", "clean/infrared100"]
 REAL_FOLDER = "real_noisy/dls_nuc"
 
@@ -72,17 +71,24 @@ def parse_models(specs: list[str]) -> list[tuple[str, str]]:
     return out
 
 
+def frame_denoisers() -> list[str]:
+    """The registry's classical filters and plug-ins (``none`` is the ``noisy`` row)."""
+    from harness.stages.denoiser_registry import classical_denoisers, plugin_denoisers
+
+    return [n for n in [*classical_denoisers(), *plugin_denoisers()] if n != "none"]
+
+
 def build_methods(args) -> tuple[list[tuple[str, object]], list[str]]:
-    from tidy import classical
+    from harness.stages.denoiser_registry import make_denoiser
     from tidy.denoiser import Denoiser
     from tidy.errors import TidyError
 
     wanted = args.methods.split(",") if args.methods else None
     methods: list[tuple[str, object]] = [("noisy", lambda x: x)]
     notes = []
-    for name in CLASSICAL:
+    for name in frame_denoisers():
         if wanted is None or name in wanted:
-            methods.append((name, classical.get(name)))
+            methods.append((name, make_denoiser(name)))
     for label, spec in parse_models(args.model):
         if wanted is not None and label not in wanted and "tidy" not in wanted:
             continue
@@ -134,7 +140,7 @@ def main() -> int:
                     help="noise presets: tidy.data.VALIDATION_PRESETS, heldout_<family> of bench/heldout_noise.py "
                          "and realpattern (bench/real_pattern.py)")
     ap.add_argument("--methods", default=None,
-                    help="comma-separated subset of " + ",".join(CLASSICAL) + ",tidy (noisy is always there)")
+                    help="comma-separated subset of " + ",".join(frame_denoisers()) + ",tidy (noisy is always there)")
     ap.add_argument("--max-real", type=int, default=12, help="real noisy images (default 12 = all)")
     ap.add_argument("--no-real", action="store_true", help="skip the no-reference part")
     ap.add_argument("--levels", type=int, default=3, help="Haar levels of WE and WDSI (default 3)")
@@ -221,7 +227,7 @@ def main() -> int:
         rows.append(["clean reference", "-", "-", f"{c['we']:.4f}", f"{c['wdsi']:.4f}", "-"])
         print(fmt_table(["method", "PSNR dB", "SSIM", "WE", "WDSI", "s/img"], rows))
 
-    # Targets (issue 15): TIDY above BM3D on Gaussian noise; >= +1 dB above destripe + BM3D on
+    # Targets: TIDY above BM3D on Gaussian noise; >= +1 dB above destripe + BM3D on
     # every stripe family, the held-out ones included.
     tidy_names = [m for m, _ in methods if m.startswith("tidy-")]
     checks = []

@@ -1,7 +1,8 @@
 """Frames per second at 640x512 for every denoiser, in one run on one machine.
 
 Methods: ``none`` and the classical filters of :mod:`tidy.classical` (median 5x5, bilateral,
-non-local means, wavelet BayesShrink, BM3D, destripe, destripe+BM3D) and TIDY through
+non-local means, wavelet BayesShrink, BM3D, destripe, destripe+BM3D), any ``harness.denoisers``
+plug-in (names from :mod:`harness.stages.denoiser_registry`), and TIDY through
 :class:`tidy.Denoiser` (``lite`` with the torch and onnxruntime backends, the latter also with
 ``spin=False``, onnxruntime's threads not busy-waiting, which matters on a shared CPU; ``base``
 and ``paper`` too unless ``--skip-big``). Every method gets the same noisy 8-bit frame (a held-out real image
@@ -36,7 +37,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from machine import machine_info as _machine_info  # bench/machine.py (bench/ is on sys.path when run as a script)
 
-CLASSICAL = ["none", "median", "bilateral", "nlm", "wavelet", "bm3d", "destripe", "destripe_bm3d"]
 SLOW = {"bm3d", "destripe_bm3d"}
 H, W = 512, 640
 
@@ -117,11 +117,12 @@ def main() -> int:
 
     cv2.setNumThreads(args.threads)
     torch.set_num_threads(args.threads)
-    from tidy import classical
+    from harness.stages.denoiser_registry import classical_denoisers, make_denoiser, plugin_denoisers
 
     info = machine_info(args.threads)
     img, source = test_frame()
-    methods: list[tuple[str, object, str]] = [(m, classical.get(m), "") for m in CLASSICAL]
+    frame_denoisers = [*classical_denoisers(), *plugin_denoisers()]
+    methods: list[tuple[str, object, str]] = [(m, make_denoiser(m), "") for m in frame_denoisers]
     tidy_rows = [("tidy-lite torch", args.model, "torch"), ("tidy-lite onnx", args.model, "onnx"),
                  ("tidy-lite onnx no-spin", args.model, "onnx-nospin")]
     if not args.skip_big:

@@ -51,7 +51,7 @@ def make_frames(seq_name: str, variants: list[str], out: Path) -> None:
     """The tone-mapped, denoised 8-bit frames of every variant (``frames_<v>.npy``) and the frames'
     metadata without images (``meta.pkl``)."""
     from harness.pipeline import load_pipeline
-    from harness.stages.denoise import make_denoiser
+    from harness.stages.denoiser_registry import make_denoiser
     from harness.tonemapping import StreamToneMapper
 
     cfg = load_pipeline("tio")

@@ -47,7 +47,7 @@ def main() -> int:
     from harness.datasets.registry import open_sequence
     from harness.pipeline import load_pipeline
     from harness.prefetch import lookahead_map
-    from harness.stages.denoise import make_denoiser
+    from harness.stages.denoiser_registry import make_denoiser
     from harness.stages.klt import KLTConfig, KLTTracker
     from harness.stages.odometry import MonoOdometry, OdometryConfig
     from harness.tonemapping import StreamToneMapper

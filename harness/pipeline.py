@@ -34,7 +34,7 @@ class StageSpec:
 
 @dataclass
 class VariantSpec:
-    """One denoiser choice; ``denoiser`` is a name from ``harness.stages.denoise.DENOISERS``."""
+    """One denoiser choice; ``denoiser`` is a name from :mod:`harness.stages.denoiser_registry`."""
 
     denoiser: str
     params: dict[str, Any] = field(default_factory=dict)
@@ -110,7 +110,7 @@ def _parse(data: dict, where: str) -> PipelineConfig:
 def validate(cfg: PipelineConfig) -> None:
     """Check stage names, stage params, variant denoisers and defaults; raise HarnessError."""
     from harness.config import from_dict as _fd
-    from harness.stages.denoise import DENOISERS
+    from harness.stages.denoiser_registry import check_denoiser_name
     from harness.stages.registry import get_stage_class
 
     where = cfg.source or f"pipeline {cfg.name!r}"
@@ -119,10 +119,7 @@ def validate(cfg: PipelineConfig) -> None:
             cls = get_stage_class(spec.name, where)
             _fd(cls.Config, spec.params, f"{where}: {kind}.{spec.name}.params")
     for name, v in cfg.variants.items():
-        if v.denoiser not in DENOISERS:
-            raise HarnessError(
-                f"{where}: variant {name!r} uses unknown denoiser {v.denoiser!r}; valid: {', '.join(sorted(DENOISERS))}"
-            )
+        check_denoiser_name(v.denoiser, f"{where}: variant {name!r}")
     for name in cfg.default_variants:
         cfg.variant(name)
     if cfg.tonemap.method not in ("fieldscale_video", "fixed_sequence"):

@@ -45,7 +45,7 @@ from harness.pipeline import PipelineConfig, VariantSpec, load_pipeline
 from harness.prefetch import lookahead_map
 from harness.sinks.base import Sink
 from harness.stages.base import StageContext
-from harness.stages.denoise import make_denoiser
+from harness.stages.denoiser_registry import make_denoiser
 from harness.stages.registry import get_stage_class
 from harness.tonemapping import StreamToneMapper
 from tidy.fileio import git_revision

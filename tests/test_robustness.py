@@ -293,7 +293,7 @@ def shipped_lite(tmp_path, monkeypatch):
 
 
 def test_corrupt_shipped_weights_fail_the_sha256_check(shipped_lite, tmp_path, capsys):
-    from harness.stages.denoise import make_denoiser
+    from harness.stages.denoiser_registry import make_denoiser
     from tidy.weights import load_pretrained
 
     load_pretrained("lite")  # the good file loads

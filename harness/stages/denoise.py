@@ -1,7 +1,8 @@
-"""Denoiser choices for pipeline variants: name -> factory of a ``uint8 [H, W] -> uint8 [H, W]`` callable.
+"""The harness's own denoisers: factories ``(**params) -> uint8 [H, W] -> uint8 [H, W]`` callable.
 
-* ``none`` and the classical filters of :mod:`tidy.classical` (``median``, ``bilateral``, ``nlm``,
-  ``gaussian``, ``wavelet``, ``destripe``, ``bm3d``, ``destripe_bm3d``).
+The names pipelines use for them, and for the classical filters of :mod:`tidy.classical` and the
+``harness.denoisers`` plug-ins, are in :mod:`harness.stages.denoiser_registry`.
+
 * ``tidy``: the TIDY network through :class:`tidy.Denoiser` (params: ``model`` = a preset with
   shipped weights such as ``lite2`` (the default) or ``lite``, or a checkpoint path; ``backend`` = ``onnx`` or ``torch``).
 * ``tidy_video``: temporal TIDY (:class:`tidy.video.VideoDenoiser`): the sequence's fixed pattern,
@@ -25,20 +26,7 @@ from harness.errors import HarnessError
 DenoiseFn = Callable[[np.ndarray], np.ndarray]
 
 
-def _classical(name: str) -> Callable[..., DenoiseFn]:
-    def factory(**params: Any) -> DenoiseFn:
-        from tidy import classical
-        from tidy.errors import TidyError
-
-        try:
-            return classical.get(name, **params)
-        except TidyError as exc:
-            raise HarnessError(str(exc)) from None
-
-    return factory
-
-
-def _tidy(model: str | None = None, backend: str = "onnx", device: str = "cpu", **kw: Any) -> DenoiseFn:
+def tidy_denoiser(model: str | None = None, backend: str = "onnx", device: str = "cpu", **kw: Any) -> DenoiseFn:
     from tidy.errors import TidyError
 
     try:
@@ -68,21 +56,21 @@ def _fpn_config(params: dict[str, Any], variant: str):
         raise HarnessError(f"variant {variant!r}: {exc}") from None
 
 
-def _tidy_video(model: str | None = None, backend: str = "onnx", device: str = "cpu", threads: int | None = None,
+def tidy_video_denoiser(model: str | None = None, backend: str = "onnx", device: str = "cpu", threads: int | None = None,
                 spin: bool | None = None, **fpn: Any) -> DenoiseFn:
     from tidy.video import VideoDenoiser
 
     kw = {k: v for k, v in (("threads", threads), ("spin", spin)) if v is not None}
-    return VideoDenoiser(_tidy(model, backend, device, **kw), _fpn_config(fpn, "tidy_video"))
+    return VideoDenoiser(tidy_denoiser(model, backend, device, **kw), _fpn_config(fpn, "tidy_video"))
 
 
-def _fpn_video(**fpn: Any) -> DenoiseFn:
+def fpn_video_denoiser(**fpn: Any) -> DenoiseFn:
     from tidy.video import VideoDenoiser
 
     return VideoDenoiser(None, _fpn_config(fpn, "fpn_video"))
 
 
-def _add_noise(sigma: float = 8.0, stripe_sigma: float = 8.0, seed: int = 0) -> DenoiseFn:
+def add_noise_denoiser(sigma: float = 8.0, stripe_sigma: float = 8.0, seed: int = 0) -> DenoiseFn:
     rng = np.random.default_rng(seed)
     state: dict[str, np.ndarray] = {}
 
@@ -95,32 +83,5 @@ def _add_noise(sigma: float = 8.0, stripe_sigma: float = 8.0, seed: int = 0) -> 
     return fn
 
 
-def _oracle(**_: Any) -> DenoiseFn:
+def oracle_clean(**_: Any) -> DenoiseFn:
     raise HarnessError("oracle_clean is fed by the runner, not called")  # pragma: no cover
-
-
-DENOISERS: dict[str, Callable[..., DenoiseFn]] = {
-    "none": _classical("none"),
-    "median": _classical("median"),
-    "gaussian": _classical("gaussian"),
-    "bilateral": _classical("bilateral"),
-    "nlm": _classical("nlm"),
-    "wavelet": _classical("wavelet"),
-    "destripe": _classical("destripe"),
-    "bm3d": _classical("bm3d"),
-    "destripe_bm3d": _classical("destripe_bm3d"),
-    "tidy": _tidy,
-    "tidy_video": _tidy_video,
-    "fpn_video": _fpn_video,
-    "add_noise": _add_noise,
-    "oracle_clean": _oracle,
-}
-
-
-def make_denoiser(name: str, params: dict[str, Any] | None = None) -> DenoiseFn:
-    if name not in DENOISERS:
-        raise HarnessError(f"unknown denoiser {name!r}; valid: {', '.join(sorted(DENOISERS))}")
-    try:
-        return DENOISERS[name](**(params or {}))
-    except TypeError as exc:
-        raise HarnessError(f"denoiser {name!r}: bad parameters ({exc})") from None
