@@ -2,8 +2,10 @@
 
 A pipeline names its branch stages (run per variant, per trial, in order), its sinks (see every
 variant of a frame), the tone mapping applied to 16-bit input, and the *variants* it can compare;
-a variant is a denoiser choice (``none``, ``tidy``, ``median``, ...). Unknown keys, stages or
-variant names fail with the list of valid ones.
+a variant is a denoiser choice (``none``, ``tidy``, ``median``, ...). The presets share one
+variant set, ``harness/pipelines/variants.yaml``: a pipeline takes it with ``variants_file``, drops
+what it does not offer with ``drop_variants`` and adds or overrides its own under ``variants``.
+Unknown keys, stages, variant or denoiser names fail with the list of valid ones.
 
 Example:
     >>> p = load_pipeline("tio")
@@ -22,6 +24,8 @@ from harness.errors import HarnessError
 
 # Package data: the presets travel with the code (a wheel too), found beside this file.
 PIPELINE_DIR = Path(__file__).resolve().parent / "pipelines"
+VARIANTS_FILE = "variants.yaml"
+"""The presets' shared variant set in :data:`PIPELINE_DIR`; not a pipeline itself."""
 
 
 @dataclass
@@ -65,6 +69,11 @@ class PipelineConfig:
     stages: list[StageSpec] = field(default_factory=list)
     sinks: list[StageSpec] = field(default_factory=list)
     variants: dict[str, VariantSpec] = field(default_factory=dict)
+    """This pipeline's variants: those of ``variants_file`` less ``drop_variants``, then its own."""
+    variants_file: str = ""
+    """A YAML file holding ``variants:`` (relative to the pipeline file, else in the presets' folder)."""
+    drop_variants: list[str] = field(default_factory=list)
+    """Variants of ``variants_file`` this pipeline does not offer."""
     default_variants: list[str] = field(default_factory=lambda: ["none", "tidy"])
     tonemap: TonemapSpec = field(default_factory=TonemapSpec)
     trials: int = 3
@@ -96,15 +105,51 @@ def _parse(data: dict, where: str) -> PipelineConfig:
         return out
 
     stages, sinks = _stages("stages"), _stages("sinks")
-    variants = {
-        str(k): from_dict(VariantSpec, v, f"{where}: variants.{k}") for k, v in (data.pop("variants", {}) or {}).items()
-    }
+    own = _variants(data.pop("variants", {}), where)
     tonemap = from_dict(TonemapSpec, data.pop("tonemap", {}), f"{where}: tonemap")
     cfg = from_dict(PipelineConfig, data, where)
+    variants = _shared_variants(cfg, where)
+    variants.update(own)
     cfg.stages, cfg.sinks, cfg.variants, cfg.tonemap = stages, sinks, variants, tonemap
     cfg.source = where
     validate(cfg)
     return cfg
+
+
+def _variants(raw: Any, where: str) -> dict[str, VariantSpec]:
+    """``{name: {denoiser, params, description}}`` -> typed variants, in file order."""
+    if not isinstance(raw or {}, dict):
+        raise HarnessError(f"{where}: 'variants' must be a mapping of variant name -> {{denoiser, params}}")
+    return {str(k): from_dict(VariantSpec, v, f"{where}: variants.{k}") for k, v in (raw or {}).items()}
+
+
+def _shared_variants(cfg: PipelineConfig, where: str) -> dict[str, VariantSpec]:
+    """The variants of ``cfg.variants_file`` less ``cfg.drop_variants`` (none without a file)."""
+    import yaml
+
+    if not isinstance(cfg.drop_variants, list):
+        raise HarnessError(f"{where}: drop_variants must be a list of variant names")
+    if not cfg.variants_file:
+        if cfg.drop_variants:
+            raise HarnessError(f"{where}: drop_variants without a variants_file to drop them from")
+        return {}
+    rel = Path(cfg.variants_file)
+    here = Path(where).parent / rel if where.endswith((".yaml", ".yml")) else rel
+    path = next((p for p in (here, PIPELINE_DIR / rel) if p.is_file()), None)
+    if path is None:
+        raise HarnessError(f"{where}: variants_file {cfg.variants_file!r} not found beside the pipeline or in {PIPELINE_DIR}")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise HarnessError(f"{path}: cannot read variants ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict) or set(data) != {"variants"}:
+        raise HarnessError(f"{path}: a variants file holds one key, 'variants'")
+    shared = _variants(data["variants"], str(path))
+    unknown = [v for v in cfg.drop_variants if v not in shared]
+    if unknown:
+        raise HarnessError(f"{where}: drop_variants names {', '.join(map(repr, unknown))}, not in {path.name}; "
+                           f"its variants: {', '.join(shared)}")
+    return {k: v for k, v in shared.items() if k not in cfg.drop_variants}
 
 
 def validate(cfg: PipelineConfig) -> None:
@@ -129,7 +174,8 @@ def validate(cfg: PipelineConfig) -> None:
 
 
 def available_pipelines() -> list[str]:
-    return sorted(p.stem for p in PIPELINE_DIR.glob("*.yaml"))
+    """The preset names: the pipeline files shipped in :data:`PIPELINE_DIR`."""
+    return sorted(p.stem for p in PIPELINE_DIR.glob("*.yaml") if p.name != VARIANTS_FILE)
 
 
 def load_pipeline(name_or_path: str | Path) -> PipelineConfig:
@@ -139,7 +185,7 @@ def load_pipeline(name_or_path: str | Path) -> PipelineConfig:
     path = Path(name_or_path)
     if not (path.suffix in (".yaml", ".yml") and path.exists()):
         path = PIPELINE_DIR / f"{name_or_path}.yaml"
-        if not path.exists():
+        if not path.exists() or path.name == VARIANTS_FILE:
             raise HarnessError(
                 f"unknown pipeline {str(name_or_path)!r}; presets: {', '.join(available_pipelines()) or '(none)'}"
                 f" (or pass a path to a .yaml file)"

@@ -61,11 +61,12 @@ def test_plugin_from_entry_point_runs_as_a_pipeline_variant(invert_plugin, tmp_p
 
     path = tmp_path / "p.yaml"
     path.write_text(yaml.safe_dump({
-        "name": "plug",
-        "variants": {"none": {"denoiser": "none"}, "inv": {"denoiser": "invert", "params": {"offset": 0}}},
+        "name": "plug", "variants_file": "variants.yaml", "drop_variants": ["nlm"],
+        "variants": {"inv": {"denoiser": "invert", "params": {"offset": 0}}},
         "default_variants": ["none", "inv"], "trials": 1,
     }))
     cfg = load_pipeline(path)
+    assert list(cfg.variants)[-1] == "inv" and "nlm" not in cfg.variants and "median" in cfg.variants
     seq = SyntheticSequence(scene="corridor", trajectory="circle", frames=3, noise="indoor_severe", seed=1,
                             width=64, height=48)
     CALLS.clear()
@@ -99,3 +100,28 @@ def test_bad_parameters_fail_when_the_denoiser_is_made():
         R.make_denoiser("median", {"k": 3})
     with pytest.raises(HarnessError, match=r"denoiser 'add_noise': bad parameters"):
         R.make_denoiser("add_noise", {"sigmaa": 1.0})
+
+
+def test_variants_file_errors_name_the_problem(tmp_path):
+    def load(d):
+        p = tmp_path / "p.yaml"
+        p.write_text(yaml.safe_dump({"name": "x", "default_variants": ["none"], **d}))
+        return load_pipeline(p)
+
+    with pytest.raises(HarnessError, match=r"drop_variants names 'nlmm', not in variants.yaml; its variants: none"):
+        load({"variants_file": "variants.yaml", "drop_variants": ["nlmm"]})
+    with pytest.raises(HarnessError, match=r"variants_file 'nope.yaml' not found"):
+        load({"variants_file": "nope.yaml"})
+    with pytest.raises(HarnessError, match=r"drop_variants without a variants_file"):
+        load({"variants": {"none": {"denoiser": "none"}}, "drop_variants": ["nlm"]})
+    with pytest.raises(HarnessError, match=r"unknown pipeline 'variants'"):
+        load_pipeline("variants")
+
+
+def test_presets_share_one_variant_set():
+    tio, depth = load_pipeline("tio"), load_pipeline("depth")
+    assert list(tio.variants) == ["none", "tidy", "tidy_video", "fpn_video", "tidy_v1", "tidy_video_v1", "median",
+                                  "bilateral", "gaussian", "nlm", "destripe", "bm3d", "destripe_bm3d", "clean", "worse"]
+    assert list(depth.variants) == [v for v in tio.variants if v != "nlm"]
+    assert all(depth.variants[k] == tio.variants[k] for k in depth.variants)
+    assert tio.variants["tidy"].params == {"model": "lite2", "backend": "onnx", "spin": False}

@@ -24,32 +24,14 @@ sinks:
     params: {jpeg_quality: 75, track_history: 10, metrics_every: 1}
   - name: mcap
     params: {jpeg_quality: 75}
-variants:
-  none: {denoiser: none, description: "noisy input, tone-mapped only"}
-  # spin: false: onnxruntime threads sleep between ops, so the tracker (prefetch thread) keeps its core.
-  # TIDY-lite v2 (tidy/weights/lite2.pt, issue 15; until 2026-12-15 these two were called tidy2 / tidy_video2).
-  tidy: {denoiser: tidy, params: {model: lite2, backend: onnx, spin: false}, description: "TIDY-lite v2 (shipped weights)"}
-  # Temporal TIDY: the fixed pattern estimated online from the moving frames, removed before TIDY-lite.
-  tidy_video: {denoiser: tidy_video, params: {model: lite2, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v2"}
-  fpn_video: {denoiser: fpn_video, description: "scene-based NUC alone (tidy_video's ablation)"}
-  # TIDY-lite v1 (tidy/weights/lite.pt; the tidy / tidy_video variants until 2026-12-15).
-  tidy_v1: {denoiser: tidy, params: {model: lite, backend: onnx, spin: false}, description: "TIDY-lite v1 (shipped weights)"}
-  tidy_video_v1: {denoiser: tidy_video, params: {model: lite, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v1"}
-  median: {denoiser: median, params: {ksize: 5}}
-  bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
-  gaussian: {denoiser: gaussian, params: {sigma: 1.5}}
-  nlm: {denoiser: nlm, params: {h: 10.0}}
-  destripe: {denoiser: destripe, description: "moment-matching column/row destriper"}
-  # The evidence rule's classical baselines (seconds a frame: about 3 s at 320x256, 15 s at 640x512).
-  bm3d: {denoiser: bm3d, description: "BM3D (noise level estimated per frame)"}
-  destripe_bm3d: {denoiser: destripe_bm3d, description: "destripe, then BM3D"}
-  clean: {denoiser: oracle_clean, description: "noise-free frames of the same instant (synthetic only)"}
-  worse: {denoiser: add_noise, params: {sigma: 6.0, stripe_sigma: 6.0}, description: "deliberately worse input (regression check)"}
+# The shared variant set (variants.yaml beside this file), all of it.
+variants_file: variants.yaml
 default_variants: [none, tidy]
 # Five perturbation trials, each with its own seeds and input dither (klt.dither_fraction) through the
 # KLT and the odometry; the table's band is their min-max, which holds another run's median with a
 # probability of 0.83 (0.97 with --trials 9). A trial costs a KLT and an odometry pass per variant:
-# on the default corridor (640x512, 300 frames, none + tidy, no recordings, 2 cores) 28 s with one
-# trial and 69 s with five (bench/README.md, "Perturbation trials").
+# `harness run tio --variants none,tidy --no-rerun --no-mcap` on the default corridor (640x512,
+# 300 frames, 2 CPU cores) took 28 s with --trials 1 and 69 s with five (bench/README.md,
+# "Perturbation trials").
 trials: 5
 seed: 0
