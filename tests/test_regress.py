@@ -51,6 +51,19 @@ def test_default_suite_parses_with_typed_entries():
     assert s.baseline_path().name == "default.json"
 
 
+
+def test_baseline_path_lies_beside_the_suite_file(tmp_path):
+    from harness.regress import SUITE_DIR
+
+    default = load_suite("default").baseline_path()
+    assert default == SUITE_DIR / "default.json" and default.is_file()  # the committed file --update rewrites
+    suite = tmp_path / "tiny.yaml"
+    suite.write_text(yaml.safe_dump(TINY))
+    assert load_suite(suite).baseline_path() == tmp_path / "tiny.json"
+    suite.write_text(yaml.safe_dump({**TINY, "baseline": "b/other.json"}))
+    assert load_suite(suite).baseline_path() == tmp_path / "b" / "other.json"
+    assert parse_suite(TINY).baseline_path() == SUITE_DIR / "tiny.json"  # no file: the package's folder
+
 @pytest.mark.parametrize("mutate, words", [
     (lambda d: d.update(bogus=1), ["unknown key 'bogus'", "valid keys", "runs"]),
     (lambda d: d["runs"][0].update(variant="x"), ["runs[0]", "unknown key 'variant'", "variants"]),
