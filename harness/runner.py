@@ -46,7 +46,7 @@ from harness.prefetch import lookahead_map
 from harness.sinks.base import Sink
 from harness.sinks.registry import get_sink_class
 from harness.stages.base import StageContext, combine_trials
-from harness.stages.denoise import make_denoiser
+from harness.stages.denoiser_registry import make_denoiser
 from harness.stages.registry import get_stage_class
 from harness.tonemapping import StreamToneMapper
 from tidy.fileio import git_revision

@@ -1,5 +1,5 @@
 """``harness regress``: suite parsing, comparison rules, determinism, a deliberately worse variant,
-and the default suite against the committed baseline (tests/baselines/default.json)."""
+and the default suite against the committed baseline (harness/suites/default.json)."""
 
 from __future__ import annotations
 
@@ -50,6 +50,19 @@ def test_default_suite_parses_with_typed_entries():
     assert s.band_widen == 0.25
     assert s.baseline_path().name == "default.json"
 
+
+
+def test_baseline_path_lies_beside_the_suite_file(tmp_path):
+    from harness.regress import SUITE_DIR
+
+    default = load_suite("default").baseline_path()
+    assert default == SUITE_DIR / "default.json" and default.is_file()  # the committed file --update rewrites
+    suite = tmp_path / "tiny.yaml"
+    suite.write_text(yaml.safe_dump(TINY))
+    assert load_suite(suite).baseline_path() == tmp_path / "tiny.json"
+    suite.write_text(yaml.safe_dump({**TINY, "baseline": "b/other.json"}))
+    assert load_suite(suite).baseline_path() == tmp_path / "b" / "other.json"
+    assert parse_suite(TINY).baseline_path() == SUITE_DIR / "tiny.json"  # no file: the package's folder
 
 @pytest.mark.parametrize("mutate, words", [
     (lambda d: d.update(bogus=1), ["unknown key 'bogus'", "valid keys", "runs"]),
