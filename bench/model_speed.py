@@ -12,7 +12,7 @@ image ``[1, 1, H, W]``. ``paper`` and ``base`` take seconds per run on 2 cores, 
 all graph optimisations. The load average printed with the machine line tells whether the
 machine was quiet: timings taken while others use the cores are inflated and noisy.
 
-``--v2-candidates`` times the TIDY-lite v2 candidates (issue 15) the same way.
+``--v2-candidates`` times the TIDY-lite v2 candidates the same way.
 ``--lite-candidates`` times the design candidates for the ``lite`` preset, one live session at a
 time over ``--passes`` passes (see :func:`bench_candidates` for why not round-robin); with
 ``--cpu-time`` it reports process CPU time on one thread instead of wall time.
@@ -47,7 +47,7 @@ LITE_CANDIDATES: dict[str, dict] = {
                                                                    dec_blocks=[1, 1, 1], plain_levels=3),
 }
 
-# TIDY-lite v2 (issue 15): a level-2 Haar DWT front (16 bands at a quarter of lite's pixels),
+# TIDY-lite v2: a level-2 Haar DWT front (16 bands at a quarter of lite's pixels),
 # the stripe-aware StripContext and the nonlinear DeepFiLM, against today's lite.
 _LITE = dict(width=16, enc_blocks=[1, 1, 1], middle_blocks=2, dec_blocks=[1, 1, 1], plain_levels=3)
 _D2 = dict(dwt_levels=2, enc_blocks=[1, 1], middle_blocks=2, dec_blocks=[1, 1], plain_levels=2)
@@ -204,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-ort", action="store_true", help="skip onnxruntime")
     p.add_argument("--lite-candidates", action="store_true", help="time the lite design candidates instead")
     p.add_argument("--passes", type=int, default=3, help="candidates: passes over all of them (default 3)")
-    p.add_argument("--v2-candidates", action="store_true", help="time the TIDY-lite v2 candidates (issue 15) instead")
+    p.add_argument("--v2-candidates", action="store_true", help="time the TIDY-lite v2 candidates instead")
     p.add_argument("--cpu-time", action="store_true", help="candidates: 1 thread, process CPU time")
     args = p.parse_args(argv)
     import warnings
