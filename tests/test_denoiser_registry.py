@@ -91,7 +91,7 @@ def test_unknown_denoiser_in_a_variant_is_one_line_listing_valid_names(tmp_path)
         load_pipeline(path)
     msg = str(exc.value)
     assert "\n" not in msg
-    assert "variant 'a': unknown denoiser 'medain'; valid: " in msg
+    assert "variant 'a': unknown denoiser 'medain'; valid denoisers: " in msg
     assert all(n in msg for n in ("median", "destripe", "tidy_video", "oracle_clean"))
 
 

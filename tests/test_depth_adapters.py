@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import torch
 
-from harness.depth import base as depth_base
 from harness.depth.base import DepthEstimator, available_estimators, get_estimator_class, make_estimator
 from harness.depth.mono_io import MonoIOConfig, input_size, postprocess, preprocess
+import harness.plugins
 from harness.errors import HarnessError
 
 
@@ -158,7 +158,7 @@ def test_entry_point_estimator_is_found(monkeypatch, image):
 
     eps = [EP("toy-depth", f"{__name__}:ToyEstimator"), EP("stereo-sgbm", f"{__name__}:ToyEstimator"),
            EP("broken", f"{__name__}:NotAnEstimator")]  # fmt: skip
-    monkeypatch.setattr(depth_base, "entry_points", lambda group: eps if group == "harness.depth" else [])
+    monkeypatch.setattr(harness.plugins, "entry_points", lambda group: eps if group == "harness.depth" else [])
     assert get_estimator_class("toy-depth") is ToyEstimator
     est = make_estimator("toy-depth", {"value": 7.0})
     assert est.estimate(image, None, None, None)[0, 0] == 7.0 and not est.is_metric
@@ -166,5 +166,5 @@ def test_entry_point_estimator_is_found(monkeypatch, image):
     assert get_estimator_class("stereo-sgbm").__name__ == "StereoSGBM"
     with pytest.raises(HarnessError, match="is not a harness.depth.base.DepthEstimator"):
         get_estimator_class("broken")
-    with pytest.raises(HarnessError, match="unknown depth estimator 'nosuch'; valid estimators: .*toy-depth"):
+    with pytest.raises(HarnessError, match="unknown depth estimator 'nosuch'; valid depth estimators: .*toy-depth"):
         get_estimator_class("nosuch")

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
+import harness.plugins
 from harness.errors import HarnessError
 from harness.pipeline import available_pipelines, load_pipeline
 from harness.runner import run
@@ -66,7 +67,7 @@ def test_unknown_stage_param_and_denoiser(tmp_path):
     with pytest.raises(HarnessError, match=r"max_feature.*valid keys: .*max_features"):
         load_pipeline(path)
     path = _write(tmp_path, {"name": "x", "variants": {"a": {"denoiser": "nope"}}, "default_variants": ["a"]})
-    with pytest.raises(HarnessError, match=r"unknown denoiser 'nope'; valid: .*median"):
+    with pytest.raises(HarnessError, match=r"unknown denoiser 'nope'; valid denoisers: .*median"):
         load_pipeline(path)
 
 
@@ -161,7 +162,7 @@ def test_entry_point_stage_is_found(monkeypatch):
     class EP:
         name, value = "plugin_stage", f"{__name__}:MeanStage"
 
-    monkeypatch.setattr(registry, "entry_points", lambda group: [EP()] if group == registry.ENTRY_POINT_GROUP else [])
+    monkeypatch.setattr(harness.plugins, "entry_points", lambda group: [EP()] if group == registry.ENTRY_POINT_GROUP else [])
     assert registry.get_stage_class("plugin_stage") is MeanStage
 
 
@@ -171,7 +172,7 @@ def test_entry_point_sink_is_found(monkeypatch):
     class EP:
         name, value = "plugin_sink", "harness.sinks.rerun_sink:RerunSink"
 
-    monkeypatch.setattr(sink_registry, "entry_points",
+    monkeypatch.setattr(harness.plugins, "entry_points",
                         lambda group: [EP()] if group == sink_registry.ENTRY_POINT_GROUP else [])
     assert sink_registry.ENTRY_POINT_GROUP == "harness.sinks"
     assert sink_registry.get_sink_class("plugin_sink") is RerunSink

@@ -126,7 +126,7 @@ def test_unknown_reader_names_the_file_and_the_valid_readers(tmp_path):
     with pytest.raises(HarnessError) as exc:
         load_registry(user_path=user)
     msg = str(exc.value)
-    assert msg == (f"{user}: datasets.stacks: unknown reader 'npystack'; valid: "
+    assert msg == (f"{user}: datasets.stacks: unknown reader 'npystack'; valid readers: "
                    "ms2, obv, scantir_raw, synthetic, vivid_bag, vivid_folder")
 
 

@@ -82,7 +82,7 @@ def test_bad_keys_and_names(tmp_path):
     with pytest.raises(HarnessError, match=r"sequences\.H_a_circle_1: unknown key 'fiel'; valid keys: file, folder"):
         load_registry(p)
     p = write_yaml(tmp_path / "r.yaml", BASE.replace("reader: obv", "reader: obvv"))
-    with pytest.raises(HarnessError, match="unknown reader 'obvv'; valid: ms2, obv"):
+    with pytest.raises(HarnessError, match="unknown reader 'obvv'; valid readers: ms2, obv"):
         load_registry(p)
     p = write_yaml(tmp_path / "r.yaml", BASE.replace("    url:", "    tonemap: fieldscale_video\n    url:"))
     with pytest.raises(HarnessError, match=r"datasets\.obv: unknown key 'tonemap'; valid keys: reader, root"):

@@ -16,10 +16,9 @@ folder); they open paths only and cannot be named by ``reader:``.
 
 from __future__ import annotations
 
-from importlib.metadata import entry_points
 from typing import TYPE_CHECKING
 
-from harness.errors import HarnessError
+from harness.plugins import load_object, load_registered, registered
 
 if TYPE_CHECKING:
     from harness.datasets.reader import Reader
@@ -45,24 +44,15 @@ ENTRY_POINT_GROUP = "harness.readers"
 
 def available_readers() -> dict[str, str]:
     """Name -> ``module:attr`` for built-ins and installed plug-ins (plug-ins cannot shadow built-ins)."""
-    readers = dict(BUILTIN_READERS)
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        readers.setdefault(ep.name, ep.value)
-    return readers
+    return registered(BUILTIN_READERS, ENTRY_POINT_GROUP)
 
 
 def get_reader(name: str, where: str = "datasets.yaml", readers: dict[str, str] | None = None) -> Reader:
     """A new instance of the reader registered as ``name`` (``readers``: a dict from :func:`available_readers`)."""
     readers = available_readers() if readers is None else readers
-    if name not in readers:
-        raise HarnessError(f"{where}: unknown reader {name!r}; valid: {', '.join(sorted(readers))}")
-    from harness.plugins import load_object
-
-    return load_object(readers[name], "reader", name, where)()
+    return load_registered(readers, name, "reader", where)()
 
 
 def plain_readers() -> list[Reader]:
     """The path-only fallbacks, in the order they are tried."""
-    from harness.plugins import load_object
-
     return [load_object(spec, "reader", name, "harness")() for name, spec in PLAIN_READERS.items()]

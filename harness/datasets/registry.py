@@ -155,7 +155,7 @@ def _dataset(name: str, d: dict, where: str) -> DatasetConfig:
             raise HarnessError(f"{where}: missing {req!r}")
     readers = available_readers()
     if d["reader"] not in readers:
-        raise HarnessError(f"{where}: unknown reader {d['reader']!r}; valid: {', '.join(sorted(readers))}")
+        raise HarnessError(f"{where}: unknown reader {d['reader']!r}; valid readers: {', '.join(sorted(readers))}")
     seqs = {s: _sequence(s, v, d["reader"], f"{where}.sequences.{s}") for s, v in (d.get("sequences") or {}).items()}
     aliases = {}
     for a, target in (d.get("aliases") or {}).items():

@@ -23,13 +23,13 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from importlib.metadata import entry_points
 from typing import Any, ClassVar
 
 import numpy as np
 
 from harness.core.sequence import CameraModel, StereoExtrinsics
 from harness.errors import HarnessError
+from harness.plugins import load_registered, registered
 
 ENTRY_POINT_GROUP = "harness.depth"
 
@@ -78,19 +78,12 @@ def check_image(img: np.ndarray, what: str) -> np.ndarray:
 
 def available_estimators() -> dict[str, str]:
     """Name -> ``module:attr`` for built-ins and installed plug-ins (plug-ins cannot shadow built-ins)."""
-    found = dict(BUILTIN_ESTIMATORS)
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        found.setdefault(ep.name, ep.value)
-    return found
+    return registered(BUILTIN_ESTIMATORS, ENTRY_POINT_GROUP)
 
 
 def get_estimator_class(name: str, where: str = "depth") -> type[DepthEstimator]:
     known = available_estimators()
-    if name not in known:
-        raise HarnessError(f"{where}: unknown depth estimator {name!r}; valid estimators: {', '.join(sorted(known))}")
-    from harness.plugins import load_object
-
-    cls = load_object(known[name], "depth estimator", name, where)
+    cls = load_registered(known, name, "depth estimator", where)
     if not (isinstance(cls, type) and issubclass(cls, DepthEstimator)):
         raise HarnessError(f"{where}: {known[name]} is not a harness.depth.base.DepthEstimator")
     return cls

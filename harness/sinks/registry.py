@@ -12,9 +12,7 @@ Built-ins are listed by import path so nothing heavy (Rerun, MCAP) loads at star
 
 from __future__ import annotations
 
-from importlib.metadata import entry_points
-
-from harness.errors import HarnessError
+from harness.plugins import load_registered, registered
 
 BUILTIN_SINKS: dict[str, str] = {
     "rerun": "harness.sinks.rerun_sink:RerunSink",
@@ -26,18 +24,10 @@ ENTRY_POINT_GROUP = "harness.sinks"
 
 def available_sinks() -> dict[str, str]:
     """Name -> ``module:attr`` for built-ins and installed plug-ins (plug-ins cannot shadow built-ins)."""
-    sinks = dict(BUILTIN_SINKS)
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        sinks.setdefault(ep.name, ep.value)
-    return sinks
+    return registered(BUILTIN_SINKS, ENTRY_POINT_GROUP)
 
 
 def get_sink_class(name: str, where: str = "pipeline"):
     """The sink class registered as ``name``; an unknown name is a one-line :class:`HarnessError`
     naming ``where`` and listing the valid sinks."""
-    sinks = available_sinks()
-    if name not in sinks:
-        raise HarnessError(f"{where}: unknown sink {name!r}; valid sinks: {', '.join(sorted(sinks))}")
-    from harness.plugins import load_object
-
-    return load_object(sinks[name], "sink", name, where)
+    return load_registered(available_sinks(), name, "sink", where)

@@ -32,10 +32,10 @@ Example:
 from __future__ import annotations
 
 import inspect
-from importlib.metadata import entry_points
 from typing import Any
 
 from harness.errors import HarnessError
+from harness.plugins import registered
 from harness.stages.denoise import DenoiseFn
 
 BUILTIN_DENOISERS: dict[str, str] = {
@@ -58,17 +58,13 @@ def classical_denoisers() -> dict[str, str]:
 
 def plugin_denoisers() -> dict[str, str]:
     """Installed ``harness.denoisers`` entry points whose names no built-in takes."""
-    taken = set(classical_denoisers()) | set(BUILTIN_DENOISERS)
-    out: dict[str, str] = {}
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        if ep.name not in taken:
-            out.setdefault(ep.name, ep.value)
-    return out
+    every, classical = available_denoisers(), classical_denoisers()
+    return {k: v for k, v in every.items() if k not in classical and k not in BUILTIN_DENOISERS}
 
 
 def available_denoisers() -> dict[str, str]:
     """Every denoiser name -> ``"module:attr"``: classical, the harness's own, then plug-ins."""
-    return {**classical_denoisers(), **BUILTIN_DENOISERS, **plugin_denoisers()}
+    return registered({**classical_denoisers(), **BUILTIN_DENOISERS}, ENTRY_POINT_GROUP)
 
 
 def check_denoiser_name(name: str, where: str) -> None:
@@ -76,7 +72,7 @@ def check_denoiser_name(name: str, where: str) -> None:
     is not registered."""
     names = available_denoisers()
     if name not in names:
-        raise HarnessError(f"{where}: unknown denoiser {name!r}; valid: {', '.join(sorted(names))}")
+        raise HarnessError(f"{where}: unknown denoiser {name!r}; valid denoisers: {', '.join(sorted(names))}")
 
 
 def make_denoiser(name: str, params: dict[str, Any] | None = None, where: str = "variant") -> DenoiseFn:

@@ -12,9 +12,7 @@ import path so nothing heavy loads at start-up.
 
 from __future__ import annotations
 
-from importlib.metadata import entry_points
-
-from harness.errors import HarnessError
+from harness.plugins import load_registered, registered
 
 BUILTIN_STAGES: dict[str, str] = {
     "klt": "harness.stages.klt_stage:KLTStage",
@@ -27,18 +25,10 @@ ENTRY_POINT_GROUP = "harness.stages"
 
 def available_stages() -> dict[str, str]:
     """Name -> ``module:attr`` for built-ins and installed plug-ins (plug-ins cannot shadow built-ins)."""
-    stages = dict(BUILTIN_STAGES)
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        stages.setdefault(ep.name, ep.value)
-    return stages
+    return registered(BUILTIN_STAGES, ENTRY_POINT_GROUP)
 
 
 def get_stage_class(name: str, where: str = "pipeline"):
     """The stage class registered as ``name``; an unknown name is a one-line :class:`HarnessError`
     naming ``where`` and listing the valid stages."""
-    stages = available_stages()
-    if name not in stages:
-        raise HarnessError(f"{where}: unknown stage {name!r}; valid stages: {', '.join(sorted(stages))}")
-    from harness.plugins import load_object
-
-    return load_object(stages[name], "stage", name, where)
+    return load_registered(available_stages(), name, "stage", where)
