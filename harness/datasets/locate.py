@@ -79,6 +79,17 @@ def locate_under_roots(ds: DatasetConfig, seq: SequenceConfig, root: str | Path 
     raise HarnessError(f"{ds.name}/{seq.name}: not found (looked for {'; '.join(looked)}); {where_to_get(ds)}")
 
 
+def sequence_folder(seq: SequenceConfig) -> FolderRule:
+    """The folder rule of a format whose sequence is a folder named ``seq.folder`` (else the
+    sequence's name) directly under a root."""
+
+    def rule(r: Path):
+        sub = r / (seq.folder or seq.name)
+        return (sub if sub.is_dir() else None), str(sub)
+
+    return rule
+
+
 def root_of(ds: DatasetConfig, path: Path, root: str | Path | None = None) -> Path:
     """The search root ``path`` lies under (calibration files are relative to it); else ``path``'s folder."""
     for r in ds.search_roots(root):

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from harness.datasets.locate import locate_under_roots
+from harness.datasets.locate import locate_under_roots, sequence_folder
 from harness.datasets.reader import OpenOptions
 
 if TYPE_CHECKING:
@@ -24,11 +24,7 @@ class ScanTirRawReader:
         return path.is_dir() and (path / RAW_DIRS["left"]).is_dir()
 
     def locate(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None) -> Path:
-        def folder(r: Path):
-            sub = r / (seq.folder or seq.name)
-            return (sub if sub.is_dir() else None), str(sub)
-
-        return locate_under_roots(ds, seq, root, folder)
+        return locate_under_roots(ds, seq, root, sequence_folder(seq))
 
     def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
         from harness.datasets.scantir import ScanTirRawSequence

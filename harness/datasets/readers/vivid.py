@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from harness.datasets.locate import locate_under_roots, root_of
+from harness.datasets.locate import locate_under_roots, root_of, sequence_folder
 from harness.datasets.reader import OpenOptions, ReaderBase
 from harness.errors import HarnessError
 
@@ -62,11 +62,7 @@ class VividFolderReader:
         return path.is_dir() and (path / "Thermal").is_dir() and (path / "poses_T.txt").is_file()
 
     def locate(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None) -> Path:
-        def folder(r: Path):
-            sub = r / (seq.folder or seq.name)
-            return (sub if sub.is_dir() else None), str(sub)
-
-        return locate_under_roots(ds, seq, root, folder)
+        return locate_under_roots(ds, seq, root, sequence_folder(seq))
 
     def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
         from harness.datasets.vivid import DEFAULT_FPS, ShinVividSequence
