@@ -1,5 +1,6 @@
-"""``harness sweep``: parallel units give the sequential numbers, resume skips finished units, a
-failing unit is a row of the table, and the tables aggregate across sequences."""
+"""``harness sweep``: a bad request fails before any worker starts, parallel units give the
+sequential numbers, resume skips finished units, a failing unit is a row of the table, and the
+tables aggregate across sequences."""
 
 from __future__ import annotations
 
@@ -69,13 +70,65 @@ def test_two_workers_give_the_sequential_numbers_and_resume_skips_finished_units
 def test_a_failing_unit_is_a_row_not_the_end_of_the_sweep(bags, tmp_path, capsys):
     from harness.cli import main
 
-    missing = str(tmp_path / "nowhere" / "x.bag")
-    rc = main(["sweep", "--pipeline", "tio", "--seqs", f"{bags[0]},{missing}", "--variants", "none",
+    broken = tmp_path / "broken.bag"  # a name that passes the up-front check; its reader fails in the worker
+    broken.write_bytes(b"not a bag")
+    rc = main(["sweep", "--pipeline", "tio", "--seqs", f"{bags[0]},{broken}", "--variants", "none",
                "--trials", "1", "--out", str(tmp_path / "sw"), "--workers", "2"])
     assert rc == 1  # something failed
     md = (tmp_path / "sw" / "sweep.md").read_text()
-    assert "| obv/corridor_circle |" in md and "error: no sequence" in md and "1 failed" in md
-    assert not (tmp_path / "sw" / "units" / missing.strip("/").replace("/", "__") / "unit.json").exists()
+    assert "| obv/corridor_circle |" in md and "error: " in md and "cannot open bag" in md and "1 failed" in md
+    assert not (tmp_path / "sw" / "units" / str(broken).strip("/").replace("/", "__") / "unit.json").exists()
+
+
+@pytest.fixture
+def no_workers(monkeypatch):
+    """Fail the test if the sweep hands anything to the executor."""
+    import harness.sweep.sweep as sweep_mod
+
+    def refuse(*a, **k):
+        raise AssertionError("a worker was started")
+
+    monkeypatch.setattr(sweep_mod, "run_units", refuse)
+
+
+def _refused(argv, tmp_path, capsys) -> str:
+    from harness.cli import main
+
+    out = tmp_path / "sw"
+    rc = main(["sweep", *argv, "--out", str(out), "--workers", "2"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 1
+    assert len(err.splitlines()) == 1, err  # one line, nothing printed before it
+    assert not out.exists()  # no folder, no tables, no unit started
+    return err
+
+
+@pytest.mark.parametrize("argv, bad, valid", [
+    (["--pipeline", "tio", "--seqs", "synthetic/corridor_circle", "--variants", "none,tydi"],
+     "'tydi'", ["none", "tidy", "destripe"]),
+    (["--pipeline", "toi", "--seqs", "synthetic/corridor_circle"], "'toi'", ["tio", "depth"]),
+    (["--pipeline", "tio", "--seqs", "synthetic/corridor_circle,synthetic/corridr", "--variants", "none"],
+     "'synthetic/corridr'", ["synthetic/corridor_circle", "synthetic/room_eight"]),
+])  # fmt: skip
+def test_a_bad_request_is_one_line_before_any_worker_starts(argv, bad, valid, tmp_path, capsys, no_workers):
+    err = _refused(argv, tmp_path, capsys)
+    assert bad in err and "valid: " in err, err
+    listed = err.split("valid: ", 1)[1].split(" (")[0]
+    assert set(valid) <= set(listed.split(", ")), err
+
+
+def test_a_missing_path_is_refused_and_the_library_checks_too(tmp_path, capsys, no_workers):
+    missing = str(tmp_path / "nowhere" / "x.bag")
+    err = _refused(["--pipeline", "tio", "--seqs", missing, "--variants", "none"], tmp_path, capsys)
+    assert repr(missing) in err and "no such path" in err and "synthetic/corridor_circle" in err
+    from harness.errors import HarnessError
+
+    # run_sweep itself (a library caller, no CLI) refuses before the executor and writes nothing
+    for bad in (dict(variants=["none", "nope"]), dict(pipeline="nope"), dict(sequences=["synthetic/nope"])):
+        kw = dict(pipeline="tio", sequences=["synthetic/corridor_circle"], out=str(tmp_path / "lib"), variants=["none"])
+        with pytest.raises(HarnessError, match="nope"):
+            run_sweep(SweepConfig(**{**kw, **bad}))
+        assert not (tmp_path / "lib").exists()
 
 
 def test_tables_aggregate_across_sequences():

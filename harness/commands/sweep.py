@@ -26,7 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from harness.errors import HarnessUsageError
-    from harness.sweep import SweepConfig, dataset_sequences, run_sweep
+    from harness.sweep import SweepConfig, check_request, dataset_sequences, run_sweep
 
     if args.split and not args.dataset:
         raise HarnessUsageError("--split needs --dataset")
@@ -35,6 +35,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = SweepConfig(pipeline=args.pipeline, sequences=seqs, out=args.out, dataset=args.dataset, root=args.root,
                       variants=variants, trials=args.trials, seed=args.seed, max_frames=args.max_frames,
                       sinks=bool(args.sinks), workers=args.workers, ray=args.ray)  # fmt: skip
+    check_request(cfg)  # a bad pipeline, variant or sequence: one line, exit 1, before anything starts
     where = "Ray" + (f" at {args.ray}" if args.ray else " (local)") if args.ray is not None else \
         f"{args.workers or 'one per core'} worker(s)"
 

@@ -6,6 +6,7 @@ tables across sequences.
 """
 
 from harness.sweep.executor import UnitFailure, run_units
-from harness.sweep.sweep import SweepConfig, SweepResult, SweepUnit, dataset_sequences, run_sweep
+from harness.sweep.sweep import SweepConfig, SweepResult, SweepUnit, check_request, dataset_sequences, run_sweep
 
-__all__ = ["UnitFailure", "run_units", "SweepConfig", "SweepResult", "SweepUnit", "dataset_sequences", "run_sweep"]
+__all__ = ["UnitFailure", "run_units", "SweepConfig", "SweepResult", "SweepUnit", "check_request", "dataset_sequences",
+           "run_sweep"]

@@ -3,10 +3,15 @@
 A **unit** is one sequence with all its variants and trials (one :func:`harness.runner.run`).
 Units run through :func:`harness.sweep.executor.run_units` (a local process pool, or Ray) and
 each writes, under ``<out>/units/<key>/``, the run folder (metrics.json, trajectories) and at the
-very end ``unit.json``: its key, request and metrics, written to a temporary name and renamed, so
+very end ``unit.json``: its key, request and metrics, written atomically (a temporary name renamed), so
 a unit is either finished or absent. A sweep started again finds the finished units by their
 ``unit.json`` (same pipeline, variants and trials) and runs only the others. A unit that fails
 leaves no ``unit.json``; its error goes into the tables instead of stopping the sweep.
+
+What can be checked without reading a frame is checked first, in this process, by
+:func:`check_request`: the pipeline, the variants and every sequence name (a registered name or
+alias, or a bag/folder path that exists). A bad one is a :class:`HarnessError` naming it and the
+valid choices, raised before any worker starts or any file is written.
 
 At the top of ``<out>`` :func:`harness.sweep.tables.write_tables` writes ``sweep.md``,
 ``sweep.csv``, ``sweep.json`` and ``sweep.png``.
@@ -14,6 +19,7 @@ At the top of ``<out>`` :func:`harness.sweep.tables.write_tables` writes ``sweep
 
 from __future__ import annotations
 
+import difflib
 import json
 import os
 import re
@@ -24,6 +30,7 @@ from typing import Any, Callable
 
 from harness.errors import HarnessError
 from harness.sweep.executor import UnitFailure, run_units
+from tidy.fileio import atomic_write
 
 UNIT_FILE = "unit.json"
 
@@ -98,6 +105,55 @@ def dataset_sequences(dataset: str, split: str | None = None, registry=None) -> 
     return seqs
 
 
+def check_request(cfg: SweepConfig, registry=None) -> None:
+    """Raise :class:`HarnessError` (one line: the bad item and the valid ones) unless the pipeline
+    loads, every variant is one of its variants and every sequence resolves in the dataset registry
+    or is an existing path. Reads no frame, starts no worker, writes nothing."""
+    from harness.pipeline import available_pipelines, load_pipeline
+
+    try:
+        pcfg = load_pipeline(cfg.pipeline)
+    except HarnessError as exc:
+        if Path(cfg.pipeline).suffix in (".yaml", ".yml") and Path(cfg.pipeline).exists():
+            raise HarnessError(f"sweep: pipeline {cfg.pipeline}: {exc}") from None  # a broken file: its own message
+        raise HarnessError(f"sweep: unknown pipeline {cfg.pipeline!r}; valid: {', '.join(available_pipelines())} "
+                           "(or a path to a pipeline .yaml)") from None  # fmt: skip
+    variants = list(cfg.variants) if cfg.variants else list(pcfg.default_variants)
+    if len(set(variants)) != len(variants):
+        raise HarnessError(f"sweep: variants repeat: {', '.join(variants)}")
+    for v in variants:
+        if v not in pcfg.variants:
+            raise HarnessError(f"sweep: unknown variant {v!r} of pipeline {pcfg.name!r}; valid: {', '.join(pcfg.variants)}")
+    if cfg.trials is not None and cfg.trials < 1:
+        raise HarnessError(f"sweep: --trials must be >= 1, got {cfg.trials}")
+    if cfg.max_frames is not None and cfg.max_frames < 1:
+        raise HarnessError(f"sweep: --max-frames must be >= 1, got {cfg.max_frames}")
+    if cfg.workers is not None and cfg.workers < 1:
+        raise HarnessError(f"sweep: --workers must be >= 1, got {cfg.workers}")
+    cfg.units()  # no sequences, or repeated ones
+    from harness.datasets.registry import expand, load_registry
+
+    reg = registry or load_registry()
+    pool = [reg.dataset(cfg.dataset)] if cfg.dataset else list(reg.datasets.values())
+    for name in cfg.sequences:
+        # as open_sequence reads a name: an existing path (with a "/" or ending in .bag) opens directly
+        if ("/" in name or name.endswith(".bag")) and Path(expand(name)).exists():
+            continue
+        try:
+            reg.resolve(name, cfg.dataset)
+        except HarnessError as exc:
+            if "ambiguous" in str(exc):
+                raise HarnessError(f"sweep: {exc}") from None
+            valid = [s if cfg.dataset else f"{d.name}/{s}" for d in pool for s in d.sequences]
+            what = "no such path and no registered sequence" if "/" in name or name.endswith(".bag") else "unknown sequence"
+            where = f" in dataset {pool[0].name}" if cfg.dataset else ""
+            bare = {s: full for full, s in zip(valid, (v.rsplit("/", 1)[-1] for v in valid))}
+            close = difflib.get_close_matches(name, valid, n=3, cutoff=0.6) or \
+                [bare[c] for c in difflib.get_close_matches(Path(name).stem, list(bare), n=3, cutoff=0.6)]
+            hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+            raise HarnessError(f"sweep: {what} {name!r}{where}{hint}; valid: {', '.join(valid)}") from None
+
+
 def _request(unit: SweepUnit) -> dict[str, Any]:
     return {"pipeline": unit.pipeline, "variants": None if unit.variants is None else list(unit.variants),
             "trials": unit.trials, "seed": unit.seed, "max_frames": unit.max_frames}
@@ -128,9 +184,7 @@ def run_unit(unit: SweepUnit) -> dict[str, Any]:
 
     doc = {"key": unit.key, "request": _request(unit), "run_dir": str(res.out_dir), "wall_s": time.perf_counter() - t0,
            "pid": os.getpid(), "metrics": _jsonable(res.metrics())}  # fmt: skip
-    tmp = unit.folder / f".{UNIT_FILE}.part{os.getpid()}"
-    tmp.write_text(json.dumps(doc, indent=1))
-    tmp.replace(unit.folder / UNIT_FILE)
+    atomic_write(unit.folder / UNIT_FILE, json.dumps(doc, indent=1))
     return doc
 
 
@@ -148,10 +202,14 @@ class SweepResult:
 
 
 def run_sweep(cfg: SweepConfig, progress: Callable[[int, int, str, str], None] | None = None) -> SweepResult:
-    """Every unit of ``cfg`` not finished before, on the configured executor; then the tables."""
+    """Every unit of ``cfg`` not finished before, on the configured executor; then the tables.
+
+    The request is checked first (:func:`check_request`): a bad pipeline, variant or sequence
+    raises before any worker starts or anything is written under ``cfg.out``."""
     from harness.sweep.tables import write_tables
 
     t0 = time.perf_counter()
+    check_request(cfg)
     units = cfg.units()
     res = SweepResult(config=cfg)
     todo = []
