@@ -17,7 +17,8 @@ Needs an X server and a Vulkan driver (the GL backend fails on these machines)::
 
 It starts ``Xvfb :99 -screen 0 1920x1080x24 -extension Composite`` itself when ``DISPLAY`` is not
 set (without Composite the window stays black) and runs ``rerun --window-size 1920x1080
---screenshot-to`` with ``WGPU_BACKEND=vulkan``.
+--screenshot-to`` with ``WGPU_BACKEND=vulkan``: the ``rerun`` beside this Python (the venv's
+``bin/``, on PATH or not), else the one on PATH.
 """
 
 from __future__ import annotations
@@ -69,8 +70,20 @@ def following_blueprint(rrd: Path, folder: Path) -> Path:
     return out
 
 
+def rerun_executable() -> str:
+    """The ``rerun`` viewer beside this Python (the venv's ``bin/``, which need not be on PATH),
+    else the one on PATH; a one-line error when there is neither."""
+    beside = Path(sys.executable).parent / "rerun"
+    if beside.is_file() and os.access(beside, os.X_OK):
+        return str(beside)
+    found = shutil.which("rerun")
+    if found is None:
+        raise SystemExit(f"error: no rerun executable at {beside} or on PATH; pip install rerun-sdk into this Python's environment")
+    return found
+
+
 def screenshot(rrd: Path, png: Path, blueprint: Path | None, timeout: float = 120.0) -> None:
-    cmd = ["rerun", "--window-size", "1920x1080", "--screenshot-to", str(png), str(rrd)]
+    cmd = [rerun_executable(), "--window-size", "1920x1080", "--screenshot-to", str(png), str(rrd)]
     if blueprint is not None:
         cmd.append(str(blueprint))
     env = dict(os.environ, WGPU_BACKEND="vulkan")
