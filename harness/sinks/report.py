@@ -9,7 +9,8 @@ Layout of ``runs/<pipeline>/<dataset>/<seq>/<time>/``::
     trajectories.png     top view: ground truth and each variant's Sim(3)-aligned estimate
     features.png         features per frame and static-feature ratio per variant
 
-All files are written to a temporary name and renamed, so a crash never leaves half a file.
+All files are written to a temporary name and renamed (:func:`tidy.fileio.atomic_write`; the TUM
+files by :meth:`Trajectory.write_tum`), so a crash never leaves half a file.
 """
 
 from __future__ import annotations
@@ -22,12 +23,7 @@ from typing import Any
 import numpy as np
 
 from harness.core.sequence import Trajectory
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(text)
-    tmp.replace(path)
+from tidy.fileio import atomic_write
 
 
 def _jsonable(x: Any) -> Any:
@@ -49,12 +45,12 @@ def _jsonable(x: Any) -> Any:
 def write_config(out_dir: Path, resolved: dict[str, Any]) -> None:
     import yaml
 
-    _atomic_write_text(out_dir / "config.yaml", yaml.safe_dump(_jsonable(resolved), sort_keys=False))
+    atomic_write(out_dir / "config.yaml", yaml.safe_dump(_jsonable(resolved), sort_keys=False))
 
 
 def write_metrics(out_dir: Path, metrics: dict[str, Any]) -> Path:
     path = out_dir / "metrics.json"
-    _atomic_write_text(path, json.dumps(_jsonable(metrics), indent=2) + "\n")
+    atomic_write(path, json.dumps(_jsonable(metrics), indent=2) + "\n")
     return path
 
 
@@ -114,11 +110,12 @@ def _pyplot():
 
 
 def _save_figure(fig, path: Path) -> None:
-    """Save under a temporary name, close, rename: never half a PNG."""
-    tmp = path.with_name(path.stem + ".part.png")
-    fig.savefig(tmp)
-    _pyplot().close(fig)
-    tmp.replace(path)
+    """Save atomically (never half a PNG) and close the figure; the format is the path's suffix
+    (the temporary name has none that matplotlib knows)."""
+    try:
+        atomic_write(path, lambda tmp: fig.savefig(tmp, format=path.suffix.lstrip(".") or "png"))
+    finally:
+        _pyplot().close(fig)
 
 
 def plot_trajectories(result, path: Path) -> None:
