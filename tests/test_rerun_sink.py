@@ -275,7 +275,7 @@ def test_tio_preset_records_rerun_and_mcap():
     assert cfg.lossless and not cfg.spawn and cfg.jpeg_quality == 75
 
 
-# ------------------------------------------------------------------ the blueprint, read back (issue 17)
+# ------------------------------------------------------------------ the blueprint, read back
 
 
 def blueprint_views(reader) -> dict[str, dict]:
@@ -332,7 +332,7 @@ def test_status_panel_says_when_a_variant_has_no_pose(tmp_path):
     assert "green = persistent, red = new, purple = outlier" in last
     marks = columns(store, "/world/tidy/state", "Points3D:labels")
     assert marks and all(str(m[1][0]) == "tidy: not initialised" for m in marks) and marks[-1][0] < INIT_FRAME
-    heads = columns(store, "/world/tidy/head", "Points3D:labels")
+    heads = columns(store, "/world/tidy/head/label", "Points3D:labels")
     assert heads and str(heads[0][1][0]) == "tidy"
     # stamps from 1 s (no real epoch): the sensor_time timeline holds durations from the first frame
     import pyarrow as pa
@@ -341,3 +341,100 @@ def test_status_panel_says_when_a_variant_has_no_pose(tmp_path):
     assert pa.types.is_duration(rb.schema.field("sensor_time").type)
     t = sorted(x.total_seconds() for x in rb.column("sensor_time").to_pylist() if x is not None)
     assert t[0] == 0.0 and t[-1] > 0
+
+
+# ------------------------------------------------------------------ what a person meets in the viewer
+
+
+def test_without_clean_frames_the_flicker_cell_says_why(tmp_path, tio_run):
+    """The fake frames carry no clean image (a real recording): no flicker series, and the flicker
+    cell of the grid is a text naming the reason; the synthetic run keeps its flicker plot."""
+    sink, _, _ = _feed(tmp_path, 4)
+    sink.close(None)
+    reader = RrdReader(str(tmp_path / "recording.rrd"))
+    store = reader.store()
+    paths = set(store.schema().entity_paths())
+    assert not any(p.startswith("/metrics/flicker/") and columns(store, p, "Scalars:scalars") for p in paths)
+    note = columns(store, "/metrics/flicker_note", "TextDocument:text")
+    assert len(note) == 1 and note[0][0] is None and "no clean" in str(note[0][1][0])
+    views = blueprint_views(reader)
+    assert views["flicker [grey]"]["ViewBlueprint:class_identifier"] == ["TextDocument"]
+    assert views["flicker [grey]"]["ViewBlueprint:space_origin"] == ["/metrics/flicker_note"]
+    _, synthetic, _ = tio_run
+    assert blueprint_views(synthetic)["flicker [grey]"]["ViewBlueprint:class_identifier"] == ["TimeSeries"]
+
+
+def test_no_plot_shows_a_legend_over_its_data(tio_run, tmp_path):
+    """A legend sits inside its plot and covers lines (features [count] runs along the top); the
+    plots have none, and the status panel says which colour is which variant."""
+    _, reader, store = tio_run
+    for views in (blueprint_views(reader), _views_of(reader.store(store=reader.blueprints()[0]))):
+        plots = {n: d for n, d in views.items() if d["ViewBlueprint:class_identifier"] == ["TimeSeries"]}
+        assert len(plots) >= 5
+        assert all(d.get("PlotLegend:visible") == [False] for d in plots.values()), plots
+    status = str(columns(store, "/status", "TextDocument:text")[-1][1][0])
+    assert "| none | orange |" in status and "| destripe | blue |" in status and "no legend" in status
+
+
+def test_labels_of_coinciding_estimates_are_apart(tmp_path):
+    """Both variants get the same estimate (their heads coincide): each name hangs on its own
+    flag, one label step per variant above the head, with a pole from the head up to it."""
+    sink, _, _ = _feed(tmp_path, 6)
+    step = sink._label_step
+    sink.close(None)
+    store = RrdReader(str(tmp_path / "recording.rrd")).store()
+    last = {v: np.asarray(columns(store, f"/world/{v}/head", "Points3D:positions")[-1][1][0]) for v in ("none", "tidy")}
+    np.testing.assert_allclose(last["none"], last["tidy"], atol=1e-6)  # the same point
+    labels = {}
+    for k, v in enumerate(("none", "tidy")):
+        f, pos = columns(store, f"/world/{v}/head/label", "Points3D:positions")[-1]
+        assert columns(store, f"/world/{v}/head/label", "Points3D:labels")[-1][1] == [v]
+        labels[v] = np.asarray(pos[0])
+        np.testing.assert_allclose(labels[v] - last[v], [0.0, 0.0, (k + 1) * step], atol=1e-5)
+        pole = np.asarray(columns(store, f"/world/{v}/head/pole", "LineStrips3D:strips")[-1][1][0])
+        np.testing.assert_allclose(pole, [last[v], labels[v]], atol=1e-5)
+        assert not columns(store, f"/world/{v}/head", "Points3D:labels")  # the point itself carries no text
+    assert np.linalg.norm(labels["none"] - labels["tidy"]) >= step - 1e-6
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")
+def test_the_file_streams_without_a_footer_and_close_adds_it_compacted(tmp_path):
+    """While the run goes on the file has no footer (rerun's footer keeps a manifest entry per
+    chunk in memory for the whole run); close() rewrites it with the footer, every row kept and
+    consecutive chunks of an entity merged."""
+    n = 30
+    ctx = fake_context(tmp_path, n, ["none", "tidy"])
+    sink = RerunSink(RerunSinkConfig(), ctx)
+    for fr, per in fake_frames(n, ctx.variants):
+        sink.observe(fr, per)
+        sink.rec.flush()  # a chunk per entity and frame, as on a slow run (one per 200 ms tick)
+    live = tmp_path / "live.rrd"
+    shutil.copy(sink.path, live)
+    with pytest.raises(Exception, match="footer"):
+        RrdReader(str(live)).store()
+
+    def rows(reader):
+        out: dict = {}
+        for c in reader.stream():
+            out.setdefault(c.entity_path, [0, 0])
+            out[c.entity_path][0] += c.num_rows
+            out[c.entity_path][1] += 1
+        return out
+
+    before = rows(RrdReader(str(live)))
+    sink.close(None)
+    after = rows(RrdReader(str(sink.path)))
+    assert {e: r for e, (r, _) in after.items()} == {e: r for e, (r, _) in before.items()}  # no row lost
+    assert before["/tidy/image"][1] >= n and after["/tidy/image"][1] == 1  # one chunk per frame -> one
+    assert sum(c for _, c in after.values()) < sum(c for _, c in before.values()) / 5
+    store = RrdReader(str(sink.path)).store()  # the footer is there
+    assert frames_of(store, "/tidy/image", "EncodedImage:media_type") == list(range(n))
+    assert not list(tmp_path.glob(".recording.rrd.*"))  # no temporary left
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    cli = Path(sys.executable).parent / "rerun"
+    if cli.is_file():
+        assert subprocess.run([str(cli), "rrd", "verify", str(sink.path)], env={"CI": "1", "PATH": ""},
+                              capture_output=True).returncode == 0  # fmt: skip

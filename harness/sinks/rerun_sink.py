@@ -19,13 +19,16 @@ Entities (``<v>`` is a variant name)::
     /world/gt                       LineStrips3D of the whole ground truth (static)
     /world/camera                   Transform3D at the ground-truth pose + Pinhole (K, W x H)
     /world/<v>/trajectory           the estimate so far, Sim(3)-aligned to the ground truth so far
-    /world/<v>/head                 its latest position, labelled with the variant's name
+    /world/<v>/head                 its latest position (a point); ``head/pole`` and ``head/label``: a
+                                    flag, a thin pole up to the variant's name, one label height per variant
     /world/<v>/state                while the variant has no pose: a labelled marker at the camera
     /world/gt/start                 "ground truth (start)" (one label, not one per strip)
     /world/<v>/aligned              at the end: the whole estimate Sim(3)-aligned to the whole
                                     ground truth (static; :func:`harness.sinks.report.aligned`)
     /metrics/<m>/<v>                Scalars: features, static_ratio, we, wdsi, flicker (only with
                                     clean frames, from the second frame), denoise_ms
+    /metrics/flicker_note           TextDocument (static), only without clean frames: why there is no
+                                    flicker plot
 
 The estimate's own monocular frame is arbitrary, so the sink aligns it **online**: each frame it
 fits a Sim(3) (Umeyama) between the positions estimated so far and the ground-truth positions of
@@ -37,12 +40,28 @@ Timelines: ``frame`` (the frame index) and ``sensor_time``: the frame's ``t_ns``
 real epochs, as seconds since the first frame for stamps from an arbitrary zero (synthetic data,
 :data:`REAL_EPOCH_NS`). The default blueprint (:func:`build_blueprint`) puts the variants' 2D views
 side by side in one row with identical fixed bounds, the 3D view (framed on the ground truth), a
-3x2 grid of plots and the status/results text below. Data reaches the file as it is logged: the recording stream's batcher writes a chunk at
-least every 200 ms (rerun's default ``flush_tick``; flushing after every frame instead made files
-about 1.7x larger, each chunk carries its own Arrow schema), so a run stopped half-way leaves a
-file that ``rerun.chunk.RrdReader(path).stream()`` reads, missing at most the last 200 ms.
-``close()`` (also called when a run is interrupted) flushes and adds the footer that ``store()``
-needs. A file cut inside a message (a kill during a write) fails to load in rerun 0.41.
+3x2 grid of plots and the status/results text below. The plots carry no legends (a legend inside a
+plot covers its lines): the status panel names each variant's colour. On a sequence without clean
+frames (a real recording) the flicker plot is replaced by a text saying why there is none.
+
+In 3D each variant's name hangs on a flag above its latest position (``/world/<v>/head``), the
+flag's height a step per variant, so variants whose estimates coincide (they all start at the
+first ground-truth pose) still have apart labels; the markers of variants without a pose are
+stacked the same way above the camera.
+
+Memory and the file. Data reaches the file as it is logged: the recording stream's batcher writes
+a chunk at least every 200 ms (rerun's default ``flush_tick``; flushing after every frame instead
+made files about 1.7x larger, each chunk carries its own Arrow schema), so a run stopped half-way
+leaves a file that ``rerun.chunk.RrdReader(path).stream()`` reads, missing at most the last 200 ms.
+The file is streamed **without** rerun's footer: a footer makes the file sink keep every chunk's
+manifest entry in memory for the whole run (about 6 kB per chunk, some 30 chunks a second: the
+sink's memory grew with the run). ``close()`` (also called when a run is interrupted) then adds
+the footer that ``store()`` and ``rerun rrd verify`` need by one streaming pass
+(:func:`compact_with_footer`): it copies every chunk, merging consecutive chunks of an entity up to
+:data:`COMPACT_MAX_BYTES` / :data:`COMPACT_MAX_ROWS` (tens instead of thousands of chunks, a file
+several times smaller), and renames the copy over the original; memory in that pass is bounded by
+one pending chunk per entity. With ``spawn`` the live viewer's stream keeps rerun's own footer.
+A file cut inside a message (a kill during a write) fails to load in rerun 0.41.
 """
 
 from __future__ import annotations
@@ -75,6 +94,12 @@ SUMMARY_COLUMNS = [("ate_rmse", "ATE [m]", 3), ("init_frame", "init", 0), ("n_lo
 """The results panel's columns (narrow enough for a third of a 1920-px screen); absent ones drop out."""
 COLOR_NAMES = ("orange", "blue", "green", "red", "purple", "brown", "pink", "grey")
 """How :func:`harness.sinks.frame_stats.variant_color` reads to a person (the key in the status panel)."""
+COMPACT_MAX_BYTES = 4 << 20
+COMPACT_MAX_ROWS = 4096
+"""Limits of a merged chunk in the footer pass (:func:`compact_with_footer`)."""
+NO_FLICKER_TEXT = ("**No flicker plot.** This sequence has no clean (noise-free) frames, and the flicker "
+                   "metric compares each variant's frame-to-frame change of error against them: it is "
+                   "defined on synthetic data only (`harness.eval.temporal`).")
 REAL_EPOCH_NS = 10**17
 """Stamps below this (before 1973) are counted from an arbitrary zero (synthetic data): the
 ``sensor_time`` timeline then shows durations since the first frame instead of a 1970 date."""
@@ -112,7 +137,7 @@ def _eye(positions: np.ndarray | None):
 
 
 def build_blueprint(variants: list[str], depth: bool = False, size: tuple[int, int] | None = None,
-                    gt_positions: np.ndarray | None = None, play_state: str | None = None):
+                    gt_positions: np.ndarray | None = None, play_state: str | None = None, flicker: bool = True):
     """The default layout, readable at 1920x1080.
 
     - One row of 2D views, one per variant (the noisy input first), every one with the same fixed
@@ -120,7 +145,10 @@ def build_blueprint(variants: list[str], depth: bool = False, size: tuple[int, i
     - With depth, a second row: each variant's depth map (one colour map and range) and, beside
       the row, the ground-truth depth.
     - Below: the 3D view framed on the ground-truth path, the metrics as a 3x2 grid of plots
-      (short titles with units, one legend only), and the status and results text.
+      (short titles with units, no legends: a legend inside a plot covers data, and the status
+      panel beside the grid names each variant's colour), and the status and results text.
+    - ``flicker=False`` (a sequence without clean frames): the flicker cell of the grid shows the
+      text ``/metrics/flicker_note`` (why there is no flicker) instead of an empty plot.
 
     ``play_state`` (e.g. ``"following"``: the time cursor on the latest frame) sets the time panel;
     None leaves the viewer's default.
@@ -131,9 +159,9 @@ def build_blueprint(variants: list[str], depth: bool = False, size: tuple[int, i
     views2d = [rrb.Spatial2DView(origin=f"/{entity_name(v)}/image", name=v, visual_bounds=bounds) for v in variants]
     # a depth run tracks no features: its plots are the image metrics and AbsRel
     keyed = [ks for ks in METRIC_SERIES if not depth or ks[0] not in TRACK_SERIES] + ([DEPTH_SERIES] if depth else [])
-    series = [rrb.TimeSeriesView(origin=f"/metrics/{key}", name=title,
-                                 plot_legend=rrb.PlotLegend(corner="LeftTop", visible=(k == 0)))
-              for k, (key, title) in enumerate(keyed)]  # fmt: skip
+    series = [rrb.TimeSeriesView(origin=f"/metrics/{key}", name=title, plot_legend=rrb.PlotLegend(visible=False))
+              if flicker or key != "flicker" else rrb.TextDocumentView(origin="/metrics/flicker_note", name=title)
+              for key, title in keyed]  # fmt: skip
     rows = [rrb.Horizontal(*views2d, name="frames")]
     if depth:
         dviews = [rrb.Spatial2DView(origin=f"/{entity_name(v)}/depth", name=f"{v} depth", visual_bounds=bounds)
@@ -169,6 +197,13 @@ class RerunSink(Sink):
 
     def __init__(self, config: RerunSinkConfig, ctx: RunContext) -> None:
         super().__init__(config, ctx)
+        import os
+        import sys
+
+        if "rerun" not in sys.modules and "RUST_LOG" not in os.environ:
+            # rerun warns on every footer-less file sink; close() adds the footer, so say nothing
+            # (read when rerun loads: a process that imported it earlier still sees the warning)
+            os.environ["RUST_LOG"] = "warn,re_log_encoding::rrd::file_sink=error"
         import rerun as rr
 
         self._rr = rr
@@ -178,18 +213,22 @@ class RerunSink(Sink):
             raise HarnessError(f"rerun sink: variant names collide as entity paths: {', '.join(ctx.variants)}")
         seq = ctx.sequence
         rec = rr.RecordingStream("tidy-harness", recording_id=f"{ctx.pipeline}/{seq.dataset}/{seq.name}/{ctx.out_dir.name}")
+        self._spawn = bool(config.spawn)
         gt = ctx.ground_truth
         self._size = (int(seq.camera.width), int(seq.camera.height))
         self._gt_positions = None if gt is None or len(gt) < 2 else np.asarray(gt.positions)
         extent = 1.0 if self._gt_positions is None else float(np.ptp(self._gt_positions, axis=0).max())
         self._label_step = 0.06 * max(extent, 0.5)  # metres between stacked 3D labels
-        blueprint = build_blueprint(ctx.variants, size=self._size, gt_positions=self._gt_positions)
+        self._layout = {"depth": False, "flicker": True}  # what the blueprint shows (see _relayout)
+        self._app_id, self._rec_id = "tidy-harness", f"{ctx.pipeline}/{seq.dataset}/{seq.name}/{ctx.out_dir.name}"
+        blueprint = self._blueprint()
         try:
             if config.spawn:
                 rec.spawn(connect=False)
                 rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(), default_blueprint=blueprint)
             else:
-                rec.save(str(self.path), default_blueprint=blueprint)
+                # no footer while streaming (its per-chunk manifest grows with the run); close() adds it
+                rec.save(str(self.path), default_blueprint=blueprint, write_footer=False)
         except Exception as exc:  # noqa: BLE001 - rerun raises plain exceptions
             raise HarnessError(f"{self.path}: cannot start the Rerun recording ({exc})") from None
         self.rec = rec
@@ -202,9 +241,21 @@ class RerunSink(Sink):
         self._status: dict[str, str] = {v: "not initialised" for v in ctx.variants}
         self._status_text = ""
         self._depth_seen = False
+        self._clean_seen: bool | None = None  # whether frames carry clean images (None: no frame yet)
         self._depth_range: list[float] | None = None  # fixed at the first depth map (see _log_depth)
         self._closed = False
         self._log_static()
+
+    def _blueprint(self):
+        return build_blueprint(self.ctx.variants, depth=self._layout["depth"], size=self._size,
+                               gt_positions=self._gt_positions, flicker=self._layout["flicker"])  # fmt: skip
+
+    def _relayout(self, **changes: bool) -> None:
+        """Send the default blueprint again when what it shows changes (depth rows, the flicker cell)."""
+        if all(self._layout[k] == v for k, v in changes.items()):
+            return
+        self._layout.update(changes)
+        self.rec.send_blueprint(self._blueprint(), make_active=True, make_default=True)
 
     # -- static content -------------------------------------------------------------------------
     def _log_static(self) -> None:
@@ -243,6 +294,7 @@ class RerunSink(Sink):
             rec.log("/world/camera", rr.Transform3D(translation=np.asarray(frame.gt_pose.position, dtype=np.float32),
                                                     quaternion=rr.Quaternion(xyzw=[q[1], q[2], q[3], q[0]])))  # fmt: skip
         do_metrics = self._n % cfg.metrics_every == 0
+        self._check_clean(per_variant)
         for i, (v, fd) in enumerate(per_variant.items()):
             e = self._ents.get(v, entity_name(v))
             img = np.ascontiguousarray(fd.image8)
@@ -267,6 +319,17 @@ class RerunSink(Sink):
         self._log_status(frame)
         self._n += 1
 
+    def _check_clean(self, per_variant: dict[str, FrameData]) -> None:
+        """Without clean frames there is no flicker: the flicker cell says so instead of staying empty."""
+        clean = any(getattr(fd, "clean8", None) is not None for fd in per_variant.values())
+        if clean == self._clean_seen or (self._clean_seen and not clean):
+            return  # a sequence with clean frames keeps its plot (a frame without one breaks its line)
+        self._clean_seen = clean
+        if not clean:
+            self.rec.log("/metrics/flicker_note", self._rr.TextDocument(NO_FLICKER_TEXT, media_type="text/markdown"),
+                         static=True)  # fmt: skip
+        self._relayout(flicker=clean)
+
     def _log_status(self, frame: Frame) -> None:
         """The status panel: each variant's state, its colour in the plots and 3D, the feature
         classes' colours; logged again only when something changed."""
@@ -274,7 +337,8 @@ class RerunSink(Sink):
         for i, v in enumerate(self.ctx.variants):
             lines.append(f"| {v} | {COLOR_NAMES[i % len(COLOR_NAMES)]} | {self._status[v]} |")
         legend = ", ".join(f"{['green', 'red', 'purple'][k]} = {lbl}" for k, (_id, lbl, _c) in enumerate(status_legend()))
-        lines += ["", f"Feature points: {legend}. Lines: the last positions of each live track."]
+        lines += ["", f"The colours are the variants' lines in the plots and paths in 3D (the plots have no legend). "
+                  f"Feature points: {legend}. Lines: the last positions of each live track."]
         text = "\n".join(lines)
         if text != self._status_text:
             self._status_text = text
@@ -290,8 +354,7 @@ class RerunSink(Sink):
         rr = self._rr
         if not self._depth_seen:  # the layout gains rows of depth views
             self._depth_seen = True
-            self.rec.send_blueprint(build_blueprint(self.ctx.variants, depth=True, size=self._size,
-                                                    gt_positions=self._gt_positions), make_active=True, make_default=True)  # fmt: skip
+            self._relayout(depth=True)
             for k, name in enumerate(self.ctx.variants):
                 self.rec.log(f"/metrics/{DEPTH_SERIES[0]}/{self._ents[name]}",
                              rr.SeriesLines(colors=[variant_color(k)], names=[name]), static=True)  # fmt: skip
@@ -357,8 +420,15 @@ class RerunSink(Sink):
         if len(pts) > 1:
             self.rec.log(f"/world/{e}/trajectory", rr.LineStrips3D([pts.astype(np.float32)], colors=[variant_color(i)],
                                                                    radii=rr.Radius.ui_points(1.5)))  # fmt: skip
-            self.rec.log(f"/world/{e}/head", rr.Points3D(pts[-1:].astype(np.float32), colors=[variant_color(i)],
-                                                         radii=rr.Radius.ui_points(4.0), labels=[v], show_labels=True))  # fmt: skip
+            head = pts[-1].astype(np.float32)
+            flag = head + np.array([0.0, 0.0, (i + 1) * self._label_step], np.float32)
+            # the point at the estimate, the name on a flag one label height per variant above it:
+            # estimates that coincide (all start at the first ground-truth pose) keep apart labels
+            self.rec.log(f"/world/{e}/head", rr.Points3D(head[None], colors=[variant_color(i)], radii=rr.Radius.ui_points(4.0)))
+            self.rec.log(f"/world/{e}/head/pole", rr.LineStrips3D([np.stack([head, flag])], colors=[variant_color(i)],
+                                                                  radii=rr.Radius.ui_points(0.75)))  # fmt: skip
+            self.rec.log(f"/world/{e}/head/label", rr.Points3D(flag[None], colors=[variant_color(i)],
+                                                               radii=rr.Radius.ui_points(2.0), labels=[v], show_labels=True))  # fmt: skip
 
     # -- end ------------------------------------------------------------------------------------
     def close(self, result: Any | None = None) -> None:
@@ -391,4 +461,71 @@ class RerunSink(Sink):
                 import warnings
 
                 warnings.warn(f"rerun sink: live viewer not reachable at the end ({str(exc).splitlines()[0]})", stacklevel=2)
-            self.rec.disconnect()  # writes the footer (``RrdReader.store()`` needs it)
+            self.rec.disconnect()  # closes the file (with spawn: writes rerun's footer)
+            if not self._spawn:
+                try:
+                    compact_with_footer(self.path, self._blueprint(), self._app_id, self._rec_id)
+                except Exception as exc:  # noqa: BLE001 - the streamed file stays, readable by stream()
+                    import warnings
+
+                    warnings.warn(f"rerun sink: {self.path}: could not add the footer ({type(exc).__name__}: {exc}); "
+                                  "the file streams but store() and `rerun rrd verify` need the footer", stacklevel=2)  # fmt: skip
+
+
+def compact_with_footer(path, blueprint, application_id: str, recording_id: str,
+                        max_bytes: int = COMPACT_MAX_BYTES, max_rows: int = COMPACT_MAX_ROWS) -> None:
+    """Rewrite the footer-less recording at ``path`` with rerun's footer and ``blueprint`` as its
+    default, in one streaming pass; the copy is renamed over ``path`` only when complete.
+
+    Every chunk is copied; consecutive chunks of one entity with one schema are merged (rows in
+    their order) up to ``max_bytes`` / ``max_rows``, so the footer's manifest (and its memory while
+    written) has tens of entries instead of one per batcher tick and entity. Static chunks and the
+    recording's properties pass through as they are. Memory: one pending chunk per entity.
+    """
+    import warnings
+
+    import pyarrow as pa
+    import rerun as rr
+    from rerun.chunk import Chunk, RrdReader
+
+    from tidy.fileio import atomic_path
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*no footer.*")  # the file being mended has none, by design
+        reader = RrdReader(str(path))
+        entry = next(iter(reader.recordings()), None)
+        if entry is None:
+            raise HarnessError(f"{path}: no recording in the file")
+        with atomic_path(path) as tmp:
+            out = rr.RecordingStream(application_id, recording_id=recording_id, send_properties=False)
+            out.save(str(tmp), default_blueprint=blueprint)
+            pending: dict[tuple, list] = {}  # key -> [record batches, bytes, rows]
+
+            def send(key: tuple) -> None:
+                rbs = pending.pop(key)[0]
+                for c in Chunk.from_record_batch(rbs[0] if len(rbs) == 1 else pa.concat_batches(rbs)):
+                    rr.send_chunks(c, recording=out)
+
+            for chunk in reader.stream(store=entry):
+                if chunk.is_static:
+                    rr.send_chunks(chunk, recording=out)
+                    continue
+                rb = chunk.to_record_batch()
+                # without its chunk id the batch gets a fresh one (and fresh row ids in the same order)
+                rb = rb.replace_schema_metadata({k: v for k, v in (rb.schema.metadata or {}).items() if k != b"rerun:id"})
+                key = (chunk.entity_path, tuple((f.name, str(f.type), tuple(sorted((f.metadata or {}).items())))
+                                                for f in rb.schema))  # fmt: skip
+                held = pending.get(key)
+                if held is not None and (held[1] + rb.nbytes > max_bytes or held[2] + rb.num_rows > max_rows):
+                    send(key)
+                    held = None
+                if held is None:
+                    pending[key] = [[rb], rb.nbytes, rb.num_rows]
+                else:  # the same fields in another metadata order: the first batch's schema
+                    held[0].append(pa.RecordBatch.from_arrays(rb.columns, schema=held[0][0].schema))
+                    held[1] += rb.nbytes
+                    held[2] += rb.num_rows
+            for key in list(pending):
+                send(key)
+            out.flush()
+            out.disconnect()
