@@ -430,6 +430,11 @@ def test_the_file_streams_without_a_footer_and_close_adds_it_compacted(tmp_path)
     store = RrdReader(str(sink.path)).store()  # the footer is there
     assert frames_of(store, "/tidy/image", "EncodedImage:media_type") == list(range(n))
     assert not list(tmp_path.glob(".recording.rrd.*"))  # no temporary left
+    import os
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert sink.path.stat().st_mode & 0o777 == live.stat().st_mode & 0o777 == 0o666 & ~mask  # not mkstemp's 0600
     import subprocess
     import sys
     from pathlib import Path
