@@ -64,7 +64,9 @@ def following_blueprint(rrd: Path, folder: Path) -> Path:
     depth = any("abs_rel" in v for v in metrics["variants"].values())
     size = tuple(metrics["image_size"]) if metrics.get("image_size") else None
     gt = np.loadtxt(run / "gt.tum", ndmin=2)[:, 1:4] if (run / "gt.tum").is_file() else None
-    bp = build_blueprint(variants, depth=depth, size=size, gt_positions=gt, play_state="following")
+    # a run without clean frames has no flicker value: its grid shows the note, not the plot
+    flicker = any(v.get("flicker") is not None for v in metrics["variants"].values())
+    bp = build_blueprint(variants, depth=depth, size=size, gt_positions=gt, play_state="following", flicker=flicker)
     out = folder / f"{run.name}.rbl"
     bp.save("tidy-harness", out)
     return out

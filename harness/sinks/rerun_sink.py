@@ -45,9 +45,10 @@ plot covers its lines): the status panel names each variant's colour. On a seque
 frames (a real recording) the flicker plot is replaced by a text saying why there is none.
 
 In 3D each variant's name hangs on a flag above its latest position (``/world/<v>/head``), the
-flag's height a step per variant, so variants whose estimates coincide (they all start at the
-first ground-truth pose) still have apart labels; the markers of variants without a pose are
-stacked the same way above the camera.
+flag's height a step per variant (12 % of the ground truth's extent: a line of text as the 3D
+view's eye, framed on that path, sees it from above), so variants whose estimates coincide (they all
+start at the first ground-truth pose) still have apart labels; the markers of variants without a
+pose are stacked the same way above the camera.
 
 Memory and the file. Data reaches the file as it is logged: the recording stream's batcher writes
 a chunk at least every 200 ms (rerun's default ``flush_tick``; flushing after every frame instead
@@ -218,7 +219,7 @@ class RerunSink(Sink):
         self._size = (int(seq.camera.width), int(seq.camera.height))
         self._gt_positions = None if gt is None or len(gt) < 2 else np.asarray(gt.positions)
         extent = 1.0 if self._gt_positions is None else float(np.ptp(self._gt_positions, axis=0).max())
-        self._label_step = 0.06 * max(extent, 0.5)  # metres between stacked 3D labels
+        self._label_step = 0.12 * max(extent, 0.5)  # metres between stacked 3D labels (a text line seen from the eye)
         self._layout = {"depth": False, "flicker": True}  # what the blueprint shows (see _relayout)
         self._app_id, self._rec_id = "tidy-harness", f"{ctx.pipeline}/{seq.dataset}/{seq.name}/{ctx.out_dir.name}"
         blueprint = self._blueprint()
