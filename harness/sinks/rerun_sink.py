@@ -481,7 +481,8 @@ def compact_with_footer(path, blueprint, application_id: str, recording_id: str,
     Every chunk is copied; consecutive chunks of one entity with one schema are merged (rows in
     their order) up to ``max_bytes`` / ``max_rows``, so the footer's manifest (and its memory while
     written) has tens of entries instead of one per batcher tick and entity. Static chunks and the
-    recording's properties pass through as they are. Memory: one pending chunk per entity.
+    recording's properties pass through as they are. Memory: one pending chunk per entity, and
+    at most ``4 * max_bytes`` queued for the writer (it is flushed as the pass goes).
     """
     import warnings
 
@@ -501,11 +502,16 @@ def compact_with_footer(path, blueprint, application_id: str, recording_id: str,
             out = rr.RecordingStream(application_id, recording_id=recording_id, send_properties=False)
             out.save(str(tmp), default_blueprint=blueprint)
             pending: dict[tuple, list] = {}  # key -> [record batches, bytes, rows]
+            queued = [0]  # bytes handed to the writer since its last flush
 
             def send(key: tuple) -> None:
                 rbs = pending.pop(key)[0]
                 for c in Chunk.from_record_batch(rbs[0] if len(rbs) == 1 else pa.concat_batches(rbs)):
                     rr.send_chunks(c, recording=out)
+                queued[0] += sum(rb.nbytes for rb in rbs)
+                if queued[0] > 4 * max_bytes:  # the writer's queue is unbounded: let it catch up
+                    out.flush()
+                    queued[0] = 0
 
             for chunk in reader.stream(store=entry):
                 if chunk.is_static:
