@@ -213,7 +213,8 @@ class RerunSink(Sink):
         if len(set(self._ents.values())) != len(self._ents):
             raise HarnessError(f"rerun sink: variant names collide as entity paths: {', '.join(ctx.variants)}")
         seq = ctx.sequence
-        rec = rr.RecordingStream("tidy-harness", recording_id=f"{ctx.pipeline}/{seq.dataset}/{seq.name}/{ctx.out_dir.name}")
+        self._app_id, self._rec_id = "tidy-harness", f"{ctx.pipeline}/{seq.dataset}/{seq.name}/{ctx.out_dir.name}"
+        rec = rr.RecordingStream(self._app_id, recording_id=self._rec_id)
         self._spawn = bool(config.spawn)
         gt = ctx.ground_truth
         self._size = (int(seq.camera.width), int(seq.camera.height))
@@ -221,7 +222,6 @@ class RerunSink(Sink):
         extent = 1.0 if self._gt_positions is None else float(np.ptp(self._gt_positions, axis=0).max())
         self._label_step = 0.12 * max(extent, 0.5)  # metres between stacked 3D labels (a text line seen from the eye)
         self._layout = {"depth": False, "flicker": True}  # what the blueprint shows (see _relayout)
-        self._app_id, self._rec_id = "tidy-harness", f"{ctx.pipeline}/{seq.dataset}/{seq.name}/{ctx.out_dir.name}"
         blueprint = self._blueprint()
         try:
             if config.spawn:
