@@ -154,6 +154,24 @@ def test_fake_frames_values_tracks_and_online_alignment(tmp_path):
         np.testing.assert_allclose(np.asarray(s[0]), gt[INIT_FRAME:f + 1], atol=1e-4)
 
 
+def test_trajectory_is_logged_every_nth_frame_and_decimated(tmp_path):
+    n = 8
+    sink, ctx, _ = _feed(tmp_path, n, trajectory_every=2, trajectory_points=3)
+    sink.close(None)
+    store = RrdReader(str(tmp_path / "recording.rrd")).store()
+    traj = columns(store, "/world/tidy/trajectory", "LineStrips3D:strips")
+    first = INIT_FRAME + 2
+    assert [f for f, _ in traj] == list(range(first, n, 2))
+    gt = ctx.ground_truth.positions
+    for f, s in traj:  # at most 3 points: the first, the latest and one between, on the ground truth
+        pts = np.asarray(s[0])
+        assert len(pts) == min(3, f - INIT_FRAME + 1)
+        np.testing.assert_allclose(pts[0], gt[INIT_FRAME], atol=1e-4)
+        np.testing.assert_allclose(pts[-1], gt[f], atol=1e-4)
+    heads = columns(store, "/world/tidy/head", "Points3D:positions")
+    assert [f for f, _ in heads] == list(range(first, n))  # the head moves every frame
+
+
 def test_close_with_result_logs_the_aligned_trajectory(tmp_path):
     n = 10
     sink, ctx, frames = _feed(tmp_path, n, lossless=True)

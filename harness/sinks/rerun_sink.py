@@ -19,6 +19,7 @@ Entities (``<v>`` is a variant name)::
     /world/gt                       LineStrips3D of the whole ground truth (static)
     /world/camera                   Transform3D at the ground-truth pose + Pinhole (K, W x H)
     /world/<v>/trajectory           the estimate so far, Sim(3)-aligned to the ground truth so far
+                                    (every ``trajectory_every`` frames, at most ``trajectory_points``)
     /world/<v>/head                 its latest position (a point); ``head/pole`` and ``head/label``: a
                                     flag, a thin pole up to the variant's name, one label height per variant
     /world/<v>/state                while the variant has no pose: a labelled marker at the camera
@@ -58,7 +59,7 @@ The file is streamed **without** rerun's footer: a footer makes the file sink ke
 manifest entry in memory for the whole run (about 6 kB per chunk, some 30 chunks a second: the
 sink's memory grew with the run). ``close()`` (also called when a run is interrupted) then adds
 the footer that ``store()`` and ``rerun rrd verify`` need by one streaming pass
-(:func:`compact_with_footer`): it copies every chunk, merging consecutive chunks of an entity up to
+(:func:`compact_with_footer`, in a child process: :func:`compact_in_child`): it copies every chunk, merging consecutive chunks of an entity up to
 :data:`COMPACT_MAX_BYTES` / :data:`COMPACT_MAX_ROWS` (tens instead of thousands of chunks, a file
 several times smaller), and renames the copy over the original; memory in that pass is bounded by
 one pending chunk per entity. With ``spawn`` the live viewer's stream keeps rerun's own footer.
@@ -67,7 +68,9 @@ A file cut inside a message (a kill during a write) fails to load in rerun 0.41.
 
 from __future__ import annotations
 
+import os
 import re
+import sys
 from dataclasses import dataclass
 from typing import Any
 
@@ -116,6 +119,28 @@ class RerunSinkConfig(FrameStatsConfig):
     """Feature marker radius in pixels."""
     filename: str = "recording.rrd"
     """File name inside the run folder."""
+    trajectory_every: int = 10
+    """Log the online-aligned trajectory every Nth frame of a variant (the head every frame). Each
+    log holds the whole estimate so far, so logging it every frame makes the file (and the footer
+    pass) grow with the square of the frames."""
+    trajectory_points: int = 1000
+    """At most this many points in a logged trajectory (evenly spaced, the latest always kept); the
+    full-resolution aligned path is logged once at the end (``/world/<v>/aligned``)."""
+
+    _POSITIVE = FrameStatsConfig._POSITIVE + ("trajectory_every", "trajectory_points")
+
+
+_QUIET_FOOTER_LOG = "warn,re_log_encoding::rrd::file_sink=error"
+"""``RUST_LOG`` that keeps rerun quiet about the footer-less file the sink streams."""
+
+
+def decimate(points: np.ndarray, most: int) -> np.ndarray:
+    """At most ``most`` of ``points`` (float32), evenly spaced, the first and the latest always kept."""
+    n = len(points)
+    if n <= most:
+        return np.asarray(points, dtype=np.float32)
+    idx = np.unique(np.round(np.linspace(0, n - 1, most)).astype(int))
+    return np.asarray(points, dtype=np.float32)[idx]
 
 
 def entity_name(name: str) -> str:
@@ -198,13 +223,10 @@ class RerunSink(Sink):
 
     def __init__(self, config: RerunSinkConfig, ctx: RunContext) -> None:
         super().__init__(config, ctx)
-        import os
-        import sys
-
         if "rerun" not in sys.modules and "RUST_LOG" not in os.environ:
             # rerun warns on every footer-less file sink; close() adds the footer, so say nothing
             # (read when rerun loads: a process that imported it earlier still sees the warning)
-            os.environ["RUST_LOG"] = "warn,re_log_encoding::rrd::file_sink=error"
+            os.environ["RUST_LOG"] = _QUIET_FOOTER_LOG
         import rerun as rr
 
         self._rr = rr
@@ -237,6 +259,7 @@ class RerunSink(Sink):
                        for v in ctx.variants}  # fmt: skip
         self._align = {v: OnlineAlignment(config.align_every) for v in ctx.variants}
         self._raw: dict[str, list[np.ndarray]] = {v: [] for v in ctx.variants}
+        self._strips = {v: 0 for v in ctx.variants}  # frames with a trajectory to draw, per variant
         self._n = 0
         self._t0_ns: int | None = None
         self._status: dict[str, str] = {v: "not initialised" for v in ctx.variants}
@@ -247,9 +270,13 @@ class RerunSink(Sink):
         self._closed = False
         self._log_static()
 
+    def _blueprint_args(self) -> dict:
+        """The keyword arguments of :func:`build_blueprint` for the layout shown now."""
+        return dict(variants=list(self.ctx.variants), depth=self._layout["depth"], size=self._size,
+                    gt_positions=self._gt_positions, flicker=self._layout["flicker"])  # fmt: skip
+
     def _blueprint(self):
-        return build_blueprint(self.ctx.variants, depth=self._layout["depth"], size=self._size,
-                               gt_positions=self._gt_positions, flicker=self._layout["flicker"])  # fmt: skip
+        return build_blueprint(**self._blueprint_args())
 
     def _relayout(self, **changes: bool) -> None:
         """Send the default blueprint again when what it shows changes (depth rows, the flicker cell)."""
@@ -419,8 +446,11 @@ class RerunSink(Sink):
             if pts is None:
                 return
         if len(pts) > 1:
-            self.rec.log(f"/world/{e}/trajectory", rr.LineStrips3D([pts.astype(np.float32)], colors=[variant_color(i)],
-                                                                   radii=rr.Radius.ui_points(1.5)))  # fmt: skip
+            self._strips[v] += 1
+            if (self._strips[v] - 1) % self.config.trajectory_every == 0:  # the first, then every Nth
+                self.rec.log(f"/world/{e}/trajectory", rr.LineStrips3D([decimate(pts, self.config.trajectory_points)],
+                                                                       colors=[variant_color(i)],
+                                                                       radii=rr.Radius.ui_points(1.5)))  # fmt: skip
             head = pts[-1].astype(np.float32)
             flag = head + np.array([0.0, 0.0, (i + 1) * self._label_step], np.float32)
             # the point at the estimate, the name on a flag one label height per variant above it:
@@ -464,13 +494,41 @@ class RerunSink(Sink):
                 warnings.warn(f"rerun sink: live viewer not reachable at the end ({str(exc).splitlines()[0]})", stacklevel=2)
             self.rec.disconnect()  # closes the file (with spawn: writes rerun's footer)
             if not self._spawn:
-                try:
-                    compact_with_footer(self.path, self._blueprint(), self._app_id, self._rec_id)
-                except Exception as exc:  # noqa: BLE001 - the streamed file stays, readable by stream()
+                problem = compact_in_child(self.path, self._blueprint_args(), self._app_id, self._rec_id)
+                if problem:  # the streamed file stays, readable by stream()
                     import warnings
 
-                    warnings.warn(f"rerun sink: {self.path}: could not add the footer ({type(exc).__name__}: {exc}); "
+                    warnings.warn(f"rerun sink: {self.path}: could not add the footer ({problem}); "
                                   "the file streams but store() and `rerun rrd verify` need the footer", stacklevel=2)  # fmt: skip
+
+
+def compact_in_child(path, blueprint_args: dict, application_id: str, recording_id: str) -> str | None:
+    """:func:`compact_with_footer` in a child process (this Python, this ``sys.path``), so the run's
+    own memory never holds the pass (its peak is then the streaming run's). Returns ``None`` on
+    success, else what went wrong in one line."""
+    import pickle
+    import subprocess
+
+    job = pickle.dumps((str(path), blueprint_args, application_id, recording_id))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    env.setdefault("RUST_LOG", _QUIET_FOOTER_LOG)
+    try:
+        proc = subprocess.run([sys.executable, "-c", "from harness.sinks.rerun_sink import _compact_job; _compact_job()"],
+                              input=job, env=env, capture_output=True, timeout=3600)  # fmt: skip
+    except (OSError, subprocess.SubprocessError) as exc:
+        return f"{type(exc).__name__}: {exc}"
+    if proc.returncode != 0:
+        lines = proc.stderr.decode(errors="replace").strip().splitlines()
+        return lines[-1] if lines else f"exit status {proc.returncode}"
+    return None
+
+
+def _compact_job() -> None:
+    """The child of :func:`compact_in_child`: the job from stdin (pickled by the parent)."""
+    import pickle
+
+    path, blueprint_args, application_id, recording_id = pickle.loads(sys.stdin.buffer.read())
+    compact_with_footer(path, build_blueprint(**blueprint_args), application_id, recording_id)
 
 
 def compact_with_footer(path, blueprint, application_id: str, recording_id: str,
