@@ -149,10 +149,13 @@ class FpnEstimator:
         meta = {k: v for k, v in d.items() if not isinstance(v, np.ndarray)}
         import json
 
-        tmp = path.with_name(path.name + ".part.npz")
-        np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays)
-        tmp.replace(path)
-        return path
+        from tidy.fileio import atomic_write
+
+        def write(tmp: Path) -> None:
+            with open(tmp, "wb") as f:  # a file object: np.savez adds no ".npz" to it
+                np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
+
+        return atomic_write(path, write)
 
     def load(self, path: str | Path) -> None:
         """Restore a state written by :meth:`save`."""

@@ -219,9 +219,9 @@ class Trajectory:
         rows = np.column_stack(
             [self.t_ns.astype(np.float64) * 1e-9, self.positions, self.quats_wxyz[:, [1, 2, 3, 0]]]
         )
-        tmp = path.with_name(path.name + ".part")
-        np.savetxt(tmp, rows, fmt="%.9f", header="t x y z qx qy qz qw", comments="# ")
-        tmp.replace(path)
+        from tidy.fileio import atomic_write
+
+        atomic_write(path, lambda tmp: np.savetxt(tmp, rows, fmt="%.9f", header="t x y z qx qy qz qw", comments="# "))
 
     @staticmethod
     def read_tum(path: str | Path) -> "Trajectory":
