@@ -25,11 +25,16 @@ def registered(builtins: dict[str, str], group: str) -> dict[str, str]:
     return found
 
 
-def load_registered(registry: dict[str, str], name: str, what: str, where: str) -> Any:
-    """The object registered as ``name`` in ``registry``; ``what`` names the kind ("stage",
-    "sink", ...) and ``where`` the config file in the one-line error of an unknown name."""
+def check_registered(registry: dict[str, str], name: str, what: str, where: str) -> None:
+    """A one-line :class:`HarnessError` naming ``where`` (the config file), ``what`` (the kind:
+    "stage", "sink", ...) and the valid names when ``name`` is not in ``registry``."""
     if name not in registry:
         raise HarnessError(f"{where}: unknown {what} {name!r}; valid {what}s: {', '.join(sorted(registry))}")
+
+
+def load_registered(registry: dict[str, str], name: str, what: str, where: str) -> Any:
+    """The object registered as ``name`` in ``registry`` (:func:`check_registered`, then imported)."""
+    check_registered(registry, name, what, where)
     return load_object(registry[name], what, name, where)
 
 

@@ -28,6 +28,7 @@ from harness.config import check_keys
 from harness.core.sequence import CameraModel
 from harness.datasets.reader_registry import available_readers
 from harness.errors import HarnessError
+from harness.plugins import check_registered
 
 PACKAGE_FILE = Path(__file__).resolve().parents[1] / "datasets.yaml"
 USER_FILE = "${TIDY_DATASETS:-~/.config/tidy-harness/datasets.yaml}"
@@ -153,9 +154,7 @@ def _dataset(name: str, d: dict, where: str) -> DatasetConfig:
     for req in ("reader", "root"):
         if req not in d:
             raise HarnessError(f"{where}: missing {req!r}")
-    readers = available_readers()
-    if d["reader"] not in readers:
-        raise HarnessError(f"{where}: unknown reader {d['reader']!r}; valid readers: {', '.join(sorted(readers))}")
+    check_registered(available_readers(), d["reader"], "reader", where)
     seqs = {s: _sequence(s, v, d["reader"], f"{where}.sequences.{s}") for s, v in (d.get("sequences") or {}).items()}
     aliases = {}
     for a, target in (d.get("aliases") or {}).items():

@@ -35,7 +35,7 @@ import inspect
 from typing import Any
 
 from harness.errors import HarnessError
-from harness.plugins import registered
+from harness.plugins import check_registered, load_registered, registered
 from harness.stages.denoise import DenoiseFn
 
 BUILTIN_DENOISERS: dict[str, str] = {
@@ -70,9 +70,7 @@ def available_denoisers() -> dict[str, str]:
 def check_denoiser_name(name: str, where: str) -> None:
     """Raise a one-line :class:`HarnessError` naming ``where`` and the valid names when ``name``
     is not registered."""
-    names = available_denoisers()
-    if name not in names:
-        raise HarnessError(f"{where}: unknown denoiser {name!r}; valid denoisers: {', '.join(sorted(names))}")
+    check_registered(available_denoisers(), name, "denoiser", where)
 
 
 def make_denoiser(name: str, params: dict[str, Any] | None = None, where: str = "variant") -> DenoiseFn:
@@ -81,21 +79,16 @@ def make_denoiser(name: str, params: dict[str, Any] | None = None, where: str = 
     Classical filters get ``params`` bound (checked against the filter's signature now, not at the
     first frame); the harness's own denoisers and plug-ins are built by their factory.
     """
-    from harness.plugins import load_object
-
     params = dict(params or {})
-    check_denoiser_name(name, where)
-    classical = classical_denoisers()
-    if name in classical:
+    factory = load_registered(available_denoisers(), name, "denoiser", where)
+    if name in classical_denoisers():
         from tidy.classical import get
 
-        fn = load_object(classical[name], "denoiser", name, where)
         try:
-            inspect.signature(fn).bind(None, **params)
+            inspect.signature(factory).bind(None, **params)
         except TypeError as exc:
             raise HarnessError(f"{where}: denoiser {name!r}: bad parameters ({exc})") from None
         return get(name, **params)
-    factory = load_object(available_denoisers()[name], "denoiser", name, where)
     try:
         return factory(**params)
     except TypeError as exc:
