@@ -1,8 +1,10 @@
-"""End-to-end speed of the tio pipeline for one variant at 640x512, and the share of each stage.
+"""End-to-end speed of the odometry pipelines for one variant at 640x512, and the share of each stage.
 
 Stages timed per frame: decode (reading the frame from the sequence's bag, as the runner does),
 tone mapping (16-bit -> 8-bit, fixed sequence range), denoise (the variant's denoiser), track (KLT)
-and odometry (one trial). Medians over frames after ``--warmup`` frames; frames/s is 1000 / the
+and odometry (one trial: the visual-inertial back-end of the ``tio`` pipeline with ``--estimator
+vio``, the default, or the monocular front-end of ``vo``). For the VIO it also prints the back-end's
+cost per keyframe (the smoother's update) and the landmarks a keyframe observes. Medians over frames after ``--warmup`` frames; frames/s is 1000 / the
 median of the per-frame total.
 
     .venv/bin/python bench/tio_speed.py                       # TIDY-lite (shipped weights), onnxruntime
@@ -37,7 +39,9 @@ def main() -> int:
     ap.add_argument("--variant", default="tidy")
     ap.add_argument("--model", default=None, help="TIDY checkpoint path (default: the variant's model)")
     ap.add_argument("--backend", default=None, help="onnx or torch (TIDY only)")
-    ap.add_argument("--frames", type=int, default=150)
+    ap.add_argument("--estimator", choices=["vio", "vo"], default="vio",
+                    help="vio: the visual-inertial back-end (harness.vo.vio); vo: the monocular front-end")
+    ap.add_argument("--frames", type=int, default=290)
     ap.add_argument("--warmup", type=int, default=10)
     ap.add_argument("--prefetch", action="store_true", help="denoise on a worker thread one frame ahead")
     ap.add_argument("--spin", choices=["on", "off"], default=None,
@@ -52,7 +56,7 @@ def main() -> int:
     from harness.vo.odometry import MonoOdometry, OdometryConfig
     from harness.tonemapping import StreamToneMapper
 
-    cfg = load_pipeline("tio")
+    cfg = load_pipeline("tio" if args.estimator == "vio" else "vo")
     vs = cfg.variant(args.variant)
     params = dict(vs.params)
     if args.model:
@@ -65,7 +69,12 @@ def main() -> int:
     seq = open_sequence(args.seq)
     mapper = StreamToneMapper(cfg.tonemap)
     tracker = KLTTracker(KLTConfig(max_features=150), T_imu_cam=seq.T_imu_cam)
-    odo = MonoOdometry(OdometryConfig(), seq.camera, T_imu_cam=seq.T_imu_cam)
+    if args.estimator == "vio":
+        from harness.vo.vio import Vio, VioConfig
+
+        odo = Vio(VioConfig(), seq.camera, seq.T_imu_cam, seq.imu_noise, OdometryConfig())
+    else:
+        odo = MonoOdometry(OdometryConfig(), seq.camera, T_imu_cam=seq.T_imu_cam)
 
     def read():
         it = iter(seq.frames(max_frames=args.frames + args.warmup))
@@ -107,7 +116,7 @@ def main() -> int:
     if len(a) == 0:
         print("no frames timed", file=sys.stderr)
         return 1
-    names = ["decode", "tonemap", "denoise", "track", "odometry"]
+    names = ["decode", "tonemap", "denoise", "track", args.estimator]
     total = a.sum(axis=1)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load average {load:.1f}")
@@ -121,6 +130,17 @@ def main() -> int:
         print(f"| {n} | {np.median(a[:, i]):.1f} | {a[:, i].mean():.1f} | {100 * a[:, i].mean() / total.mean():.0f}% |")
     print(f"| **total** | {np.median(total):.1f} | {total.mean():.1f} | 100% |")
     print()
+    if args.estimator == "vio":
+        st = odo.stats
+        u = np.asarray(st.update_ms)
+        r = odo.result()
+        if len(u):
+            print(f"vio back-end: {len(u)} keyframe updates, median {np.median(u):.1f} ms, 90th percentile "
+                  f"{np.percentile(u, 90):.1f} ms, max {u.max():.1f} ms a keyframe; median "
+                  f"{np.median(st.landmarks_per_kf):.0f} landmarks observed a keyframe; initialised at frame "
+                  f"{r.init_frame}, {r.reinitialisations} re-initialisations")
+        else:
+            print(f"vio back-end: never initialised in {r.frames} frames")
     if args.prefetch:
         print(f"end to end: {len(a) / wall:.1f} frames/s ({len(a)} frames in {wall:.2f} s wall, denoise on a worker thread)")
     else:

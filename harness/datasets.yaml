@@ -55,6 +55,9 @@ datasets:
         - [0.03814202, -0.99921, 0.01116079, -0.06891609]
         - [0.0, 0.0, 0.0, 1.0]
       imu_time_offset_s: -0.0288   # t_imu = t_cam + offset (Kalibr timeshift)
+      # The handheld Xsens MTi's white-noise densities as OBV's calibration states them; the bias
+      # random walks are not in its files: these are the defaults of harness.core.sequence.ImuNoise.
+      imu_noise: {gyro_noise_density: 0.001, accel_noise_density: 0.01, gyro_random_walk: 0.0001, accel_random_walk: 0.001}
     # UGV (G_*) and UAV sequences use other GT topics, calibration and T_body_cam (the values above
     # are the handheld rig's: give each platform its own); UGV /odom is wheel odometry. Add them like
     #   G_some_sequence: {file: <start time>.bag, topics: {gt: /odom}, calibration: {file: calibration/UGV_thermal.txt}}

@@ -48,7 +48,7 @@ def env(tmp_path_factory):
 
 
 def _tio(variant_params=None):
-    cfg = copy.deepcopy(load_pipeline("tio"))
+    cfg = copy.deepcopy(load_pipeline("vo"))
     for s in cfg.stages:
         s.params.update(SMALL_TIO.get(s.name, {}))
     if variant_params is not None:
@@ -139,7 +139,7 @@ def test_replace_keeps_topic_and_bytes_elsewhere(env, tmp_path):
     out = decoded(dst, TOPIC)
     from harness.datasets.rosbag import decode_image
 
-    mapper = StreamToneMapper(load_pipeline("tio").tonemap)
+    mapper = StreamToneMapper(load_pipeline("vo").tonemap)
     for a, b in zip(raw[:5], out[:5]):
         np.testing.assert_array_equal(decode_image(b), 255 - mapper(decode_image(a)))
 
@@ -160,7 +160,7 @@ def test_ros2_bags(tmp_path, storage):
     assert all(not p.startswith(".") for p in meta["relative_file_paths"])
     from harness.datasets.rosbag import decode_image
 
-    mapper = StreamToneMapper(load_pipeline("tio").tonemap)
+    mapper = StreamToneMapper(load_pipeline("vo").tonemap)
     for a, b in zip(decoded(src, "/cam/thermal"), decoded(dst, "/tidy/image")):
         assert (b.header.stamp.sec, b.header.stamp.nanosec, b.header.frame_id) == \
                (a.header.stamp.sec, a.header.stamp.nanosec, a.header.frame_id)

@@ -82,7 +82,7 @@ def test_each_registry_names_only_its_own_package():
     from harness.sinks.registry import BUILTIN_SINKS
     from harness.stages.registry import BUILTIN_STAGES
 
-    assert sorted(BUILTIN_STAGES) == ["depth", "klt", "odometry"]
+    assert sorted(BUILTIN_STAGES) == ["depth", "klt", "odometry", "vio"]
     assert sorted(BUILTIN_SINKS) == ["mcap", "rerun"]
     assert all(v.startswith("harness.stages.") for v in BUILTIN_STAGES.values())
     assert all(v.startswith("harness.sinks.") for v in BUILTIN_SINKS.values())

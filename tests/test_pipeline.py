@@ -27,9 +27,10 @@ def _write(tmp_path, data) -> str:
 
 
 def test_presets_load():
-    assert "tio" in available_pipelines()
-    p = load_pipeline("tio")
-    assert [s.name for s in p.stages] == ["klt", "odometry"]
+    assert {"tio", "vo", "depth"} <= set(available_pipelines())
+    assert [s.name for s in load_pipeline("tio").stages] == ["klt", "vio"]  # thermal-inertial
+    p = load_pipeline("vo")
+    assert [s.name for s in p.stages] == ["klt", "odometry"]  # vision-only
     assert p.default_variants == ["none", "tidy"]
     assert p.variants["median"].params == {"ksize": 5}
 
@@ -226,3 +227,10 @@ def test_runner_asks_the_declared_hooks(tmp_path, monkeypatch):
     assert both.metrics["seed_seen"] == 1007  # the generic median of 7, 1007, 2007
     assert [t["seed_seen"] for t in both.trials] == [7, 1007, 2007]
 
+
+
+def test_tio_refuses_a_sequence_without_an_imu_and_names_vo():
+    with pytest.raises(HarnessError, match=r"stage 'vio': sequence 'toy' has no IMU .*'vo'"):
+        run("tio", ToySequence(), variants=["none"], trials=1, sinks=False)
+    res = run("vo", ToySequence(), variants=["none"], trials=1, sinks=False)  # the vision-only pipeline runs
+    assert res.variants["none"].metrics["success_rate"] == 0.0  # a 6-frame toy never initialises

@@ -32,7 +32,7 @@ SMALL = {"klt": {"max_features": 150}, "odometry": {"init_min_points": 20}}  # p
 TINY = {
     "name": "tiny",
     "runs": [{
-        "pipeline": "tio", "variants": ["destripe", "tidy", "clean"], "trials": 3, "baseline_trials": 5,
+        "pipeline": "vo", "variants": ["destripe", "tidy", "clean"], "trials": 3, "baseline_trials": 5,
         "params": SMALL,
         "sequences": [{"synthetic": {"scene": "corridor", "trajectory": "circle", "noise": "indoor_severe",
                                      "frames": 90, "width": 320, "height": 256, "seed": 0}, "label": "corridor"}],
@@ -44,7 +44,7 @@ TINY = {
 
 def test_default_suite_parses_with_typed_entries():
     s = load_suite("default")
-    assert s.name == "default" and s.runs[0].pipeline == "tio"
+    assert s.name == "default" and s.runs[0].pipeline == "vo"
     assert s.runs[0].sequences[0].synthetic["width"] == 320
     assert s.runs[0].trials == 7 and s.runs[0].baseline_trials == 21 and s.runs[0].params == {}
     assert s.band_widen == 0.25
@@ -72,7 +72,7 @@ def test_baseline_path_lies_beside_the_suite_file(tmp_path):
     (lambda d: d["runs"][0]["params"]["klt"].update(max_feat=3), ["klt.params", "max_feat", "max_features"]),
     (lambda d: d["runs"][0].update(variant_overrides={"nope": {"denoiser": "add_noise"}}), ["unknown variant 'nope'"]),
     (lambda d: d["runs"][0].update(variant_overrides={"clean": {"denoiser": "magic"}}), ["unknown denoiser 'magic'"]),
-    (lambda d: d["runs"].append(json.loads(json.dumps(d["runs"][0]))), ["rows repeat", "tio/corridor"]),
+    (lambda d: d["runs"].append(json.loads(json.dumps(d["runs"][0]))), ["rows repeat", "vo/corridor"]),
     (lambda d: d.update(tolerances={"ate_rmse": {"rel": 0.1, "better": "up"}}), ["better must be one of"]),
     (lambda d: d["runs"][0]["sequences"][0]["synthetic"].update(colour=1), ["unknown synthetic key", "scene"]),
 ])
@@ -122,7 +122,7 @@ def _row(**kw):
     (_row(ate_rmse=None), "regressed"),    # a number disappeared without a Fail
 ])
 def test_compare_row_rules(new, status):
-    r = compare_row("tio/s/v", _row(), new, TOL)
+    r = compare_row("vo/s/v", _row(), new, TOL)
     assert r.status == status, [(d.metric, d.status) for d in r.diffs]
 
 
@@ -200,13 +200,13 @@ def test_compare_rows_missing_new_skipped():
 
 def test_baseline_write_is_atomic_and_keeps_skipped_rows(tmp_path):
     path = tmp_path / "b" / "tiny.json"
-    old = {"rows": {"tio/s/tidy": _row(ate_rmse=0.01), "tio/s/old": _row()}}
-    res = SuiteResult("tiny", rows={"tio/s/none": _row(ate_rmse=float("nan"))}, skipped={"tio/s/tidy": "no weights"})
+    old = {"rows": {"vo/s/tidy": _row(ate_rmse=0.01), "vo/s/old": _row()}}
+    res = SuiteResult("tiny", rows={"vo/s/none": _row(ate_rmse=float("nan"))}, skipped={"vo/s/tidy": "no weights"})
     write_baseline(res, path, keep=old)
     doc = load_baseline(path)
-    assert set(doc["rows"]) == {"tio/s/none", "tio/s/tidy"}  # tidy kept, the stale row dropped
-    assert doc["rows"]["tio/s/none"]["ate_rmse"] is None or math.isnan(doc["rows"]["tio/s/none"]["ate_rmse"])
-    assert doc["kept_from_previous"] == ["tio/s/tidy"]
+    assert set(doc["rows"]) == {"vo/s/none", "vo/s/tidy"}  # tidy kept, the stale row dropped
+    assert doc["rows"]["vo/s/none"]["ate_rmse"] is None or math.isnan(doc["rows"]["vo/s/none"]["ate_rmse"])
+    assert doc["kept_from_previous"] == ["vo/s/tidy"]
     assert sorted(p.name for p in path.parent.iterdir()) == ["tiny.json"]  # no temporary left
     json.loads(path.read_text())  # plain JSON (no NaN tokens from _row_metrics rows)
     (tmp_path / "bad.json").write_text("{}")
@@ -224,7 +224,7 @@ def test_tidy_variant_skipped_with_a_note_without_weights(monkeypatch, tmp_path)
     d["runs"][0]["variants"] = ["tidy"]
     res = run_suite(parse_suite(d))
     assert res.rows == {}
-    assert list(res.skipped) == ["tio/corridor/tidy"] and "not found" in res.skipped["tio/corridor/tidy"]
+    assert list(res.skipped) == ["vo/corridor/tidy"] and "not found" in res.skipped["vo/corridor/tidy"]
     assert any("variant 'tidy' skipped" in n for n in res.notes)
 
 
@@ -246,10 +246,10 @@ def test_suite_is_deterministic(tiny_baseline):
     rows = load_baseline(base)["rows"]
     again = run_suite(load_suite(suite), update=True).rows  # the baseline's own 5 trials again
     assert json.dumps(again, sort_keys=True) == json.dumps(rows, sort_keys=True)
-    assert len(rows["tio/corridor/destripe"]["trials"]["ate_rmse"]) == 5
+    assert len(rows["vo/corridor/destripe"]["trials"]["ate_rmse"]) == 5
     # and the numbers are real: both variants track, the oracle better than destripe
-    assert not rows["tio/corridor/clean"]["failed"] and not rows["tio/corridor/destripe"]["failed"]
-    assert rows["tio/corridor/clean"]["ate_rmse"] < rows["tio/corridor/destripe"]["ate_rmse"]
+    assert not rows["vo/corridor/clean"]["failed"] and not rows["vo/corridor/destripe"]["failed"]
+    assert rows["vo/corridor/clean"]["ate_rmse"] < rows["vo/corridor/destripe"]["ate_rmse"]
 
 
 def test_worse_variant_is_caught(tiny_baseline, capsys):
@@ -257,8 +257,8 @@ def test_worse_variant_is_caught(tiny_baseline, capsys):
     rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--worsen", "destripe", "--quiet"])
     out, err = capsys.readouterr()
     assert rc == 1
-    assert "regressed" in err and "tio/corridor/destripe" in err
-    assert "tio/corridor/clean" not in err  # the untouched variant still passes
+    assert "regressed" in err and "vo/corridor/destripe" in err
+    assert "vo/corridor/clean" not in err  # the untouched variant still passes
     assert "REGRESSED" in out and "baseline" in out
 
 
@@ -269,13 +269,13 @@ def test_a_weaker_denoiser_under_a_stronger_ones_row_is_caught(tiny_baseline, ca
     the gate must report the row there, and leave the rows it did not touch alone."""
     suite, base = tiny_baseline
     rows = load_baseline(base)["rows"]
-    tidy, destripe = rows["tio/corridor/tidy"]["trials"], rows["tio/corridor/destripe"]["trials"]
+    tidy, destripe = rows["vo/corridor/tidy"]["trials"], rows["vo/corridor/destripe"]["trials"]
     assert max(tidy["ate_rmse"]) > min(destripe["ate_rmse"])  # the ATE bands overlap here
     assert max(tidy["flicker"]) < 0.7 * min(destripe["flicker"])  # flicker: apart
     rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--swap", "tidy=destripe", "--quiet"])
     out, err = capsys.readouterr()
-    assert rc == 1 and "tio/corridor/tidy: " in err and "flicker" in err, err
-    assert "tio/corridor/destripe" not in err and "tio/corridor/clean" not in err
+    assert rc == 1 and "vo/corridor/tidy: " in err and "flicker" in err, err
+    assert "vo/corridor/destripe" not in err and "vo/corridor/clean" not in err
 
 
 def test_a_broken_odometry_is_caught(tiny_baseline, capsys):
@@ -314,7 +314,7 @@ def test_worsen_needs_a_known_variant():
 @pytest.mark.slow
 def test_default_suite_passes_against_committed_baseline():
     """The default suite against the committed baseline, and what the project claims of it: the
-    noise-free oracle initialises and tracks on every tio sequence, and TIDY beats the noisy input."""
+    noise-free oracle initialises and tracks on every vo sequence, and TIDY beats the noisy input."""
     from harness.regress import regress
 
     report, result = regress("default")
@@ -324,7 +324,7 @@ def test_default_suite_passes_against_committed_baseline():
 
     if not W.pretrained_path(W.DEFAULT_MODEL).is_file():
         assert any("variant 'tidy' skipped" in n for n in result.notes)  # said, not silent
-    tio = {k.rsplit("/", 1)[0] for k in result.rows if k.startswith("tio/")}
+    tio = {k.rsplit("/", 1)[0] for k in result.rows if k.startswith("vo/")}
     assert len(tio) == 3
     for seq in sorted(tio):
         clean = result.rows[f"{seq}/clean"]
@@ -347,8 +347,8 @@ def _tidy_beats_the_noisy_input(rows):
     TIDY works in every trial; on the room the ATE bands overlap (no result), but TIDY tracks the
     whole sequence in every trial and the noisy input only about three quarters of it. On all three
     TIDY's static-feature band (tracks stuck to the fixed pattern) lies below the noisy input's."""
-    c, a, r = ("tio/corridor_circle_320x256_indoor_severe_s0", "tio/atrium_circle_320x256_indoor_severe_s1",
-               "tio/room_eight_320x256_indoor_severe_s2")
+    c, a, r = ("vo/corridor_circle_320x256_indoor_severe_s0", "vo/atrium_circle_320x256_indoor_severe_s1",
+               "vo/room_eight_320x256_indoor_severe_s2")
     assert max(_trial_vals(rows[f"{c}/tidy"], "ate_rmse")) < min(_trial_vals(rows[f"{c}/none"], "ate_rmse"))
     assert rows[f"{a}/none"]["failed"] and not rows[f"{a}/tidy"]["failed"]
     assert min(_trial_vals(rows[f"{r}/tidy"], "coverage")) > rows[f"{r}/none"]["coverage"] + 0.1
@@ -364,7 +364,7 @@ def test_cli_regress_quiet_runs_and_reports(capsys, tiny_baseline):
 
 def test_cli_errors_are_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(yaml.safe_dump({"name": "bad", "runs": [{"pipeline": "tio", "sequence": ["x"]}]}))
+    bad.write_text(yaml.safe_dump({"name": "bad", "runs": [{"pipeline": "vo", "sequence": ["x"]}]}))
     for argv, words in (
         (["regress", "--suite", str(bad)], ["bad.yaml: runs[0]", "'sequences' must be a non-empty list"]),
         (["regress", "--baseline", str(tmp_path / "none.json")], ["none.json: baseline not found", "--update"]),
@@ -383,10 +383,10 @@ def test_a_bad_last_run_fails_before_anything_runs(monkeypatch):
 
     monkeypatch.setattr(harness.runner, "run", lambda *a, **k: pytest.fail("ran before checking the suite"))
     d = json.loads(json.dumps(TINY))
-    d["runs"].append({"pipeline": "tio", "variants": ["nope"], "sequences": [{"name": "synthetic/x", "label": "b"}]})
+    d["runs"].append({"pipeline": "vo", "variants": ["nope"], "sequences": [{"name": "synthetic/x", "label": "b"}]})
     with pytest.raises(HarnessError, match="unknown variant 'nope'"):
         run_suite(parse_suite(d))
-    d["runs"][1] = {"pipeline": "tio", "sequences": [{"synthetic": {"sceen": "x"}}]}
+    d["runs"][1] = {"pipeline": "vo", "sequences": [{"synthetic": {"sceen": "x"}}]}
     with pytest.raises(HarnessError, match="unknown synthetic key"):
         run_suite(parse_suite(d))
 
@@ -394,7 +394,7 @@ def test_a_bad_last_run_fails_before_anything_runs(monkeypatch):
 def test_oracle_fail_is_a_regression_even_against_a_fail_baseline():
     tol = DEFAULT_TOLERANCES
     old = {"failed": True, "oracle": True}
-    assert compare_row("tio/s/clean", old, {"failed": True, "oracle": True}, tol).status == "regressed"
-    assert compare_row("tio/s/none", {"failed": True}, {"failed": True}, tol).status == "ok"  # a noisy Fail may stay
+    assert compare_row("vo/s/clean", old, {"failed": True, "oracle": True}, tol).status == "regressed"
+    assert compare_row("vo/s/none", {"failed": True}, {"failed": True}, tol).status == "ok"  # a noisy Fail may stay
     ok = {"failed": False, "oracle": True, "ate_rmse": 0.01, "ate_trials": [0.01, 0.012], "ate_lo": 0.01}
-    assert compare_row("tio/s/clean", old, ok, tol).status == "improved"
+    assert compare_row("vo/s/clean", old, ok, tol).status == "improved"

@@ -73,7 +73,7 @@ def panning(n=8, h=48, w=64, seed=0):
 
 
 def _tio():
-    cfg = copy.deepcopy(load_pipeline("tio"))
+    cfg = copy.deepcopy(load_pipeline("vo"))
     cfg.trials = 1
     return cfg
 
@@ -95,7 +95,7 @@ def test_truncated_bag_cli_and_denoise_bag(tmp_path, capsys):
     good = synthetic_obv_bag(tmp_path / "good.bag", frames=3, width=64, height=48)
     cut = tmp_path / "cut.bag"
     cut.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
-    err = _one_line_cli(["run", "tio", "--seq", str(cut), "--out", str(tmp_path / "runs"), "--no-progress"], capsys)
+    err = _one_line_cli(["run", "vo", "--seq", str(cut), "--out", str(tmp_path / "runs"), "--no-progress"], capsys)
     assert "cut.bag" in err and ("truncated" in err or "corrupt" in err)
     err = _one_line_cli(["denoise-bag", str(cut), str(tmp_path / "o.bag"), "--no-progress"], capsys)
     assert "cut.bag: cannot open bag" in err
@@ -133,7 +133,7 @@ def test_corrupt_chunk_in_the_middle_of_a_bag(tmp_path):
 def test_cli_error_is_one_line_without_traceback_in_a_real_process(tmp_path):
     cut = tmp_path / "cut.bag"
     cut.write_bytes(b"#ROSBAG V2.0\n" + b"\x00" * 64)
-    p = subprocess.run([sys.executable, "-m", "harness.cli", "run", "tio", "--seq", str(cut), "--no-progress"],
+    p = subprocess.run([sys.executable, "-m", "harness.cli", "run", "vo", "--seq", str(cut), "--no-progress"],
                        capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert p.returncode == 1, p.stderr
     assert p.stderr.count("\n") == 1 and "cut.bag" in p.stderr and "Traceback" not in p.stderr
@@ -182,7 +182,7 @@ def test_wrong_encoding_in_a_bag_is_one_line(tmp_path, capsys):
     bag = _image_bag(tmp_path / "rgb", [("rgb8", 8, 8, 24, np.zeros(8 * 24, np.uint8))])
     err = _one_line_cli(["denoise-bag", str(bag), str(tmp_path / "o"), "--topic", "/cam"], capsys)
     assert "unexpected image encoding 'rgb8'" in err
-    err = _one_line_cli(["run", "tio", "--seq", str(bag), "--out", str(tmp_path / "runs"), "--no-progress"], capsys)
+    err = _one_line_cli(["run", "vo", "--seq", str(bag), "--out", str(tmp_path / "runs"), "--no-progress"], capsys)
     assert "rgb8" in err
 
 

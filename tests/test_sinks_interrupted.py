@@ -51,7 +51,7 @@ def test_interrupted_run_leaves_readable_recordings(tmp_path, seq8, exc):
     from harness.sinks.mcap_sink import read_messages
 
     with pytest.raises(type(exc)):
-        run("tio", StopsHalfWay(seq8, exc), variants=["none", "destripe"], trials=1, out=tmp_path,
+        run("vo", StopsHalfWay(seq8, exc), variants=["none", "destripe"], trials=1, out=tmp_path,
             sinks=["rerun", "mcap"])  # fmt: skip
     (folder,) = [p.parent for p in tmp_path.rglob("config.yaml")]
     assert not (folder / "metrics.json").exists()  # the run did not finish

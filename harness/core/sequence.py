@@ -105,6 +105,20 @@ class ImuBatch:
 
 
 @dataclass(frozen=True)
+class ImuNoise:
+    """Continuous-time IMU noise, as Kalibr's ``imu.yaml`` gives it: white-noise densities and bias
+    random walks, per sqrt(Hz) (``rad/s/sqrt(Hz)``, ``m/s^2/sqrt(Hz)``; random walks one time unit
+    higher). A visual-inertial estimator weighs its IMU factors with them."""
+
+    gyro_noise_density: float = 0.001
+    accel_noise_density: float = 0.01
+    gyro_random_walk: float = 1e-4
+    accel_random_walk: float = 1e-3
+    source: str = "default"
+    """Where the values come from (a dataset's calibration, the simulator), for messages."""
+
+
+@dataclass(frozen=True)
 class Pose:
     """``T_world_cam`` at ``t_ns``: position ``[3]`` metres, orientation quaternion ``[4]`` wxyz."""
 
@@ -268,6 +282,8 @@ class Sequence(abc.ABC):
     camera: CameraModel
     stereo: StereoExtrinsics | None = None
     T_imu_cam: np.ndarray | None = None  # [4, 4]
+    imu_noise: ImuNoise | None = None
+    """The IMU's noise densities when the dataset states them (``None``: the estimator's defaults)."""
     bit_depth: int = 16
     has_imu: bool = False
     has_depth: bool = False

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from harness.core.sequence import ImuNoise
 from tidy.sim.trajectories import GRAVITY_W, CameraPath
 
 # Camera -> IMU, shaped like the OdomBeyondVision handheld Kalibr result (rotation rounded to an
@@ -49,6 +50,21 @@ class ImuNoiseConfig:
 
 
 IMU_NOISE_OFF = ImuNoiseConfig(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def stated_noise(n: ImuNoiseConfig) -> ImuNoise:
+    """What the simulated IMU's datasheet would say: its white-noise densities, and bias random walks
+    that cover its slow bias variation (amplitude ``A``, periods of 60 s or more: a rate of change
+    up to ``2 pi A / 60`` per second). An ideal IMU gets small non-zero values (an estimator's
+    covariances must stay positive)."""
+    rate = 2.0 * np.pi / 60.0
+    return ImuNoise(
+        gyro_noise_density=max(n.gyro_noise_density, 1e-5),
+        accel_noise_density=max(n.accel_noise_density, 1e-4),
+        gyro_random_walk=max(rate * n.gyro_bias_wander, 1e-6),
+        accel_random_walk=max(rate * n.accel_bias_wander, 1e-5),
+        source="synthetic IMU",
+    )
 
 
 @dataclass

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.config import check_keys
-from harness.core.sequence import CameraModel
+from harness.config import check_keys, from_dict
+from harness.core.sequence import CameraModel, ImuNoise
 from harness.datasets.reader_registry import available_readers
 from harness.errors import HarnessError
 from harness.plugins import check_registered
@@ -57,9 +57,16 @@ class CalibrationConfig:
     dist: list | None = None  #: k1 k2 p1 p2 k3
     T_imu_cam: list | None = None  #: 4x4, camera points -> IMU frame
     imu_time_offset_s: float = 0.0  #: t_imu = t_cam + offset
+    imu_noise: dict | None = None  #: :class:`~harness.core.sequence.ImuNoise` fields (densities, random walks)
     file: str | None = None  #: numpy-dump calibration text
     imu_cam_file: str | None = None  #: Kalibr results-imucam report
     lidar_file: str | None = None  #: OBV ``Handheld_lidar.txt`` (RGB->LiDAR): T_body_cam when not given
+
+    def noise(self, where: str) -> ImuNoise | None:
+        """The stated IMU noise as an :class:`ImuNoise` (``None`` when not given)."""
+        if self.imu_noise is None:
+            return None
+        return from_dict(ImuNoise, {**self.imu_noise, "source": where}, f"{where}: calibration.imu_noise")
 
     def camera(self, width: int, height: int) -> CameraModel | None:
         """The inline ``K``/``dist`` as a camera of ``width`` x ``height`` pixels; None without them."""

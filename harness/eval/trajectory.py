@@ -3,9 +3,18 @@
 Definitions (what the numbers in ``metrics.json`` and the Table II-like summary mean):
 
 * **Association**: ``evo.core.sync.associate_trajectories`` with ``max_diff_s`` (seconds).
-* **Alignment**: Umeyama on the matched positions, ``sim3`` (rotation, translation and scale, the
-  right choice for a monocular estimate), ``se3`` (no scale) or ``none``. One transform for the
-  whole trajectory: an estimate that re-initialised with a new, arbitrary scale is not forgiven.
+* **Alignment** (named in ``ate_alignment``): Umeyama on the matched positions, ``sim3`` (rotation,
+  translation and scale, the right choice for a monocular estimate), ``se3`` (no scale), ``4dof``
+  (position + yaw, :func:`harness.eval.alignment.align_position_yaw`: what a visual-inertial
+  estimate leaves unobserved; both worlds z-up) or ``none``. One transform for the whole
+  trajectory: an estimate that re-initialised with a new, arbitrary scale is not forgiven.
+* **Unaligned ATE** (``ate_unaligned_rmse``): nothing fitted; the estimate's first matched pose is
+  put on the ground truth's first position and heading (the 4 DoF no estimator can know at its
+  start), as OdomBeyondVision evaluates its baselines. Small only for an estimator that observes
+  scale and gravity, on a z-up ground truth.
+* **Relative error per distance** (``rpe_t_rel_pct``, ``rpe_r_rel_deg_per_m``):
+  :func:`harness.eval.relative_error.relative_errors` over 10-50 % of the path, on the aligned
+  estimate (so a Sim(3)-aligned one is scaled first).
 * **ATE**: ``evo.core.metrics.APE`` on the translation part after alignment, metres
   (``rmse``/``mean``/``median``).
 * **RPE**: ``evo.core.metrics.RPE`` after alignment, between matched poses about **1 s** apart:
@@ -32,8 +41,10 @@ import numpy as np
 
 from harness.core.sequence import Trajectory
 from harness.errors import HarnessError
+from harness.eval.alignment import align_position_yaw, apply_to_poses, rot_z
+from harness.eval.relative_error import relative_errors
 
-ALIGNMENTS = ("sim3", "se3", "none")
+ALIGNMENTS = ("sim3", "se3", "4dof", "none")
 
 
 @dataclass
@@ -46,6 +57,10 @@ class TrajectoryMetrics:
     rpe_trans_rmse: float = math.nan  # metres per ``rpe_delta_frames`` (about 1 s)
     rpe_rot_deg: float = math.nan  # degrees per ``rpe_delta_frames``
     rpe_delta_frames: int = 0
+    rpe_t_rel_pct: float = math.nan  # % of the sub-trajectory length, over 10-50 % of the path
+    rpe_r_rel_deg_per_m: float = math.nan
+    ate_unaligned_rmse: float = math.nan  # metres; first pose on the ground truth's position and heading
+    ate_alignment: str = ""  # the alignment before ate_rmse: sim3, se3, 4dof or none
     n_matched: int = 0
     coverage: float = 0.0  # matched / ground-truth poses
     scale: float = math.nan  # Sim(3) scale applied to the estimate (1 for se3/none)
@@ -100,40 +115,49 @@ def evaluate_trajectory(
 
     if align not in ALIGNMENTS:
         raise HarnessError(f"evaluate_trajectory: unknown align {align!r}; valid: {', '.join(ALIGNMENTS)}")
+    def fail(reason: str, **kw: Any) -> TrajectoryMetrics:
+        return _failed(reason, ate_alignment=align, **kw)
+
     if gt is None or len(gt) < 2:
         raise HarnessError("evaluate_trajectory: ground truth needs at least 2 poses")
     if est is None or len(est) == 0:
-        return _failed("no estimate (never initialised)")
+        return fail("no estimate (never initialised)")
     if len(est) < min_poses:
-        return _failed(f"only {len(est)} estimated poses (< {min_poses})", n_matched=len(est))
+        return fail(f"only {len(est)} estimated poses (< {min_poses})", n_matched=len(est))
 
     ref_evo, est_evo = gt.to_evo(), est.to_evo()
     try:
         ref_m, est_m = sync.associate_trajectories(ref_evo, est_evo, max_diff=max_diff_s)
     except Exception as exc:  # evo raises SyncException when nothing matches
-        return _failed(f"association failed: {str(exc).splitlines()[0]}")
+        return fail(f"association failed: {str(exc).splitlines()[0]}")
     n = int(ref_m.num_poses)
     coverage = n / len(gt)
     if n < min_poses:
-        return _failed(f"only {n} poses matched in time (< {min_poses})", n_matched=n, coverage=coverage)
+        return fail(f"only {n} poses matched in time (< {min_poses})", n_matched=n, coverage=coverage)
     if coverage < min_coverage:
-        return _failed(f"coverage {coverage:.2f} < {min_coverage:.2f} ({n} of {len(gt)} poses)",
+        return fail(f"coverage {coverage:.2f} < {min_coverage:.2f} ({n} of {len(gt)} poses)",
                        n_matched=n, coverage=coverage)
     if np.allclose(est_m.positions_xyz, est_m.positions_xyz[0], atol=1e-12) or np.allclose(
         ref_m.positions_xyz, ref_m.positions_xyz[0], atol=1e-12
     ):
-        return _failed("degenerate: matched positions do not move", n_matched=n, coverage=coverage)
+        return fail("degenerate: matched positions do not move", n_matched=n, coverage=coverage)
 
     est_a = copy.deepcopy(est_m)  # evo aligns in place
     scale = 1.0
-    if align != "none":
+    if align == "4dof":
+        try:
+            R4, t4 = align_position_yaw(est_m.positions_xyz, ref_m.positions_xyz)
+        except HarnessError as exc:
+            return fail(f"alignment failed: {exc}", n_matched=n, coverage=coverage)
+        est_a = _evo_from_matrices(apply_to_poses(np.array(est_m.poses_se3), R4, t4), est_m.timestamps)
+    elif align != "none":
         try:
             _r, _t, s = est_a.align(ref_m, correct_scale=(align == "sim3"))
         except Exception as exc:  # Umeyama fails on degenerate geometry
-            return _failed(f"alignment failed: {str(exc).splitlines()[0]}", n_matched=n, coverage=coverage)
+            return fail(f"alignment failed: {str(exc).splitlines()[0]}", n_matched=n, coverage=coverage)
         scale = float(s)
     if not np.all(np.isfinite(est_a.positions_xyz)):
-        return _failed("alignment produced non-finite positions", n_matched=n, coverage=coverage)
+        return fail("alignment produced non-finite positions", n_matched=n, coverage=coverage)
 
     ape = metrics.APE(PoseRelation.translation_part)
     ape.process_data((ref_m, est_a))
@@ -145,7 +169,16 @@ def evaluate_trajectory(
     rpe_r = metrics.RPE(PoseRelation.rotation_angle_deg, delta=delta, delta_unit=metrics.Unit.frames)
     rpe_r.process_data((ref_m, est_a))
     gt_len = float(np.linalg.norm(np.diff(ref_m.positions_xyz, axis=0), axis=1).sum())
+    rel = {"rpe_t_rel_pct": math.nan, "rpe_r_rel_deg_per_m": math.nan}
+    try:
+        rel = relative_errors(np.array(ref_m.poses_se3), np.array(est_a.poses_se3))
+    except HarnessError:  # a path too short for any sub-trajectory: the numbers stay nan
+        pass
     return TrajectoryMetrics(
+        rpe_t_rel_pct=float(rel["rpe_t_rel_pct"]),
+        rpe_r_rel_deg_per_m=float(rel["rpe_r_rel_deg_per_m"]),
+        ate_unaligned_rmse=unaligned_ate(np.array(ref_m.poses_se3), np.array(est_m.poses_se3)),
+        ate_alignment=align,
         ate_rmse=float(ape.get_statistic(StatisticsType.rmse)),
         ate_mean=float(ape.get_statistic(StatisticsType.mean)),
         ate_median=float(ape.get_statistic(StatisticsType.median)),
@@ -159,6 +192,23 @@ def evaluate_trajectory(
         failed=False,
         reason="",
     )
+
+
+def unaligned_ate(gt: np.ndarray, est: np.ndarray) -> float:
+    """ATE RMSE (m) of associated poses ``[N, 4, 4]`` with nothing fitted: the estimate is moved so
+    that its first pose has the ground truth's first position and heading (yaw about z)."""
+    R_gt0, R_est0 = gt[0, :3, :3], est[0, :3, :3]
+    dR = R_gt0 @ R_est0.T
+    R = rot_z(math.atan2(dR[1, 0] - dR[0, 1], dR[0, 0] + dR[1, 1]))  # the yaw nearest dR
+    t = gt[0, :3, 3] - R @ est[0, :3, 3]
+    p = est[:, :3, 3] @ R.T + t
+    return float(np.sqrt(np.mean(np.sum((p - gt[:, :3, 3]) ** 2, axis=1))))
+
+
+def _evo_from_matrices(T: np.ndarray, timestamps: np.ndarray):
+    from evo.core.trajectory import PoseTrajectory3D
+
+    return PoseTrajectory3D(poses_se3=list(T), timestamps=np.asarray(timestamps, dtype=np.float64))
 
 
 def median_of_trials(trials: Sequence[TrajectoryMetrics]) -> TrajectoryMetrics:
@@ -192,6 +242,10 @@ def median_of_trials(trials: Sequence[TrajectoryMetrics]) -> TrajectoryMetrics:
         rpe_trans_rmse=med("rpe_trans_rmse"),
         rpe_rot_deg=med("rpe_rot_deg"),
         rpe_delta_frames=int(np.median([t.rpe_delta_frames for t in ok])),
+        rpe_t_rel_pct=med("rpe_t_rel_pct"),
+        rpe_r_rel_deg_per_m=med("rpe_r_rel_deg_per_m"),
+        ate_unaligned_rmse=med("ate_unaligned_rmse"),
+        ate_alignment=ok[0].ate_alignment,
         n_matched=int(np.median([t.n_matched for t in ok])),
         coverage=med("coverage"),
         scale=med("scale"),

@@ -82,6 +82,9 @@ SUMMARY_SCHEMA = {
         "variants": {"type": "object", "additionalProperties": {"type": "object", "properties": {
             "ate_rmse": {"type": ["number", "null"]}, "ate_lo": {"type": ["number", "null"]},
             "ate_hi": {"type": ["number", "null"]}, "ate_band": {"type": "string"},
+            "ate_alignment": {"type": "string"}, "ate_unaligned_rmse": {"type": ["number", "null"]},
+            "rpe_t_rel_pct": {"type": ["number", "null"]}, "rpe_r_rel_deg_per_m": {"type": ["number", "null"]},
+            "success_rate": {"type": ["number", "null"]},
             "ate_trials": {"type": "array", "items": {"type": ["number", "null"]}},
             "failed": {"type": "boolean"}, "overlaps": {"type": "array", "items": {"type": "string"}},
         }}},

@@ -220,6 +220,24 @@ TIO_COLUMNS = [
 ]
 
 
+# A visual-inertial run's summary: the ATE after the 4-DoF alignment, then what only a metric,
+# gravity-aligned estimate can show (the unaligned ATE, the error per distance) and the success rate.
+VIO_COLUMNS = [
+    ("ate_rmse", "ATE [m]", 3),
+    ("ate_percent", "ATE [%]", 2),
+    ("ate_unaligned_rmse", "unaligned [m]", 3),
+    ("rpe_t_rel_pct", "RPE/dist [%]", 2),
+    ("success_rate", "success", 2),
+    ("init_frame", "init", 0),
+    ("n_lost", "lost", 0),
+    ("features_per_frame", "feat/frame", 1),
+    ("mean_track_length", "track len", 1),
+    ("static_ratio", "static", 3),
+    ("flicker", "flicker", 2),
+    ("denoise_ms_mean", "denoise ms", 1),
+]
+
+
 # The paper's Table III-like summary of a depth run (MS2/ViViD protocol, harness.eval.depth).
 DEPTH_COLUMNS = [
     ("abs_rel", "AbsRel", 3),
@@ -241,6 +259,8 @@ def _default_columns(result) -> list[tuple[str, str, int]]:
     ms = [v.metrics for v in result.variants.values()]
     if any("abs_rel" in m for m in ms) and not any("ate_rmse" in m or "features_per_frame" in m for m in ms):
         return DEPTH_COLUMNS
+    if any(m.get("ate_alignment") == "4dof" for m in ms):
+        return VIO_COLUMNS
     return TIO_COLUMNS
 
 
@@ -258,7 +278,8 @@ def ate_overlaps(metrics: dict[str, dict[str, Any]]) -> dict[str, list[str]]:
 
 TIMING_KEYS = frozenset({"denoise_ms_mean", "depth_ms"})  # the tables' measured-time columns
 
-SUMMARY_KEYS = ("ate_rmse", "ate_percent", "ate_trials", "ate_lo", "ate_hi", "ate_band", "failed", "init_frame",
+SUMMARY_KEYS = ("ate_rmse", "ate_percent", "ate_trials", "ate_lo", "ate_hi", "ate_band", "ate_alignment",
+                "ate_unaligned_rmse", "rpe_t_rel_pct", "rpe_r_rel_deg_per_m", "success_rate", "failed", "init_frame",
                 "abs_rel", "a1")
 
 
@@ -316,7 +337,7 @@ def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> s
     for name, m in metrics.items():
         row = [name]
         for key, _, digits in present:
-            if key in ("ate_rmse", "ate_percent", "rpe_trans_rmse") and m.get("failed"):
+            if key in ("ate_rmse", "ate_percent", "rpe_trans_rmse", "ate_unaligned_rmse", "rpe_t_rel_pct") and m.get("failed"):
                 row.append("Fail")
             else:
                 row.append(_fmt(m.get(key), digits))

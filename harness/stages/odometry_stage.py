@@ -32,6 +32,31 @@ class OdometryStageConfig(OdometryConfig):
     reference_width: int = 640
     """The parallax thresholds (``init_parallax_px``, ``init_static_px``, ``kf_parallax_px``) are for
     an image this wide and scale with the sequence's camera width (0: use them as given)."""
+    success_max_lost_frames: int = 30
+    """A trial succeeds when it initialised and was never lost for more frames in a row than this
+    (``success``; the variant's ``success_rate`` is the share of its trials)."""
+
+
+def front_end_config(config, ctx: StageContext) -> OdometryConfig:
+    """The :class:`OdometryConfig` part of ``config`` with the trial's seed and the parallax
+    thresholds scaled to the camera's width (``config.reference_width``)."""
+    ocfg_fields = {f.name for f in dataclasses.fields(OdometryConfig)}
+    ocfg = OdometryConfig(**{k: v for k, v in dataclasses.asdict(config).items() if k in ocfg_fields})
+    ocfg.seed = int(config.seed) + ctx.seed
+    s = ctx.width_scale(config.reference_width)
+    ocfg.init_parallax_px, ocfg.init_static_px, ocfg.kf_parallax_px = (
+        config.init_parallax_px * s, config.init_static_px * s, config.kf_parallax_px * s)
+    return ocfg
+
+
+def longest_run(frames: list[int]) -> int:
+    """The longest run of consecutive frame indices in ``frames`` (sorted or not)."""
+    best = run = 0
+    prev = None
+    for f in sorted(frames):
+        run = run + 1 if prev is not None and f == prev + 1 else 1
+        best, prev = max(best, run), f
+    return best
 
 
 _TM_FIELDS = {f.name for f in dataclasses.fields(TrajectoryMetrics)}
@@ -44,22 +69,20 @@ class OdometryStage(Stage):
 
     def __init__(self, config: OdometryStageConfig, ctx: StageContext) -> None:
         super().__init__(config, ctx)
-        ocfg_fields = {f.name for f in dataclasses.fields(OdometryConfig)}
-        ocfg = OdometryConfig(**{k: v for k, v in dataclasses.asdict(config).items() if k in ocfg_fields})
-        ocfg.seed = int(config.seed) + ctx.seed
-        s = ctx.width_scale(config.reference_width)
-        ocfg.init_parallax_px, ocfg.init_static_px, ocfg.kf_parallax_px = (
-            config.init_parallax_px * s, config.init_static_px * s, config.kf_parallax_px * s)
-        self.odo = MonoOdometry(ocfg, ctx.sequence.camera, T_imu_cam=ctx.sequence.T_imu_cam)
+        self.odo = self._make_estimator(config, ctx)
         self._result = None
         self._t_span: tuple[int, int] | None = None  # first and last frame stamps seen
+
+    def _make_estimator(self, config, ctx: StageContext):
+        return MonoOdometry(front_end_config(config, ctx), ctx.sequence.camera, T_imu_cam=ctx.sequence.T_imu_cam)
 
     def process(self, fd: FrameData) -> None:
         tf = fd.outputs.get("klt")
         if tf is None:
             from harness.errors import HarnessError
 
-            raise HarnessError("stage 'odometry' needs the 'klt' stage before it in the pipeline")
+            raise HarnessError(f"stage {self.name!r} needs the 'klt' stage before it in the pipeline")
+        # the frame's T_world_cam (or None) under the key the sinks read, whichever estimator made it
         fd.outputs["odometry"] = self.odo.step(tf, fd.frame.imu)
         t = int(fd.frame.t_ns)
         self._t_span = (t, t) if self._t_span is None else (self._t_span[0], t)
@@ -72,6 +95,8 @@ class OdometryStage(Stage):
     def summary(self) -> dict[str, Any]:
         res = self._final()
         out = res.summary()
+        out["longest_lost_run"] = longest_run(res.lost_frames)
+        out["success"] = bool(res.init_frame is not None and out["longest_lost_run"] <= self.config.success_max_lost_frames)
         gt = self.ctx.ground_truth
         if gt is not None and self._t_span is not None:
             # Only the frames this run processed (``--max-frames``): coverage and path length are
@@ -108,11 +133,16 @@ class OdometryStage(Stage):
 
     @classmethod
     def combine(cls, summaries: list[dict[str, Any]]) -> dict[str, Any]:
-        """ATE/RPE: median over non-failed trials, ``Fail`` when most trials failed."""
-        if not summaries or not summaries[0].get("evaluated", False):
+        """ATE/RPE: median over non-failed trials, ``Fail`` when most trials failed; ``success_rate``:
+        the share of trials that succeeded (with or without ground truth)."""
+        if not summaries:
             return {}
+        ok = [bool(s.get("success", False)) for s in summaries]
+        out: dict[str, Any] = {"success_trials": ok, "success_rate": sum(ok) / len(ok)}
+        if not summaries[0].get("evaluated", False):
+            return out
         trials = [TrajectoryMetrics(**{k: v for k, v in s.items() if k in _TM_FIELDS}) for s in summaries]
-        combined = median_of_trials(trials).as_dict()
-        combined["evaluated"] = True
-        combined.update(ate_spread(trials))
-        return combined
+        out.update(median_of_trials(trials).as_dict())
+        out["evaluated"] = True
+        out.update(ate_spread(trials))
+        return out

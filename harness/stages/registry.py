@@ -17,6 +17,7 @@ from harness.plugins import load_registered, registered
 BUILTIN_STAGES: dict[str, str] = {
     "klt": "harness.stages.klt_stage:KLTStage",
     "odometry": "harness.stages.odometry_stage:OdometryStage",
+    "vio": "harness.stages.vio_stage:VioStage",
     "depth": "harness.stages.depth_stage:DepthStage",
 }
 

@@ -8,7 +8,7 @@
 # max_frames), variants, trials, baseline_trials, seed, params {stage: {param: value}},
 # variant_overrides {variant: {denoiser, params}}, optional (skip when the pipeline is not in this checkout).
 #
-# The gate (harness/regress/compare.py, README "Regression suite"). A tio trial perturbs the whole
+# The gate (harness/regress/compare.py, README "Regression suite"). A vo trial perturbs the whole
 # front-end (its own seeds and a sub-grey-level dither of the frames the KLT sees), so the trials
 # sample what another CPU or run gives. The baseline keeps every trial's value of every metric.
 # * A metric measured in several trials regresses when the new trials' median lies beyond the
@@ -27,18 +27,29 @@
 name: default
 band_widen: 0.25
 description: >
-  tio (KLT + monocular odometry, ATE/RPE, track statistics) on three 320x256 synthetic sequences with
+  vo (KLT + monocular odometry, ATE/RPE, track statistics) and tio (KLT + the visual-inertial
+  odometry, ATE after the 4-DoF alignment) on three 320x256 synthetic sequences with
   indoor_severe noise, and stereo depth (SGBM, AbsRel/delta) on a 320x256 stereo corridor.
   The tidy and tidy_video variants run only when the shipped weights tidy/weights/lite2.pt are present;
   fpn_video and tidy_video are the temporal (scene-based NUC) variants.
 runs:
-  - pipeline: tio
+  - pipeline: vo
     variants: [none, median, destripe, clean, tidy, fpn_video, tidy_video]
     # Seven perturbation trials a check, 21 when the baseline is written (--update). The stages'
     # pixel thresholds scale with the image width (reference_width 640), so the 320x256 frames need
     # no overrides.
     trials: 7
     baseline_trials: 21
+    sequences:
+      - synthetic: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 0}
+      - synthetic: {scene: atrium, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 1}
+      - synthetic: {scene: room, trajectory: eight, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 2}
+  # The thermal-inertial pipeline (KLT + the VIO on gtsam) on the same sequences: the noisy input,
+  # TIDY and the noise-free oracle, five trials a check, 15 in the baseline.
+  - pipeline: tio
+    variants: [none, tidy, clean]
+    trials: 5
+    baseline_trials: 15
     sequences:
       - synthetic: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 0}
       - synthetic: {scene: atrium, trajectory: circle, noise: indoor_severe, frames: 120, width: 320, height: 256, seed: 1}

@@ -18,6 +18,10 @@ from typing import Any
 # (metric key, title, digits, lower is better) per table
 TIO_TABLES = [("ate_rmse", "ATE [m] (median of trials; trials' band)", 3, True),
               ("static_ratio", "static-feature ratio", 3, True)]
+# A visual-inertial run's (ate_alignment 4dof) further tables.
+VIO_TABLES = [("ate_unaligned_rmse", "unaligned ATE [m] (first pose on the ground truth's; median of trials)", 3, True),
+              ("rpe_t_rel_pct", "relative error per distance [%] (10-50 % of the path)", 2, True),
+              ("success_rate", "success rate (share of trials)", 2, False)]
 DEPTH_TABLES = [("abs_rel", "depth AbsRel", 3, True), ("a1", "depth delta < 1.25", 3, False)]
 
 
@@ -98,6 +102,8 @@ def _kind(units: dict[str, dict]) -> list[tuple[str, str, int, bool]]:
     tables = []
     if any("ate_rmse" in m for m in ms):
         tables += TIO_TABLES
+    if any(m.get("ate_alignment") == "4dof" for m in ms):
+        tables += VIO_TABLES
     if any("abs_rel" in m for m in ms):
         tables += DEPTH_TABLES
     return tables or TIO_TABLES

@@ -238,6 +238,24 @@ class MonoOdometry:
             self._lost.append(self._frame)
         return None if T_cw is None else np.linalg.inv(T_cw)
 
+    @property
+    def state(self) -> str:
+        """``initialising``, ``tracking`` or ``lost``."""
+        return self._state
+
+    @property
+    def segment_start(self) -> int | None:
+        """Frame index where the current segment's first pose lies (``None`` before any)."""
+        return self._segments[-1] if self._segments else None
+
+    def poses(self) -> dict[int, tuple[int, np.ndarray]]:
+        """Every pose so far: frame index -> ``(t_ns, T_world_cam)`` (copies)."""
+        return {f: (t, T.copy()) for f, (t, T) in self._poses.items()}
+
+    def map_points(self) -> dict[int, np.ndarray]:
+        """The live local map: KLT feature id -> world point ``[3]`` (copies)."""
+        return {i: x.copy() for i, x in self._map.items()}
+
     def result(self) -> OdometryResult:
         frames = sorted(self._poses)
         # frames located retroactively after initialisation are not lost

@@ -75,8 +75,11 @@ class ObvReader:
             T_bc = ds.T_body_cam
         T_bc = None if T_bc is None else np.asarray(T_bc, dtype=np.float64)
         kind = ObvExtractedSequence if loc.is_dir() else ObvBagSequence
-        return kind(loc, cal, topics, name=seq.name, dataset=ds.name, T_body_cam=T_bc, gt_bag=gt_bag,
-                    gt_bag_looked=looked)
+        out = kind(loc, cal, topics, name=seq.name, dataset=ds.name, T_body_cam=T_bc, gt_bag=gt_bag,
+                   gt_bag_looked=looked)
+        stated = seq.calibration or ds.calibration
+        out.imu_noise = None if stated is None else stated.noise(f"{ds.name}/{seq.name}")
+        return out
 
     def open_path(self, path: Path, options: OpenOptions, ds: DatasetConfig | None) -> Sequence:
         """With a bag come the calibration texts beside it, its IMU and its GT topic; another image

@@ -36,8 +36,12 @@ class SyntheticReader(ReaderBase):
 
         bag = ensure_synthetic(ds, seq, root, progress=options.progress)
         cal = load_calibration(bag, None, None, None)  # the calibration text written beside the bag
+        from harness.datasets.imu_sim import IMU_NOISE_OFF, ImuNoiseConfig, stated_noise
+
         # The synthetic bag's GT topic holds the camera pose itself: no body-to-camera transform.
-        return ObvBagSequence(bag, cal, ObvTopics(), name=seq.name, dataset=ds.name, T_body_cam=None, gt_frame="camera")
+        out = ObvBagSequence(bag, cal, ObvTopics(), name=seq.name, dataset=ds.name, T_body_cam=None, gt_frame="camera")
+        out.imu_noise = stated_noise(ImuNoiseConfig() if seq.params.get("imu_noise", True) else IMU_NOISE_OFF)
+        return out
 
 
 def synthetic_dir(ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None) -> Path:

@@ -1,0 +1,599 @@
+"""Sliding-window visual-inertial odometry on KLT tracks: a fixed-lag smoother on gtsam. It never sees
+ground truth.
+
+States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again).
+
+* **Initialisation**: the monocular front-end (:class:`~harness.vo.odometry.MonoOdometry`) runs on the
+  tracks until its current segment spans ``init_window_s``; its poses at keyframes ``keyframe_interval_s``
+  apart are aligned with the IMU (:func:`harness.vo.vi_init.align`: gyro bias, gravity, metric scale,
+  velocities). The world is then z-up (gravity along ``-z``) with its origin and heading at the first
+  keyframe (a re-initialised segment at the last good pose's position and heading). The front-end's
+  map points, scaled, are the first landmarks. A failed alignment waits for more motion (the window
+  slides on).
+* **Window**: the states ``X`` (``T_world_imu``), ``V`` and ``B`` (IMU biases) of the keyframes, a
+  :class:`gtsam.CombinedImuFactor` between consecutive ones (noise densities from the sequence's
+  :class:`~harness.core.sequence.ImuNoise`), and a :class:`gtsam.GenericProjectionFactorCal3_S2` per
+  observation of a landmark (undistorted pixels, the camera-IMU extrinsic as ``body_P_sensor``,
+  Huber kernel, ``pixel_sigma``), in a :class:`gtsam.BatchFixedLagSmoother` whose lag is
+  ``window_keyframes`` keyframes (or ``window_s`` seconds when positive): older states and
+  landmarks no longer observed are marginalised.
+* **Keyframes**: every ``keyframe_interval_s``, or sooner when the median flow since the last one
+  exceeds ``kf_parallax_px``. At a keyframe, observations of landmarks that reproject more than
+  ``gate_px`` from the IMU-predicted pose are not added (outliers), and tracks without a landmark
+  that have an observation in an earlier keyframe of the window are triangulated between the two
+  (in front of both, within ``tri_max_reproj_px``, ray angle at least ``tri_min_angle_deg``).
+* **Frames between keyframes** get the IMU prediction from the newest keyframe's estimate.
+* **Lost**: fewer than ``min_landmarks`` landmarks observed in ``max_lost_keyframes`` keyframes in a
+  row, an exception from the smoother or a non-finite or implausible state (speed above
+  ``max_speed``): the window is dropped and initialisation starts again; the frames until it
+  succeeds are lost.
+
+The IMU samples are corrected by ``time_offset_s`` (``t_stamp = t_true + offset``) when they arrive
+(:class:`~harness.vo.imu_buffer.ImuBuffer`). Randomness is the front-end's (seeded); the smoother is
+deterministic.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter, deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from harness.core.sequence import CameraModel, ImuBatch, ImuNoise, Trajectory
+from harness.core.tracks import OUTLIER
+from harness.errors import HarnessError
+from harness.vo.imu_buffer import ImuBuffer
+from harness.vo.odometry import MonoOdometry, OdometryConfig, OdometryResult
+from harness.vo.vi_init import ViAlignment, align
+
+
+@dataclass
+class VioConfig:
+    """Back-end parameters; pixel values refer to the undistorted full-resolution image."""
+
+    keyframe_interval_s: float = 0.1
+    """Longest time between keyframes (s)."""
+    kf_parallax_px: float = 20.0
+    """Median flow since the last keyframe that makes a keyframe sooner (px)."""
+    window_keyframes: int = 8
+    """The smoother's lag in keyframes (used when ``window_s`` is 0)."""
+    window_s: float = 0.0
+    """The smoother's lag in seconds (0: ``window_keyframes``)."""
+    smoother: str = "isam2"
+    """``isam2`` (:class:`gtsam.IncrementalFixedLagSmoother`) or ``batch``
+    (:class:`gtsam.BatchFixedLagSmoother`, Levenberg-Marquardt over the whole window)."""
+    lm_iterations: int = 1
+    """``batch``: Levenberg-Marquardt iterations per keyframe (warm-started); ``isam2``: extra
+    ``update()`` calls per keyframe beyond the first."""
+    pixel_sigma: float = 1.0
+    """Projection noise (px)."""
+    huber_k: float = 1.5
+    """Huber threshold in units of ``pixel_sigma``."""
+    gate_px: float = 10.0
+    """Observations farther than this from the predicted projection are not added (px)."""
+    tri_min_angle_deg: float = 1.0
+    tri_max_reproj_px: float = 2.0
+    min_depth_m: float = 0.1
+    landmark_prior_m: float = 10.0
+    """Std of a weak prior on each new landmark at its triangulated position (m): keeps a point seen
+    under little parallax determined (its depth information can be near zero) at no visible bias."""
+    min_landmarks: int = 12
+    """Fewer landmarks observed in a keyframe: a lost keyframe."""
+    max_lost_keyframes: int = 3
+    """Lost keyframes in a row before re-initialising."""
+    max_speed: float = 20.0
+    """A keyframe speed above this (m/s) is a divergence: re-initialise."""
+    init_window_s: float = 1.5
+    """The monocular segment needed before the visual-inertial alignment (s)."""
+    init_min_keyframes: int = 6
+    init_keyframe_interval_s: float = 0.1
+    """Time between the keyframes of the initial window (s)."""
+    init_iterations: int = 30
+    """Levenberg-Marquardt iterations of the initial window's bundle adjustment (the alignment's
+    estimate refined jointly with the IMU)."""
+    gravity: float = 9.81
+    """Gravity's magnitude (m/s^2); the world is z-up, so the estimator's gravity is ``(0, 0, -gravity)``."""
+    gravity_tol: float = 0.1
+    """Largest relative error of the alignment's free ``|g|`` (a larger one fails the attempt)."""
+    init_scale_tol: float = 0.5
+    """The scales of the alignment's half windows must agree with the whole's within this (relative)."""
+    use_accel: bool = True
+    """False: the accelerometer is ignored (zero readings, huge covariance); scale is then the
+    front-end's and gravity unknown (an ablation, not a mode to run)."""
+    time_offset_s: float = 0.0
+    """Camera-IMU time offset still in the data, ``t_imu_stamp = t_true + offset`` (s); the readers
+    remove the calibrated one already."""
+    integration_sigma: float = 1e-4
+    bias_prior_gyro: float = 0.01
+    """Prior std of the gyro bias at initialisation (rad/s)."""
+    bias_prior_accel: float = 0.1
+    """Prior std of the accelerometer bias at initialisation (m/s^2)."""
+
+
+@dataclass
+class VioStats:
+    """Counters of what the back-end did and how long its keyframe updates took."""
+
+    keyframes: int = 0
+    update_ms: list[float] = field(default_factory=list)
+    landmarks_per_kf: list[int] = field(default_factory=list)
+    init_attempts: int = 0
+    init_failures: Counter = field(default_factory=Counter)
+
+
+class _State:
+    """The newest keyframe's estimate: ``T_world_imu``, velocity, bias (gtsam objects)."""
+
+    def __init__(self, pose, vel: np.ndarray, bias) -> None:
+        self.pose, self.vel, self.bias = pose, np.asarray(vel, np.float64), bias
+
+
+class Vio:
+    """Feed :meth:`step` once per frame with the tracker's output and the frame's IMU batch; read :meth:`result`."""
+
+    def __init__(self, config: VioConfig | None = None, camera: CameraModel | None = None,
+                 T_imu_cam: np.ndarray | None = None, imu_noise: ImuNoise | None = None,
+                 front_end: OdometryConfig | None = None) -> None:
+        import gtsam
+
+        if camera is None:
+            raise HarnessError("Vio: a CameraModel is required")
+        if T_imu_cam is None:
+            raise HarnessError("Vio: the camera-IMU extrinsic T_imu_cam is required (a sequence without an IMU "
+                               "takes the vision-only pipeline 'vo')")
+        self.gtsam = gtsam
+        self.config = cfg = config or VioConfig()
+        self.camera = camera
+        self.T_imu_cam = np.asarray(T_imu_cam, np.float64)
+        self.body_P_cam = gtsam.Pose3(self.T_imu_cam)
+        self.cal = gtsam.Cal3_S2(camera.fx, camera.fy, 0.0, camera.cx, camera.cy)
+        self.noise = imu_noise or ImuNoise()
+        self.front_cfg = front_end or OdometryConfig()
+        self.buf = ImuBuffer(cfg.time_offset_s, cfg.use_accel)
+        self._pim_params = self._make_params()
+        self._px_noise = gtsam.noiseModel.Robust.Create(
+            gtsam.noiseModel.mEstimator.Huber.Create(cfg.huber_k),
+            gtsam.noiseModel.Isotropic.Sigma(2, cfg.pixel_sigma))
+        self.stats = VioStats()
+        self.warnings: Counter = Counter()
+        self._frame = -1
+        self._state = "initialising"
+        self._poses: dict[int, tuple[int, np.ndarray]] = {}
+        self._lost: list[int] = []
+        self._init_frame: int | None = None
+        self._reinit = 0
+        self._segments: list[int] = []
+        self._anchor: tuple[np.ndarray, float] | None = None  # (position, yaw) of the last good body pose
+        self._start_init()
+
+    # ---------------------------------------------------------------- set-up
+    def _make_params(self):
+        g, cfg, n = self.gtsam, self.config, self.noise
+        p = g.PreintegrationCombinedParams.MakeSharedU(cfg.gravity)
+        acc = n.accel_noise_density if cfg.use_accel else 1e3
+        p.setAccelerometerCovariance(np.eye(3) * acc ** 2)
+        p.setGyroscopeCovariance(np.eye(3) * n.gyro_noise_density ** 2)
+        p.setIntegrationCovariance(np.eye(3) * cfg.integration_sigma ** 2)
+        p.setBiasAccCovariance(np.eye(3) * n.accel_random_walk ** 2)
+        p.setBiasOmegaCovariance(np.eye(3) * n.gyro_random_walk ** 2)
+        return p
+
+    def _pim(self, bias):
+        return self.gtsam.PreintegratedCombinedMeasurements(self._pim_params, bias)
+
+    def _start_init(self) -> None:
+        self._mono = MonoOdometry(self.front_cfg, self.camera, self.T_imu_cam)
+        self._init_obs: deque = deque()  # (frame, t_ns, ids, uv) since the front-end started
+        self._smoother = None
+        self._kf: list[tuple[int, int]] = []  # (keyframe index, t_ns) in the window, oldest first
+        self._kf_obs: dict[int, dict[int, np.ndarray]] = {}  # keyframe index -> {track id: uv}
+        self._landmarks: set[int] = set()
+        self._last: _State | None = None
+        self._last_kf_uv: tuple[np.ndarray, np.ndarray] | None = None
+        self._lost_kf = 0
+        self._k = -1
+        self._pim_run = None
+        self._pim_t = 0
+
+    # ---------------------------------------------------------------- public API
+    def step(self, tf, imu: ImuBatch | None = None) -> np.ndarray | None:
+        """Process one :class:`~harness.core.tracks.TrackFrame`; returns its ``T_world_cam`` or ``None``."""
+        self._frame += 1
+        self.buf.add(imu)
+        t = int(tf.t_ns)
+        live = tf.status != OUTLIER
+        ids = np.asarray(tf.ids[live], np.int64)
+        uv = np.asarray(tf.pts_undist[live], np.float64)
+        T_wc = None
+        if self._state == "initialising":
+            T_wc = self._initialise(tf, imu, t, ids, uv)
+        else:
+            T_wc = self._track(t, ids, uv)
+        if T_wc is not None:
+            self._poses[self._frame] = (t, T_wc)
+        elif self._init_frame is not None:
+            self._lost.append(self._frame)
+        return T_wc
+
+    def result(self) -> OdometryResult:
+        frames = sorted(self._poses)
+        lost = sorted(set(self._lost) - set(frames))
+        if frames:
+            traj = Trajectory.from_matrices(np.array([self._poses[f][0] for f in frames], np.int64),
+                                            np.array([self._poses[f][1] for f in frames]))
+        else:
+            traj = Trajectory(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 4)))
+        return OdometryResult(trajectory=traj, init_frame=self._init_frame, lost_frames=lost,
+                              reinitialisations=self._reinit, status=self._state, frames=self._frame + 1,
+                              keyframes=self.stats.keyframes, map_points=len(self._landmarks),
+                              segments=list(self._segments), warnings=dict(self.warnings))
+
+    # ---------------------------------------------------------------- initialisation
+    def _initialise(self, tf, imu, t: int, ids: np.ndarray, uv: np.ndarray) -> np.ndarray | None:
+        cfg = self.config
+        self._mono.step(tf, self.buf.shifted(imu))
+        self._init_obs.append((self._frame, t, ids, uv))
+        if self._mono.state != "initialising":  # the alignment looks back init_window_s at most
+            horizon = t - int((cfg.init_window_s + 1.0) * 1e9)
+            while self._init_obs[0][1] < horizon:
+                self._init_obs.popleft()
+        self.buf.trim(self._init_obs[0][1])
+        start = self._mono.segment_start
+        if self._mono.state != "tracking" or start is None:
+            if self._mono.state == "initialising":
+                # nothing posed: keep only what a future reference frame can be
+                while len(self._init_obs) > self.front_cfg.init_max_frames + 2:
+                    self._init_obs.popleft()
+            return None
+        have = {f for f, *_ in self._init_obs}
+        poses = {f: p for f, p in self._mono.poses().items() if f >= start and f in have}
+        posed = sorted(poses)
+        if not posed:
+            return None
+        if (poses[posed[-1]][0] - poses[posed[0]][0]) * 1e-9 < cfg.init_window_s:
+            return None
+        # keyframes: the newest frame, then back in steps of init_keyframe_interval_s, over init_window_s
+        kfs = [posed[-1]]
+        for f in reversed(posed[:-1]):
+            if (poses[kfs[-1]][0] - poses[f][0]) * 1e-9 >= cfg.init_keyframe_interval_s - 1e-6:
+                kfs.append(f)
+            if (poses[kfs[0]][0] - poses[f][0]) * 1e-9 >= cfg.init_window_s:
+                break
+        kfs.reverse()
+        if len(kfs) < max(3, cfg.init_min_keyframes):
+            return None
+        self.stats.init_attempts += 1
+        T_m_c = [poses[f][1] for f in kfs]
+        t_kf = [poses[f][0] for f in kfs]
+        if cfg.use_accel:
+            got = align(T_m_c, t_kf, self.buf, self.T_imu_cam, self._bias_pim, cfg.gravity, cfg.gravity_tol,
+                        cfg.init_scale_tol)
+        else:
+            got = ViAlignment(1.0, np.array([0.0, 0.0, -cfg.gravity]), np.zeros(3), np.zeros((len(kfs), 3)), math.nan)
+        if isinstance(got, str):
+            self.stats.init_failures[got.split(" ")[0]] += 1
+            return None
+        try:
+            self._start_window(got, kfs, poses)
+        except RuntimeError as exc:  # gtsam: an indeterminate system
+            self.warnings["init_optimisation_failed"] += 1
+            self.stats.init_failures[f"optimisation: {str(exc).splitlines()[0][:60]}"] += 1
+            self._smoother = None
+            return None
+        self._state = "tracking"
+        if self._init_frame is None:
+            self._init_frame = self._frame
+        self._segments.append(kfs[0])
+        return self._poses.get(self._frame, (0, None))[1]
+
+    def _bias_pim(self, bg: np.ndarray):
+        return self._pim(self.gtsam.imuBias.ConstantBias(np.zeros(3), np.asarray(bg, np.float64)))
+
+    def _world_transform(self, al: ViAlignment, T_m_c0: np.ndarray):
+        """``(s, R_w_m, t)``: world point = ``R_w_m (s x_m) + t``; the first keyframe's body at the
+        anchor (origin, or the last good pose) and the anchor's heading."""
+        R_wm = al.world_rotation()
+        T_m_b0 = T_m_c0 @ np.linalg.inv(self.T_imu_cam)
+        p_b0 = al.scale * T_m_c0[:3, 3] + T_m_c0[:3, :3] @ (np.linalg.inv(self.T_imu_cam)[:3, 3])
+        R_wb0 = R_wm @ T_m_b0[:3, :3]
+        pos, yaw = (np.zeros(3), None) if self._anchor is None else self._anchor
+        if yaw is not None:
+            dyaw = yaw - _yaw(R_wb0)
+            c, s = math.cos(dyaw), math.sin(dyaw)
+            R_wm = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ R_wm
+        return al.scale, R_wm, pos - R_wm @ p_b0
+
+    def _start_window(self, al: ViAlignment, kfs: list[int], poses: dict) -> None:
+        g = self.gtsam
+        X, V, B, L = g.symbol_shorthand.X, g.symbol_shorthand.V, g.symbol_shorthand.B, g.symbol_shorthand.L
+        cfg = self.config
+        s, R_wm, t_wm = self._world_transform(al, poses[kfs[0]][1])
+        T_ci = np.linalg.inv(self.T_imu_cam)
+
+        def to_world_cam(T_m_c: np.ndarray) -> np.ndarray:
+            T = np.eye(4)
+            T[:3, :3] = R_wm @ T_m_c[:3, :3]
+            T[:3, 3] = R_wm @ (s * T_m_c[:3, 3]) + t_wm
+            return T
+
+        self._smoother = self._make_smoother()
+        graph, values, stamps = g.NonlinearFactorGraph(), g.Values(), {}
+        bias0 = g.imuBias.ConstantBias(np.zeros(3), al.gyro_bias)
+        obs_by_frame = {f: (ids, uv) for f, _t, ids, uv in self._init_obs}
+        self._kf, self._kf_obs = [], {}
+        for j, f in enumerate(kfs):
+            k = j
+            T_wb = to_world_cam(poses[f][1]) @ T_ci
+            values.insert(X(k), g.Pose3(T_wb))
+            values.insert(V(k), R_wm @ al.velocities_m[j])
+            values.insert(B(k), bias0)
+            self._kf.append((k, poses[f][0]))
+            ids, uv = obs_by_frame[f]
+            self._kf_obs[k] = {int(i): u for i, u in zip(ids, uv)}
+            if j == 0:
+                graph.add(g.PriorFactorPose3(X(k), g.Pose3(T_wb), g.noiseModel.Diagonal.Sigmas(
+                    np.array([0.01, 0.01, 0.01, 1e-3, 1e-3, 1e-3]))))
+                graph.add(g.PriorFactorVector(V(k), R_wm @ al.velocities_m[j], g.noiseModel.Isotropic.Sigma(3, 0.5)))
+                graph.add(g.PriorFactorConstantBias(B(k), bias0, g.noiseModel.Diagonal.Sigmas(
+                    np.array([cfg.bias_prior_accel] * 3 + [cfg.bias_prior_gyro] * 3))))
+            else:
+                if j == 1 and not cfg.use_accel:  # nothing observes scale: the front-end's, pinned
+                    graph.add(g.PriorFactorPose3(X(k), g.Pose3(T_wb), g.noiseModel.Diagonal.Sigmas(
+                        np.array([1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3]))))
+                pim = self._pim(bias0)
+                self.buf.integrate(pim, poses[kfs[j - 1]][0], poses[f][0])
+                graph.add(g.CombinedImuFactor(X(k - 1), V(k - 1), X(k), V(k), B(k - 1), B(k), pim))
+            stamps.update({X(k): self._stamp(k, poses[f][0]), V(k): self._stamp(k, poses[f][0]),
+                           B(k): self._stamp(k, poses[f][0])})
+        # the front-end's map points, scaled into the world, observed in two or more keyframes
+        self._landmarks = set()
+        cams = {k: to_world_cam(poses[f][1]) for k, f in enumerate(kfs)}
+        for i, x_m in self._mono.map_points().items():
+            xw = R_wm @ (s * x_m) + t_wm
+            seen = [(k, self._kf_obs[k][i]) for k in self._kf_obs if i in self._kf_obs[k]]
+            seen = [(k, u) for k, u in seen if _reproj(self.camera.K, cams[k], xw, u) < 3.0 * cfg.tri_max_reproj_px]
+            if len(seen) < 2:
+                continue
+            values.insert(L(i), xw)
+            graph.add(self._landmark_prior(L(i), xw))
+            for k, u in seen:
+                graph.add(self._proj(u, X(k), L(i)))
+            stamps[L(i)] = self._stamp(seen[-1][0], self._kf[seen[-1][0]][1])
+            self._landmarks.add(i)
+        self._k = len(kfs) - 1
+        # a visual-inertial bundle adjustment of the window (the alignment's scale from noisy
+        # visual poses is biased low), then the smoother takes the refined values
+        lm = g.LevenbergMarquardtParams()
+        lm.setMaxIterations(int(cfg.init_iterations))
+        values = g.LevenbergMarquardtOptimizer(graph, values, lm).optimize()
+        self._read_back(self._update(graph, values, stamps, extra=0), len(self._landmarks))
+        # the segment's frames: keyframes from the bundle adjustment, each other frame at its
+        # front-end motion (scaled) from the keyframe before it
+        opt = {f: values.atPose3(X(k)).matrix() @ self.T_imu_cam for k, f in enumerate(kfs)}
+        for f, (tf_ns, T_m_c) in poses.items():
+            before = [a for a in opt if a <= f]
+            if f > kfs[-1] or not before:
+                continue
+            a = before[-1]
+            rel = np.linalg.inv(poses[a][1]) @ T_m_c
+            rel[:3, 3] *= s
+            self._poses[f] = (tf_ns, opt[a] @ rel)
+        self._last_kf_uv = (obs_by_frame[kfs[-1]][0].copy(), obs_by_frame[kfs[-1]][1].copy())
+        self._init_obs.clear()
+
+    def _lag(self) -> float:
+        cfg = self.config
+        return float(cfg.window_s) if cfg.window_s > 0 else float(cfg.window_keyframes) - 0.5
+
+    def _stamp(self, k: int, t_ns: int) -> float:
+        return float(t_ns) * 1e-9 if self.config.window_s > 0 else float(k)
+
+    def _make_smoother(self):
+        g, cfg = self.gtsam, self.config
+        if cfg.smoother == "batch":
+            p = g.LevenbergMarquardtParams()
+            p.setMaxIterations(int(cfg.lm_iterations))
+            return g.BatchFixedLagSmoother(self._lag(), p)
+        if cfg.smoother == "isam2":
+            p = g.ISAM2Params()
+            p.setRelinearizeThreshold(0.01)
+            p.relinearizeSkip = 1
+            return g.IncrementalFixedLagSmoother(self._lag(), p)
+        raise HarnessError(f"vio: unknown smoother {cfg.smoother!r}; valid: isam2, batch")
+
+    def _update(self, graph, values, stamps, extra: int | None = None) -> float:
+        """One smoother update (and ``extra`` more ISAM2 iterations, default ``lm_iterations``); seconds taken."""
+        t0 = time.perf_counter()
+        self._smoother.update(graph, values, stamps)
+        if self.config.smoother == "isam2":
+            for _ in range(int(self.config.lm_iterations if extra is None else extra)):
+                self._smoother.update()
+        return time.perf_counter() - t0
+
+    def _proj(self, uv: np.ndarray, xk: int, lk: int):
+        return self.gtsam.GenericProjectionFactorCal3_S2(np.asarray(uv, np.float64).reshape(2, 1), self._px_noise,
+                                                         xk, lk, self.cal, False, False, self.body_P_cam)
+
+    def _landmark_prior(self, key: int, x: np.ndarray):
+        g = self.gtsam
+        return g.PriorFactorPoint3(key, np.asarray(x, np.float64), g.noiseModel.Isotropic.Sigma(3, self.config.landmark_prior_m))
+
+    def _read_back(self, dt_s: float, n_obs: int) -> None:
+        g = self.gtsam
+        est = self._smoother.calculateEstimate()
+        k = self._k
+        self._last = _State(est.atPose3(g.symbol_shorthand.X(k)), est.atVector(g.symbol_shorthand.V(k)),
+                            est.atConstantBias(g.symbol_shorthand.B(k)))
+        self._pim_run = self._pim(self._last.bias)
+        self._pim_t = self._kf[-1][1]
+        alive = {int(key) for key in self._smoother.timestamps().keys()}
+        self._landmarks = {i for i in self._landmarks if int(g.symbol_shorthand.L(i)) in alive}
+        self._kf = [(kk, tt) for kk, tt in self._kf if int(g.symbol_shorthand.X(kk)) in alive]
+        for kk in set(self._kf_obs) - {kk for kk, _ in self._kf}:
+            del self._kf_obs[kk]
+        self._est = est
+        self.stats.keyframes += 1
+        self.stats.update_ms.append(1e3 * dt_s)
+        self.stats.landmarks_per_kf.append(int(n_obs))
+        self.buf.trim(self._pim_t)
+
+    # ---------------------------------------------------------------- tracking
+    def _predict(self, t: int):
+        """NavState at ``t`` from the newest keyframe's estimate and the running preintegration."""
+        g = self.gtsam
+        self.buf.integrate(self._pim_run, self._pim_t, t)
+        self._pim_t = t
+        return self._pim_run.predict(g.NavState(self._last.pose, self._last.vel), self._last.bias)
+
+    def _track(self, t: int, ids: np.ndarray, uv: np.ndarray) -> np.ndarray | None:
+        cfg = self.config
+        nav = self._predict(t)
+        T_wb = nav.pose().matrix()
+        if not self._is_keyframe(t, ids, uv):
+            return T_wb @ self.T_imu_cam
+        try:
+            T_wb = self._keyframe(t, ids, uv, nav)
+        except RuntimeError as exc:
+            self.warnings["smoother_failed"] += 1
+            self._lose(f"smoother: {str(exc).splitlines()[0][:60]}")
+            return None
+        if T_wb is None:
+            self._lost_kf += 1
+            if self._lost_kf >= cfg.max_lost_keyframes:
+                self._lose("landmarks")
+            return None
+        self._lost_kf = 0
+        return T_wb @ self.T_imu_cam
+
+    def _is_keyframe(self, t: int, ids: np.ndarray, uv: np.ndarray) -> bool:
+        cfg = self.config
+        if (t - self._kf[-1][1]) * 1e-9 >= cfg.keyframe_interval_s - 1e-6:
+            return True
+        kids, kuv = self._last_kf_uv
+        _, ia, ib = np.intersect1d(ids, kids, return_indices=True)
+        if len(ia) < cfg.min_landmarks:
+            return True
+        return float(np.median(np.linalg.norm(uv[ia] - kuv[ib], axis=1))) >= cfg.kf_parallax_px
+
+    def _keyframe(self, t: int, ids: np.ndarray, uv: np.ndarray, nav) -> np.ndarray | None:
+        g, cfg = self.gtsam, self.config
+        X, V, B, L = g.symbol_shorthand.X, g.symbol_shorthand.V, g.symbol_shorthand.B, g.symbol_shorthand.L
+        k = self._k + 1
+        graph, values, stamps = g.NonlinearFactorGraph(), g.Values(), {}
+        T_wb = nav.pose().matrix()
+        T_wc = T_wb @ self.T_imu_cam
+        values.insert(X(k), nav.pose())
+        values.insert(V(k), nav.velocity())
+        values.insert(B(k), self._last.bias)
+        graph.add(g.CombinedImuFactor(X(k - 1), V(k - 1), X(k), V(k), B(k - 1), B(k), self._pim_run))
+        st = self._stamp(k, t)
+        stamps.update({X(k): st, V(k): st, B(k): st})
+        obs = {int(i): u for i, u in zip(ids, uv)}
+        est = self._est
+        n_obs = 0
+        for i, u in obs.items():
+            if i in self._landmarks:
+                if _reproj(self.camera.K, T_wc, est.atPoint3(L(i)), u) <= cfg.gate_px:
+                    graph.add(self._proj(u, X(k), L(i)))
+                    stamps[L(i)] = st
+                    n_obs += 1
+        # new landmarks: tracks seen in an earlier keyframe of the window, triangulated against it
+        T_cw = np.linalg.inv(T_wc)
+        cand = [i for i in obs if i not in self._landmarks]
+        first = {}
+        for kk, _tt in self._kf:
+            for i in cand:
+                if i not in first and i in self._kf_obs.get(kk, {}):
+                    first[i] = kk
+        poses_c = {kk: np.linalg.inv(est.atPose3(X(kk)).matrix() @ self.T_imu_cam) for kk in set(first.values())}
+        if first:
+            cid = list(first)
+            uv0 = np.array([self._kf_obs[first[i]][i] for i in cid])
+            uv1 = np.array([obs[i] for i in cid])
+            T0 = np.array([poses_c[first[i]] for i in cid])
+            Xw, good = _triangulate(self.camera.K, uv0, uv1, T0, T_cw, cfg)
+            for i, x, ok in zip(cid, Xw, good):
+                if not ok:
+                    continue
+                values.insert(L(i), x)
+                graph.add(self._landmark_prior(L(i), x))
+                for kk, _tt in self._kf:
+                    u0 = self._kf_obs.get(kk, {}).get(i)
+                    if u0 is not None:
+                        graph.add(self._proj(u0, X(kk), L(i)))
+                graph.add(self._proj(obs[i], X(k), L(i)))
+                stamps[L(i)] = st
+                self._landmarks.add(i)
+                n_obs += 1
+        self._kf.append((k, t))
+        self._kf_obs[k] = obs
+        self._k = k
+        self._last_kf_uv = (ids.copy(), uv.copy())
+        self._read_back(self._update(graph, values, stamps), n_obs)
+        T_new = self._last.pose.matrix()
+        speed = float(np.linalg.norm(self._last.vel))
+        if not (np.all(np.isfinite(T_new)) and speed <= cfg.max_speed):
+            self.warnings["diverged"] += 1
+            raise RuntimeError(f"diverged (speed {speed:.1f} m/s)")
+        if n_obs < cfg.min_landmarks:
+            return None
+        return T_new
+
+    def _lose(self, why: str) -> None:
+        """Drop the window; initialise again, anchored at the last good pose."""
+        last = [f for f in sorted(self._poses) if f < self._frame]
+        if last:
+            T_wb = self._poses[last[-1]][1] @ np.linalg.inv(self.T_imu_cam)
+            self._anchor = (T_wb[:3, 3].copy(), _yaw(T_wb[:3, :3]))
+        self.warnings[f"lost_{why.split(':')[0]}"] += 1
+        self._reinit += 1
+        self._state = "initialising"
+        self._start_init()
+
+
+def _yaw(R: np.ndarray) -> float:
+    """Heading of a rotation about the world z axis (of its x axis projected on x-y)."""
+    return math.atan2(R[1, 0], R[0, 0])
+
+
+def _reproj(K: np.ndarray, T_wc: np.ndarray, X: np.ndarray, uv: np.ndarray) -> float:
+    Xc = T_wc[:3, :3].T @ (np.asarray(X) - T_wc[:3, 3])
+    if Xc[2] <= 1e-6:
+        return math.inf
+    p = K[:2, :2] @ (Xc[:2] / Xc[2]) + K[:2, 2]
+    return float(np.linalg.norm(p - uv))
+
+
+def _triangulate(K, uv0, uv1, T0_cw, T1_cw, cfg: VioConfig):
+    """DLT of ``N`` points between per-point cameras ``T0_cw [N, 4, 4]`` and ``T1_cw [4, 4]``; world
+    points ``[N, 3]`` and the mask of those in front of both, reprojecting within
+    ``tri_max_reproj_px``, deeper than ``min_depth_m`` and seen under ``tri_min_angle_deg`` or more."""
+    n = len(uv0)
+    T0 = np.asarray(T0_cw, np.float64)
+    T1 = np.broadcast_to(np.asarray(T1_cw, np.float64), (n, 4, 4))
+    Kinv = np.linalg.inv(K)
+    x0 = uv0 @ Kinv[:2, :2].T + Kinv[:2, 2]
+    x1 = uv1 @ Kinv[:2, :2].T + Kinv[:2, 2]
+    P0, P1 = T0[:, :3], T1[:, :3]
+    A = np.stack([x0[:, :1] * P0[:, 2] - P0[:, 0], x0[:, 1:] * P0[:, 2] - P0[:, 1],
+                  x1[:, :1] * P1[:, 2] - P1[:, 0], x1[:, 1:] * P1[:, 2] - P1[:, 1]], axis=1)
+    Xh = np.linalg.svd(A)[2][:, -1]
+    w = Xh[:, 3]
+    ok = np.abs(w) > 1e-12
+    X = Xh[:, :3] / np.where(ok, w, 1.0)[:, None]
+    good = ok & np.all(np.isfinite(X), axis=1)
+    for T, uv in ((T0, uv0), (T1, uv1)):
+        Xc = np.einsum("nij,nj->ni", T[:, :3, :3], X) + T[:, :3, 3]
+        z = Xc[:, 2]
+        good &= z > cfg.min_depth_m
+        proj = Xc[:, :2] / np.where(z > 1e-12, z, 1e-12)[:, None] @ K[:2, :2].T + K[:2, 2]
+        good &= np.linalg.norm(proj - uv, axis=1) < cfg.tri_max_reproj_px
+    c0 = -np.einsum("nji,nj->ni", T0[:, :3, :3], T0[:, :3, 3])
+    c1 = -np.einsum("nji,nj->ni", T1[:, :3, :3], T1[:, :3, 3])
+    r0, r1 = X - c0, X - c1
+    cos = np.sum(r0 * r1, 1) / np.maximum(np.linalg.norm(r0, axis=1) * np.linalg.norm(r1, axis=1), 1e-12)
+    good &= cos < math.cos(math.radians(cfg.tri_min_angle_deg))
+    return X, good

@@ -1,0 +1,147 @@
+"""The visual-inertial odometry (harness.vo.vio) observes metric scale and gravity, and uses its IMU.
+
+One clean synthetic corridor (640x512, 300 frames, the simulated IMU with its noise and bias) is
+tracked once; the estimators then run on the same track frames. "Small" is the same criterion for
+every case: an unaligned ATE (first pose on the ground truth's position and heading, nothing
+fitted) under ``UNALIGNED_OK``. The VIO meets it (0.043 m measured over a 7.2 m path); the
+vision-only front-end cannot (its scale is unobservable: 3.59 m), and neither can the VIO without
+the accelerometer (3.62 m), with the accelerometer's sign flipped (never initialises) or with the
+camera-IMU rotation 20 degrees off (0.59 m).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from harness.core.sequence import ImuBatch
+from harness.core.so3 import so3_exp
+from harness.eval.trajectory import evaluate_trajectory
+from harness.vo.odometry import MonoOdometry, OdometryConfig
+
+pytest.importorskip("gtsam")
+
+from harness.vo.vio import Vio, VioConfig  # noqa: E402
+
+UNALIGNED_OK = 0.1  # m
+
+
+@pytest.fixture(scope="module")
+def corridor():
+    from harness.datasets import synthetic
+    from harness.vo.klt import KLTConfig, KLTTracker
+    from tidy.tonemap import fixed_range
+
+    seq = synthetic.SyntheticSequence(scene="corridor", trajectory="circle", frames=300, noise="clean", seed=0)
+    tr = KLTTracker(KLTConfig(max_features=150), seq.T_imu_cam)
+    frames, lo, hi = [], None, None
+    for fr in seq.frames():
+        if lo is None:
+            lo, hi = np.percentile(fr.image, [0.5, 99.5])
+            lo, hi = lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)
+        frames.append((tr.track(fixed_range(fr.image, lo, hi), seq.camera, fr.t_ns, fr.imu), fr.imu))
+    return seq, frames
+
+
+def _run(corridor, config=None, T_imu_cam=None, imu_map=None, mono=False):
+    seq, frames = corridor
+    T = seq.T_imu_cam if T_imu_cam is None else T_imu_cam
+    est = MonoOdometry(OdometryConfig(), seq.camera, T) if mono else Vio(config or VioConfig(), seq.camera, T)
+    for tf, imu in frames:
+        est.step(tf, imu if imu_map is None else imu_map(imu))
+    res = est.result()
+    return res, evaluate_trajectory(seq.ground_truth(), res.trajectory, align="sim3" if mono else "4dof")
+
+
+def _small(m) -> bool:
+    return not m.failed and m.ate_unaligned_rmse < UNALIGNED_OK
+
+
+@pytest.fixture(scope="module")
+def vio_run(corridor):
+    return _run(corridor)
+
+
+@pytest.mark.slow
+def test_vio_observes_scale_and_gravity_the_front_end_does_not(corridor, vio_run):
+    res, m = vio_run
+    assert res.reinitialisations == 0 and m.coverage > 0.95, m
+    assert _small(m), m  # measured 0.043 m
+    assert m.ate_alignment == "4dof" and m.ate_percent < 0.6, m  # measured 0.51 % of 7.2 m
+    assert m.rpe_t_rel_pct < 4.0, m  # measured 2.6 % over 10-50 % of the path
+    _, mono = _run(corridor, mono=True)
+    assert not mono.failed and mono.ate_percent < 0.5, mono  # the front-end is good up to scale (0.10 %)
+    assert not _small(mono) and mono.ate_unaligned_rmse > 1.0, mono  # measured 3.59 m
+
+
+@pytest.mark.slow
+def test_vio_without_accelerometer_fails(corridor):
+    _, m = _run(corridor, VioConfig(use_accel=False))
+    assert not _small(m), m  # measured 3.62 m: the scale is the front-end's unit baseline
+
+
+@pytest.mark.slow
+def test_vio_with_flipped_accelerometer_sign_fails(corridor):
+    def flip(b):
+        return None if b is None else ImuBatch(b.t_ns, b.gyro, -b.accel)
+
+    res, m = _run(corridor, imu_map=flip)
+    assert not _small(m), m  # the alignment's scale comes out negative: never initialises
+    assert res.init_frame is None
+
+
+@pytest.mark.slow
+def test_vio_with_wrong_extrinsic_rotation_fails(corridor):
+    seq, _ = corridor
+    T = seq.T_imu_cam.copy()
+    T[:3, :3] = T[:3, :3] @ so3_exp(np.radians([20.0, 0.0, 0.0]))
+    _, m = _run(corridor, T_imu_cam=T)
+    assert not _small(m), m  # measured 0.59 m
+
+
+@pytest.mark.slow
+def test_time_offset_degrades_and_the_stated_offset_restores(corridor, vio_run):
+    """IMU stamps 30 ms early (``t_stamp = t_true - 0.03``): a 2.2x larger ATE when the estimator is
+    not told; told ``time_offset_s=-0.03`` it integrates the same samples at the same true times."""
+    _, base = vio_run
+
+    def early(b):
+        return None if b is None else ImuBatch(b.t_ns - 30_000_000, b.gyro, b.accel)
+
+    _, off = _run(corridor, imu_map=early)
+    _, fixed = _run(corridor, VioConfig(time_offset_s=-0.03), imu_map=early)
+    assert off.ate_rmse > 1.5 * base.ate_rmse, (off, base)  # measured 0.081 m against 0.037 m
+    assert math.isclose(fixed.ate_rmse, base.ate_rmse, rel_tol=0.05), (fixed, base)
+
+
+def test_evaluate_4dof_and_unaligned_on_a_known_transform():
+    """A ground truth moved by a yaw and a translation: the 4-DoF ATE and the unaligned ATE are
+    zero; a 10-degree roll on top is removed by neither (both z-up conventions)."""
+    from harness.core.sequence import Trajectory
+    from harness.eval.alignment import apply_to_poses, rot_z
+
+    t = np.arange(60) * 100_000_000 + 1_000_000_000
+    a = np.linspace(0, 2 * np.pi, 60)
+    T = np.tile(np.eye(4), (60, 1, 1))
+    T[:, 0, 3], T[:, 1, 3], T[:, 2, 3] = 2 * np.cos(a), np.sin(2 * a), 0.3 * np.sin(a)
+    for i, ai in enumerate(a):
+        T[i, :3, :3] = rot_z(ai)
+    gt = Trajectory.from_matrices(t, T)
+    moved = Trajectory.from_matrices(t, apply_to_poses(T, rot_z(0.7), np.array([3.0, -1.0, 0.5])))
+    m = evaluate_trajectory(gt, moved, align="4dof")
+    assert m.ate_rmse < 1e-9 and m.ate_unaligned_rmse < 1e-9 and m.rpe_t_rel_pct < 1e-6, m
+    rolled = Trajectory.from_matrices(t, apply_to_poses(T, so3_exp(np.radians([10.0, 0.0, 0.0])), np.zeros(3)))
+    r = evaluate_trajectory(gt, rolled, align="4dof")
+    assert r.ate_rmse > 0.02 and r.ate_unaligned_rmse > 0.02, r
+    assert evaluate_trajectory(gt, rolled, align="se3").ate_rmse < 1e-9  # SE(3) removes it
+
+
+def test_success_rate_is_the_share_of_trials_never_lost_too_long():
+    from harness.stages.odometry_stage import OdometryStage, longest_run
+
+    assert longest_run([9, 3, 4, 5, 10]) == 3 and longest_run([]) == 0 and longest_run([7]) == 1
+    trials = [{"success": ok, "evaluated": False} for ok in (True, False, True, True)]
+    out = OdometryStage.combine(trials)
+    assert out["success_rate"] == 0.75 and out["success_trials"] == [True, False, True, True]
