@@ -69,15 +69,24 @@ def test_modules_come_from_the_install_not_the_checkout(installed):
     assert [Path(p).resolve().is_relative_to(site) for p in out] == [True, True], (out, site)
 
 
-def test_harness_run_tio_from_the_installed_presets(installed):
-    proc = _py(installed, "-m", "harness.cli", "run", "tio", "--max-frames", "30", "--trials", "1", "--no-rerun",
+def test_harness_run_vo_and_tio_from_the_installed_presets(installed):
+    proc = _py(installed, "-m", "harness.cli", "run", "vo", "--max-frames", "30", "--trials", "1", "--no-rerun",
                "--no-mcap", "--no-progress", "--out", str(installed["tmp"] / "runs"))
     lines = proc.stdout.splitlines()
-    assert lines[0].startswith("tio on synthetic/corridor_circle: 30 frames"), proc.stdout
+    assert lines[0].startswith("vo on synthetic/corridor_circle: 30 frames"), proc.stdout
     rows = {ln.split()[0]: ln.split() for ln in lines if ln.split() and ln.split()[0] in ("none", "tidy")}
     assert set(rows) == {"none", "tidy"}, proc.stdout  # default variants; tidy runs on the shipped weights
     assert float(rows["tidy"][1]) < 0.05  # ATE [m] on a 1 m path
-    assert (installed["tmp"] / "runs" / "tio").is_dir()
+    # the thermal-inertial pipeline (gtsam from the install) needs 1.5 s of motion to initialise
+    proc = _py(installed, "-m", "harness.cli", "run", "tio", "--max-frames", "120", "--trials", "1", "--variants", "tidy",
+               "--no-rerun", "--no-mcap", "--no-progress", "--out", str(installed["tmp"] / "runs"))
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith("tio on synthetic/corridor_circle: 120 frames"), proc.stdout
+    header = lines[1].split()
+    assert header[1:4] == ["ATE", "[m]", "ATE"] and "unaligned" in header and "success" in header, lines[1]
+    tidy = next(ln.split() for ln in lines if ln.startswith("tidy"))
+    assert float(tidy[1]) < 0.1, proc.stdout  # 4-DoF ATE [m] on a 2.7 m path (measured 0.049)
+    assert (installed["tmp"] / "runs" / "tio").is_dir() and (installed["tmp"] / "runs" / "vo").is_dir()
 
 
 def test_harness_list_and_regress_help(installed):

@@ -218,6 +218,10 @@ class Vio:
             self._lost.append(self._frame)
         return T_wc
 
+    def window(self) -> tuple[int, int]:
+        """``(keyframes, landmarks)`` in the smoother's window now."""
+        return len(self._kf), len(self._landmarks)
+
     def result(self) -> OdometryResult:
         frames = sorted(self._poses)
         lost = sorted(set(self._lost) - set(frames))
