@@ -53,6 +53,7 @@ from harness.core.so3 import gyro_rotation, so3_project
 from harness.core.tracks import OUTLIER
 from harness.errors import HarnessError
 from harness.vo.ransac import essential_magsac, pnp_ransac
+from harness.vo.triangulate import triangulate_dlt
 
 STATUSES = ("initialising", "tracking", "lost")
 
@@ -257,16 +258,10 @@ class MonoOdometry:
         return {i: x.copy() for i, x in self._map.items()}
 
     def result(self) -> OdometryResult:
-        frames = sorted(self._poses)
         # frames located retroactively after initialisation are not lost
-        lost = sorted(set(self._lost) - set(frames))
-        if frames:
-            traj = Trajectory.from_matrices(np.array([self._poses[f][0] for f in frames], np.int64),
-                                            np.array([self._poses[f][1] for f in frames]))
-        else:
-            traj = Trajectory(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 4)))
+        lost = sorted(set(self._lost) - set(self._poses))
         return OdometryResult(
-            trajectory=traj,
+            trajectory=trajectory_of(self._poses),
             init_frame=self._init_frame,
             lost_frames=lost,
             reinitialisations=self._reinit,
@@ -419,42 +414,9 @@ class MonoOdometry:
 
     # ---------------------------------------------------------------- geometry
     def _triangulate(self, uv0: np.ndarray, uv1: np.ndarray, T0_cw: np.ndarray, T1_cw: np.ndarray):
-        """Linear (DLT) triangulation of ``N`` points and the mask of those passing all checks.
-
-        ``uv0``/``uv1``: undistorted pixels ``[N, 2]``; ``T0_cw``: ``[4, 4]`` or one per point
-        ``[N, 4, 4]``; ``T1_cw``: ``[4, 4]``. Returns world points ``[N, 3]`` and ``good [N]``:
-        in front of both cameras, reprojecting within ``tri_max_reproj_px`` in both and seen under
-        a ray angle of at least ``tri_min_angle_deg``.
-        """
+        """:func:`~harness.vo.triangulate.triangulate_dlt` with this front-end's thresholds."""
         cfg = self.config
-        n = len(uv0)
-        T0 = np.broadcast_to(np.asarray(T0_cw, np.float64), (n, 4, 4))
-        T1 = np.broadcast_to(np.asarray(T1_cw, np.float64), (n, 4, 4))
-        Kinv = np.linalg.inv(self.K)
-        x0 = uv0 @ Kinv[:2, :2].T + Kinv[:2, 2]  # normalised coordinates (K has no skew here)
-        x1 = uv1 @ Kinv[:2, :2].T + Kinv[:2, 2]
-        P0, P1 = T0[:, :3], T1[:, :3]
-        A = np.stack([
-            x0[:, :1] * P0[:, 2] - P0[:, 0], x0[:, 1:] * P0[:, 2] - P0[:, 1],
-            x1[:, :1] * P1[:, 2] - P1[:, 0], x1[:, 1:] * P1[:, 2] - P1[:, 1],
-        ], axis=1)  # [N, 4, 4]
-        Xh = np.linalg.svd(A)[2][:, -1]  # [N, 4]
-        w = Xh[:, 3]
-        ok = np.abs(w) > 1e-12
-        X = Xh[:, :3] / np.where(ok, w, 1.0)[:, None]
-        good = ok & np.all(np.isfinite(X), axis=1)
-        for T, uv in ((T0, uv0), (T1, uv1)):
-            Xc = np.einsum("nij,nj->ni", T[:, :3, :3], X) + T[:, :3, 3]
-            z = Xc[:, 2]
-            good &= z > 1e-6
-            proj = Xc[:, :2] / np.where(z > 1e-12, z, 1e-12)[:, None] @ self.K[:2, :2].T + self.K[:2, 2]
-            good &= np.linalg.norm(proj - uv, axis=1) < cfg.tri_max_reproj_px
-        c0 = -np.einsum("nji,nj->ni", T0[:, :3, :3], T0[:, :3, 3])  # camera centres -R^T t
-        c1 = -np.einsum("nji,nj->ni", T1[:, :3, :3], T1[:, :3, 3])
-        r0, r1 = X - c0, X - c1
-        cos = np.sum(r0 * r1, 1) / np.maximum(np.linalg.norm(r0, axis=1) * np.linalg.norm(r1, axis=1), 1e-12)
-        good &= cos < math.cos(math.radians(cfg.tri_min_angle_deg))
-        return X, good
+        return triangulate_dlt(self.K, uv0, uv1, T0_cw, T1_cw, cfg.tri_max_reproj_px, cfg.tri_min_angle_deg)
 
     def _prior(self, R_gyro: np.ndarray | None, steps: int = 1) -> np.ndarray | None:
         """Predicted ``T_cam_world`` ``steps`` frames after the last posed one.
@@ -559,6 +521,15 @@ class MonoOdometry:
         for k, x, g in zip(cand, X, good):
             if g:
                 self._map[int(ids[k])] = x
+
+
+def trajectory_of(poses: dict[int, tuple[int, np.ndarray]]) -> Trajectory:
+    """The :class:`Trajectory` of ``{frame: (t_ns, T_world_cam)}``, in frame order."""
+    frames = sorted(poses)
+    if not frames:
+        return Trajectory(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 4)))
+    return Trajectory.from_matrices(np.array([poses[f][0] for f in frames], np.int64),
+                                    np.array([poses[f][1] for f in frames]))
 
 
 def _rt(R: np.ndarray, t: np.ndarray) -> np.ndarray:

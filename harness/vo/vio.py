@@ -42,11 +42,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from harness.core.sequence import CameraModel, ImuBatch, ImuNoise, Trajectory
+from harness.core.sequence import CameraModel, ImuBatch, ImuNoise
 from harness.core.tracks import OUTLIER
 from harness.errors import HarnessError
 from harness.vo.imu_buffer import ImuBuffer
-from harness.vo.odometry import MonoOdometry, OdometryConfig, OdometryResult
+from harness.vo.odometry import MonoOdometry, OdometryConfig, OdometryResult, trajectory_of
+from harness.vo.triangulate import triangulate_dlt
 from harness.vo.vi_init import ViAlignment, align
 
 
@@ -223,14 +224,8 @@ class Vio:
         return len(self._kf), len(self._landmarks)
 
     def result(self) -> OdometryResult:
-        frames = sorted(self._poses)
-        lost = sorted(set(self._lost) - set(frames))
-        if frames:
-            traj = Trajectory.from_matrices(np.array([self._poses[f][0] for f in frames], np.int64),
-                                            np.array([self._poses[f][1] for f in frames]))
-        else:
-            traj = Trajectory(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 4)))
-        return OdometryResult(trajectory=traj, init_frame=self._init_frame, lost_frames=lost,
+        lost = sorted(set(self._lost) - set(self._poses))
+        return OdometryResult(trajectory=trajectory_of(self._poses), init_frame=self._init_frame, lost_frames=lost,
                               reinitialisations=self._reinit, status=self._state, frames=self._frame + 1,
                               keyframes=self.stats.keyframes, map_points=len(self._landmarks),
                               segments=list(self._segments), warnings=dict(self.warnings))
@@ -518,7 +513,8 @@ class Vio:
             uv0 = np.array([self._kf_obs[first[i]][i] for i in cid])
             uv1 = np.array([obs[i] for i in cid])
             T0 = np.array([poses_c[first[i]] for i in cid])
-            Xw, good = _triangulate(self.camera.K, uv0, uv1, T0, T_cw, cfg)
+            Xw, good = triangulate_dlt(self.camera.K, uv0, uv1, T0, T_cw, cfg.tri_max_reproj_px, cfg.tri_min_angle_deg,
+                                       cfg.min_depth_m)
             for i, x, ok in zip(cid, Xw, good):
                 if not ok:
                     continue
@@ -569,35 +565,3 @@ def _reproj(K: np.ndarray, T_wc: np.ndarray, X: np.ndarray, uv: np.ndarray) -> f
         return math.inf
     p = K[:2, :2] @ (Xc[:2] / Xc[2]) + K[:2, 2]
     return float(np.linalg.norm(p - uv))
-
-
-def _triangulate(K, uv0, uv1, T0_cw, T1_cw, cfg: VioConfig):
-    """DLT of ``N`` points between per-point cameras ``T0_cw [N, 4, 4]`` and ``T1_cw [4, 4]``; world
-    points ``[N, 3]`` and the mask of those in front of both, reprojecting within
-    ``tri_max_reproj_px``, deeper than ``min_depth_m`` and seen under ``tri_min_angle_deg`` or more."""
-    n = len(uv0)
-    T0 = np.asarray(T0_cw, np.float64)
-    T1 = np.broadcast_to(np.asarray(T1_cw, np.float64), (n, 4, 4))
-    Kinv = np.linalg.inv(K)
-    x0 = uv0 @ Kinv[:2, :2].T + Kinv[:2, 2]
-    x1 = uv1 @ Kinv[:2, :2].T + Kinv[:2, 2]
-    P0, P1 = T0[:, :3], T1[:, :3]
-    A = np.stack([x0[:, :1] * P0[:, 2] - P0[:, 0], x0[:, 1:] * P0[:, 2] - P0[:, 1],
-                  x1[:, :1] * P1[:, 2] - P1[:, 0], x1[:, 1:] * P1[:, 2] - P1[:, 1]], axis=1)
-    Xh = np.linalg.svd(A)[2][:, -1]
-    w = Xh[:, 3]
-    ok = np.abs(w) > 1e-12
-    X = Xh[:, :3] / np.where(ok, w, 1.0)[:, None]
-    good = ok & np.all(np.isfinite(X), axis=1)
-    for T, uv in ((T0, uv0), (T1, uv1)):
-        Xc = np.einsum("nij,nj->ni", T[:, :3, :3], X) + T[:, :3, 3]
-        z = Xc[:, 2]
-        good &= z > cfg.min_depth_m
-        proj = Xc[:, :2] / np.where(z > 1e-12, z, 1e-12)[:, None] @ K[:2, :2].T + K[:2, 2]
-        good &= np.linalg.norm(proj - uv, axis=1) < cfg.tri_max_reproj_px
-    c0 = -np.einsum("nji,nj->ni", T0[:, :3, :3], T0[:, :3, 3])
-    c1 = -np.einsum("nji,nj->ni", T1[:, :3, :3], T1[:, :3, 3])
-    r0, r1 = X - c0, X - c1
-    cos = np.sum(r0 * r1, 1) / np.maximum(np.linalg.norm(r0, axis=1) * np.linalg.norm(r1, axis=1), 1e-12)
-    good &= cos < math.cos(math.radians(cfg.tri_min_angle_deg))
-    return X, good
