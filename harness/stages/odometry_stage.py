@@ -22,19 +22,24 @@ from harness.vo.odometry import MonoOdometry, OdometryConfig
 
 
 @dataclass
-class OdometryStageConfig(OdometryConfig):
-    """:class:`OdometryConfig` plus how the estimate is evaluated."""
+class EvaluationConfig:
+    """How a stage that estimates a trajectory is evaluated (the ``odometry`` and ``vio`` stages)."""
 
     max_diff_s: float = 0.01
     """Largest time difference when associating estimate and ground-truth poses (s)."""
     align: str = "sim3"
-    """Alignment before ATE: sim3 (monocular scale), se3 or none."""
+    """Alignment before ATE: sim3 (monocular scale), se3, 4dof (position + yaw, a VIO's gauge) or none."""
     reference_width: int = 640
-    """The parallax thresholds (``init_parallax_px``, ``init_static_px``, ``kf_parallax_px``) are for
+    """The pixel thresholds (``init_parallax_px``, ``init_static_px``, ``kf_parallax_px``) are for
     an image this wide and scale with the sequence's camera width (0: use them as given)."""
     success_max_lost_frames: int = 30
     """A trial succeeds when it initialised and was never lost for more frames in a row than this
     (``success``; the variant's ``success_rate`` is the share of its trials)."""
+
+
+@dataclass
+class OdometryStageConfig(OdometryConfig, EvaluationConfig):
+    """:class:`OdometryConfig` plus how the estimate is evaluated (:class:`EvaluationConfig`)."""
 
 
 def front_end_config(config, ctx: StageContext) -> OdometryConfig:

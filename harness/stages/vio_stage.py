@@ -13,17 +13,20 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from harness.config import from_dict
 from harness.core.sequence import ImuNoise
 from harness.errors import HarnessError
 from harness.stages.base import StageContext
-from harness.stages.odometry_stage import OdometryStage, OdometryStageConfig, front_end_config
+from harness.stages.odometry_stage import EvaluationConfig, OdometryStage, OdometryStageConfig, front_end_config
 from harness.vo.vio import Vio, VioConfig
 
 
 @dataclass
-class VioStageConfig(VioConfig):
-    """:class:`VioConfig` plus the front-end's parameters and how the estimate is evaluated."""
+class VioStageConfig(VioConfig, EvaluationConfig):
+    """:class:`VioConfig` plus the front-end's parameters and how the estimate is evaluated
+    (:class:`~harness.stages.odometry_stage.EvaluationConfig`)."""
 
     seed: int = 0
     """Seed of the front-end's RANSAC (plus the trial's seed)."""
@@ -31,12 +34,8 @@ class VioStageConfig(VioConfig):
     """:class:`~harness.stages.odometry_stage.OdometryStageConfig` parameters of the initialising front-end."""
     imu_noise: dict = field(default_factory=dict)
     """:class:`~harness.core.sequence.ImuNoise` fields that override the sequence's."""
-    max_diff_s: float = 0.01
     align: str = "4dof"
-    """Alignment before ATE: 4dof (position + yaw, a VIO's gauge), sim3, se3 or none."""
-    reference_width: int = 640
-    """``kf_parallax_px`` (and the front-end's thresholds) are for an image this wide (0: as given)."""
-    success_max_lost_frames: int = 30
+    """Alignment before ATE: 4dof (position + yaw, a VIO's gauge) by default."""
 
 
 class VioStage(OdometryStage):
@@ -62,8 +61,6 @@ class VioStage(OdometryStage):
         out = super().summary()
         st = self.odo.stats
         if st.update_ms:
-            import numpy as np
-
             out["backend_ms_per_keyframe"] = float(np.median(st.update_ms))
         out["init_attempts"] = st.init_attempts
         return out

@@ -249,9 +249,9 @@ class MonoOdometry:
         """Frame index where the current segment's first pose lies (``None`` before any)."""
         return self._segments[-1] if self._segments else None
 
-    def poses(self) -> dict[int, tuple[int, np.ndarray]]:
-        """Every pose so far: frame index -> ``(t_ns, T_world_cam)`` (copies)."""
-        return {f: (t, T.copy()) for f, (t, T) in self._poses.items()}
+    def poses(self, since: int = 0) -> dict[int, tuple[int, np.ndarray]]:
+        """The poses of frames ``since`` and later: frame index -> ``(t_ns, T_world_cam)`` (copies)."""
+        return {f: (t, T.copy()) for f, (t, T) in self._poses.items() if f >= since}
 
     def map_points(self) -> dict[int, np.ndarray]:
         """The live local map: KLT feature id -> world point ``[3]`` (copies)."""

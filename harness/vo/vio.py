@@ -248,7 +248,7 @@ class Vio:
                     self._init_obs.popleft()
             return None
         have = {f for f, *_ in self._init_obs}
-        poses = {f: p for f, p in self._mono.poses().items() if f >= start and f in have}
+        poses = {f: p for f, p in self._mono.poses(since=max(start, self._init_obs[0][0])).items() if f in have}
         posed = sorted(poses)
         if not posed:
             return None
