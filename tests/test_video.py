@@ -177,3 +177,100 @@ def test_deterministic_and_denoiser_called_on_the_corrected_frame():
         out_a, out_b = a(noisy), b(noisy)
         np.testing.assert_array_equal(out_a, out_b)
     np.testing.assert_array_equal(seen[-1], out_b)
+
+
+def _wide_pattern(seed: int = 3) -> np.ndarray:
+    """Column offsets mostly wider than the high-pass filter (a 1/f-like profile) plus a little
+    fine structure: what a high-pass estimate cannot see."""
+    r = np.random.default_rng(seed)
+    wide = cv2.GaussianBlur(r.normal(0, 1, (1, W)).astype(np.float32), (0, 0), 6).ravel()
+    fine = r.normal(0, 1.5, W)
+    return (np.repeat((12.0 * wide / wide.std() + fine)[None, :], H, axis=0)).astype(np.float32)
+
+
+def test_the_registered_fit_learns_column_offsets_wider_than_the_high_pass_filter():
+    frames = _stream(120, _wide_pattern())
+    pattern = _wide_pattern()
+    err = {}
+    for name, cfg in (("profiles", FpnConfig()), ("high-pass only", FpnConfig(register_profiles=False))):
+        est = FpnEstimator(cfg)
+        for noisy, _ in frames:
+            est.step(noisy)
+        e = est.pattern() - pattern
+        e -= e.mean()
+        col = e.mean(axis=0)
+        col -= np.polyval(np.polyfit(np.arange(W), col, 1), np.arange(W))  # mean and slope show in no difference
+        err[name] = float(col.std())
+        assert est.registered > 60
+    # measured: 0.51 against 4.84 (the wide part is 12 grey levels)
+    assert err["profiles"] < 0.25 * err["high-pass only"], err
+
+
+def _low_contrast_pan(n: int, still: bool = False, seed: int = 5, w: int = 240, h: int = 180):
+    """A low-contrast pan (the canvas at half its contrast) under strong temporal noise, or, with
+    ``still``, the camera standing still while a warm blob crosses the frame."""
+    canvas = _scene(seed)
+    canvas = 120 + 0.5 * (canvas - canvas.mean())
+    r = np.random.default_rng(seed)
+    rp = np.random.default_rng(1)
+    pattern = rp.normal(0, 10, w)[None, :] + rp.normal(0, 3, h)[:, None] + rp.normal(0, 2, (h, w))
+    yy, xx = np.mgrid[0:h, 0:w]
+    out = []
+    for k in range(n):
+        x, y = (20.0, 20.0) if still else (20.0 + 2.5 * k, 20.0 + 0.8 * k)
+        clean = cv2.warpAffine(canvas, np.float32([[1, 0, -x], [0, 1, -y]]), (w, h), flags=cv2.INTER_LINEAR)
+        if still:
+            clean = clean + 25.0 * np.exp(-(((xx - 10 - 4 * k) / 15.0) ** 2 + ((yy - h / 2) / 25.0) ** 2))
+        out.append(np.clip(np.rint(clean + pattern + r.normal(0, 6, (h, w))), 0, 255).astype(np.uint8))
+    return out
+
+
+def _opened(frames, cfg: FpnConfig = FpnConfig(), moving=None) -> int:
+    est = FpnEstimator(cfg)
+    for x in frames:
+        est.step(x, moving=moving)
+    return est.updates
+
+
+def test_the_gate_opens_on_a_low_contrast_pan_and_stays_shut_for_a_moving_object():
+    pan, still = _low_contrast_pan(40), _low_contrast_pan(40, still=True)
+    # the registered gate: measured 34 of 39 pan frames, 0 of 39 still ones
+    assert _opened(pan) >= 25 and _opened(still) == 0
+    # the block gate alone cannot see this pan; a gate always open burns the still scene in
+    assert _opened(pan, FpnConfig(register=False, block_gate=True)) <= 5
+    assert _opened(still, moving=True) == 40
+
+
+def test_a_gyro_vetoes_and_forces_the_gate():
+    pan = _low_contrast_pan(30)
+    est = FpnEstimator(FpnConfig())
+    for x in pan:
+        est.step(x, rotation_px=0.1)  # the gyro says still: a moving scene alone does not update
+    assert est.updates == 0
+    frames = _stream(20, _pattern())
+    est = FpnEstimator(FpnConfig(register=False))
+    for x, _ in frames:
+        est.step(x, rotation_px=2.0)  # the gyro says the view turned: update without a registered shift
+    assert est.updates == 20
+
+
+def test_an_estimate_that_holds_more_scene_than_pattern_is_not_applied():
+    """Forced updates on a still camera burn the scene into the estimate. Where the real pattern is
+    faint, the burn-in is most of the estimate: the registered frames after it show it adds more than
+    it removes, so VideoDenoiser passes frames through while it re-learns. Where the pattern is
+    strong the same burn-in is a small part, and the estimate stays applied."""
+    def after_burn_in(scale: float):
+        frames = _stream(140, _pattern() * scale, static=range(0, 120))
+        v = VideoDenoiser(None, FpnConfig(pixel_time_constant=30, time_constant=30))
+        for noisy, _ in frames[:120]:
+            v(noisy, moving=True)
+        assert v.fpn.updates == 120 and v.fpn.checks == 0 and v.fpn.converged  # nothing has checked it yet
+        outs = [(v(noisy), noisy) for noisy, _ in frames[120:128]]
+        return v.fpn, outs
+    faint, outs = after_burn_in(0.1)
+    # measured: ratio 1.49 after 4 checks (the estimate adds energy), 0.18 for the strong pattern
+    assert faint.checks >= 2 and faint.check_ratio > 1.1 and not faint.converged, (faint.checks, faint.check_ratio)
+    np.testing.assert_array_equal(*outs[-1])  # passed through, not "corrected" with the old scene
+    strong, outs = after_burn_in(1.0)
+    assert strong.checks >= 2 and strong.check_ratio < 0.5 and strong.converged, (strong.checks, strong.check_ratio)
+    assert not np.array_equal(*outs[-1])

@@ -1,28 +1,40 @@
 """Temporal TIDY: remove the sequence's fixed pattern with scene-based NUC, then denoise each frame.
 
 An uncooled microbolometer's fixed-pattern noise (column and row amplifier offsets, per-pixel offsets,
-dead and hot pixels) stays put in the image while the camera moves; the scene does not. Averaged over
-frames in which the camera moves, the high spatial frequencies of the image keep only the pattern.
-That is scene-based non-uniformity correction (NUC); this module implements the LMS form of
-Scribner et al. (1991: each pixel's offset follows the difference between the corrected pixel and
-its spatial neighbourhood, with a small step) restricted to a structured pattern, plus the three
-guards a robot needs:
+dead and hot pixels) stays put in the image while the camera moves; the scene does not. That is
+scene-based non-uniformity correction (NUC). This module combines two classic forms of it, restricted
+to a structured pattern, with the guards a robot needs:
 
-* **Pattern model**: ``P = col[None, :] + row[:, None] + pix`` on the input's scale (raw counts or 8-bit
-  grey levels). Columns and rows are estimated from every pixel of a column or row, so the scene
-  averages out within one frame already; ``pix`` (isolated dead/hot pixels and per-pixel offsets)
-  learns more slowly and only from the residual the columns and rows leave.
-* **Update** (:meth:`FpnEstimator.update`): ``y = x - P``; ``r = y - box(y)`` (the high-pass residual,
-  clipped at ``clip_sigma`` robust standard deviations so scene edges do not dominate); the column means
-  of ``r``, then the row means of what is left, then the rest are the innovations; each part moves by
-  ``1 / min(n, time_constant)`` of its innovation (a running mean for the first frames, then an
-  exponential average that follows drift). O(1) per frame, constant memory.
-* **Motion gating**: the estimate updates only when the image moved. In the frame-to-frame change
-  the pattern cancels; averaged over 8x8 blocks, temporal noise shrinks about 8-fold while scene motion
-  (spatially coherent) does not, so the block-averaged change over the per-pixel change / 8 is about
-  1.3 for a still camera and 3-4 for a moving one; above ``motion_threshold`` (2) counts as moving. A camera standing still
-  for any number of frames leaves the estimate alone, so the static scene cannot burn in. A caller
-  with a gyro may pass ``moving=`` to :meth:`VideoDenoiser.__call__` instead.
+* **Pattern model**: ``P = (col + col_wide)[None, :] + (row + row_wide)[:, None] + pix`` on the input's
+  scale (raw counts or 8-bit grey levels).
+* **High-pass update** (the LMS form of Scribner et al. 1991): ``y = x - P``; ``r = y - box(y)``
+  clipped at ``clip_sigma`` robust deviations; the column means of ``r``, then the row means of what is
+  left, then the rest are the innovations of ``col``, ``row`` and ``pix``; each moves by
+  ``1 / min(n, time_constant)`` of its innovation (a running mean, then an exponential average that
+  follows drift). Columns and rows average the scene out within a frame already; the box filter
+  makes this blind to offsets wider than ``smooth_px``, and its per-pixel part keeps some scene.
+* **Registration** (the inter-frame form, as in Hardie et al. 2000): consecutive frames are
+  registered by one global shift (phase correlation at quarter resolution, column and row means
+  removed). Where the shift *explains* the change (:meth:`FpnEstimator._register`: a 4x4 grid of
+  tiles, each changed by more than the noise and fitted by the shift), the scene cancels in the
+  registered difference, and (``register_pixels``) the per-pixel innovation comes from it instead of
+  the high-pass residual (:meth:`FpnEstimator._registered_pixels`), and (``register_profiles``) the
+  column and row offsets wider than the box filter are fitted to it by least squares
+  (:class:`SmoothProfile`): without them the network takes the wide offsets left after the correction
+  for the scene's shading.
+* **Motion gating**: the estimate updates only when the camera moved: a registered shift explains
+  at least ``motion_tiles`` of the tiles, which sees a low-contrast pan under strong noise and does
+  not open for smoke, a helicopter or people moving before a still camera (they move a few tiles). A
+  caller with a gyro passes ``rotation_px`` (:meth:`VideoDenoiser.__call__`; the harness does, where a
+  sequence has an IMU): under ``still_px`` the frame is still whatever the image shows, from
+  ``move_px`` on it moves (a forward motion that no one shift explains updates from the high-pass
+  residual). ``block_gate`` adds the earlier gate (8x8 blocks changed coherently in most tiles),
+  which also opens for real still-camera footage with haze and low sensor noise. ``moving=``
+  overrides all of it.
+* **Check**: on each registered frame, before learning from it, the estimate must shrink the
+  registered difference (a right one removes the pattern's part of it; one that holds a burnt-in
+  scene adds its own); :class:`VideoDenoiser` applies it only while the running ratio stays under
+  ``trust_ratio``.
 * **Jumps** (a flat-field correction re-draws the offsets): when the column innovation's energy stays
   above ``jump_ratio`` times its running level for ``jump_frames`` moving frames in a row, the pattern
   is re-learnt: the step size goes back to that of a fresh estimate (not the pattern itself: most of it
@@ -37,6 +49,7 @@ Everything is deterministic given the frames; the state is plain arrays (:meth:`
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -46,6 +59,85 @@ import numpy as np
 from tidy.errors import TidyError
 
 STATE_FORMAT = "tidy-fpn-state-v1"
+
+
+def _demean(a: np.ndarray) -> np.ndarray:
+    """``a`` without its column means, then without its row means."""
+    a = a - a.mean(axis=0, keepdims=True)
+    return a - a.mean(axis=1, keepdims=True)
+
+
+class SmoothProfile:
+    """A smooth 1-D offset profile (columns or rows) fitted to the differences a known shift shows.
+
+    The profile is linear between knots ``spacing`` px apart. A registered difference shows, per
+    column ``j``, ``C(j) - C(j - s)`` for the frame's shift ``s``; the least-squares fit over every
+    frame seen (an exponential average of the normal equations with ``time_constant`` frames, after
+    a running mean) recovers ``C`` at the scales a high-pass estimate cannot see: a column pattern
+    wider than its filter. Its mean and slope show in no difference (they are the scene's shading)
+    and stay zero. The applied ``value`` follows each fit by ``follow`` of the way. Cost: O(n x
+    knots^2) a frame, and a solve (O(knots^3)) every frame for the first 8, then every ``solve_every``.
+    """
+
+    def __init__(self, n: int, spacing: int = 4, time_constant: int = 150, ridge: float = 1e-3,
+                 follow: float = 0.5, solve_every: int = 3) -> None:
+        self.n, self.time_constant, self.ridge, self.follow = int(n), int(time_constant), float(ridge), float(follow)
+        self.solve_every = int(solve_every)
+        knots = np.arange(0.0, n - 1 + spacing, spacing)
+        pos = np.arange(n, dtype=np.float64)
+        k = np.minimum(np.searchsorted(knots, pos, side="right") - 1, len(knots) - 2)
+        f = (pos - knots[k]) / (knots[k + 1] - knots[k])
+        self.basis = np.zeros((n, len(knots)))
+        self.basis[np.arange(n), k] = 1.0 - f
+        self.basis[np.arange(n), k + 1] = f
+        self.reset()
+
+    def reset(self) -> None:
+        m = self.basis.shape[1]
+        self.A = np.zeros((m, m))
+        self.b = np.zeros(m)
+        self.count = 0
+        self.value = np.zeros(self.n, np.float32)
+
+    def add(self, shift: float, diff: np.ndarray, seen: np.ndarray) -> None:
+        """``diff[j] = C(j) - C(j - shift)`` observed where ``seen[j]``; refit ``value``."""
+        k = int(math.floor(shift))
+        f = shift - k
+        j = np.flatnonzero(seen)
+        j = j[(j - k - 1 >= 0) & (j - k < self.n)]
+        if len(j) < 8:
+            return
+        B = self.basis
+        K = B[j] - (1.0 - f) * B[j - k] - f * B[j - k - 1]
+        d = diff[j].astype(np.float64)
+        K = K - K.mean(axis=0, keepdims=True)  # a constant in the differences (the rows' share) is not C
+        d = d - d.mean()
+        self.count += 1
+        a = 1.0 / min(self.count, self.time_constant)
+        self.A *= 1.0 - a
+        self.b *= 1.0 - a
+        self.A += a * (K.T @ K) / len(j)
+        self.b += a * (K.T @ d) / len(j)
+        if self.count > 8 and self.count % self.solve_every:
+            return  # the normal equations keep every frame; the solve (O(knots^3)) can wait a frame or two
+        m = self.A.shape[0]
+        reg = self.ridge * (np.trace(self.A) / m + 1e-12)
+        M = self.A + reg * np.eye(m) + np.full((m, m), 1.0 / m)  # the last term: a zero mean
+        c = np.linalg.solve(M, self.b)
+        # the applied profile follows the fit half-way each frame: the early fits jump, and a
+        # correction that jumps makes the output flicker
+        self.value = (self.value + self.follow * ((B @ c).astype(np.float32) - self.value)).astype(np.float32)
+
+
+@dataclass
+class _Pair:
+    """A registered pair: ``raw = x - prev(shifted)``, ``cor`` the same of the corrected frames, and
+    ``weight`` (1 inside the explained tiles, off the borders the shift uncovers; ``inside`` as bool)."""
+
+    raw: np.ndarray
+    cor: np.ndarray
+    weight: np.ndarray
+    inside: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -65,12 +157,54 @@ class FpnConfig:
     warmup_frames: int = 5
     """Moving frames before the estimate is applied (until then: the frame passes uncorrected)."""
     motion_threshold: float = 2.0
-    """Frame-to-frame change averaged over 8x8 blocks, over the per-pixel change / 8, that counts as
-    moving (about 1 for a still camera: only temporal noise changes; see :meth:`FpnEstimator._motion`)."""
+    """The block gate's (``block_gate``): frame-to-frame change averaged over 8x8 blocks, over the
+    per-pixel change / 8, that counts a tile as moving (about 1 for a still camera: only temporal noise
+    changes; see :meth:`FpnEstimator._motion`)."""
     jump_ratio: float = 6.0
     """Column-innovation energy over its running level that, ``jump_frames`` frames in a row, is a jump."""
     jump_frames: int = 3
     """Consecutive moving frames above ``jump_ratio`` that make a jump."""
+    register: bool = True
+    """Register consecutive frames (one global shift, by phase correlation) and, where the shift
+    explains the change, learn from the registered difference, in which the scene cancels; False:
+    the high-pass estimate and its block gate alone (see :meth:`FpnEstimator._register`)."""
+    register_ratio: float = 0.9
+    """A tile's change is explained by the shift when its registered difference keeps under this share
+    of the unregistered difference's low-pass energy."""
+    block_gate: bool = False
+    """Also count as moving a frame whose every part changed coherently (:meth:`FpnEstimator._motion`)
+    though no shift explains it (a forward motion, a rotation about the optical axis). Real footage
+    from a still camera changes coherently too (haze, smoke, a low sensor noise): False leaves motion to
+    the registration and to ``moving=`` (a gyro)."""
+    still_px: float = 0.25
+    """A caller's gyro that rotated the view by less than this since the previous frame (``rotation_px``)
+    keeps the estimate still whatever the image shows: people walking past a robot standing still."""
+    change_factor: float = 1.2
+    """A tile counts (for the gate and the registered update) only if its unregistered low-pass change
+    exceeds this many times what the temporal noise alone gives (estimated from the difference's fine
+    scale): in a tile of noise a shift's fit is a coin flip."""
+    register_fit: float = 0.3
+    """The registered update learns only in the tiles whose registered difference keeps under this
+    share of the unregistered one's low-pass energy (a tight fit: one shift never fits a forward
+    motion's parallax exactly, and a loose fit lets the scene into the pixels' estimate)."""
+    move_px: float = 0.5
+    """A caller's gyro that rotated the view by at least this counts as moving whatever the image shows
+    (a forward motion, which no one shift explains); in between the image decides."""
+    motion_tiles: float = 0.5
+    """The camera moved when at least this share of a 4x4 grid of tiles moved (the block gate) or is
+    explained by the registered shift: a moving object on a still camera moves a few tiles."""
+    min_shift_px: float = 0.5
+    """Shorter shifts do not count as motion (px at the input's resolution)."""
+    trust_ratio: float = 0.95
+    """The estimate is applied only while, on registered frames it had not learnt from, it leaves
+    under this share of the raw registered difference's energy (:meth:`FpnEstimator._check_estimate`)."""
+    register_profiles: bool = True
+    """Fit the column and row offsets wider than ``smooth_px`` (which the high-pass estimate cannot
+    see, and which the network then takes for the scene's shading) to the registered differences
+    (:class:`SmoothProfile`)."""
+    register_pixels: bool = True
+    """Learn the per-pixel part from the registered difference (see :meth:`FpnEstimator._registered_pixels`)
+    instead of the high-pass residual."""
 
     def __post_init__(self) -> None:
         if self.smooth_px < 3 or self.smooth_px % 2 == 0:
@@ -95,6 +229,8 @@ class FpnEstimator:
         """Forget everything (a new camera, or a new NUC the caller knows of)."""
         self.shape: tuple[int, int] | None = None
         self.col = self.row = self.pix = None
+        self.col_lf: SmoothProfile | None = None  # the wide column and row offsets (registered frames)
+        self.row_lf: SmoothProfile | None = None
         self.n = 0  # moving frames the column/row average has seen since the last (re)start
         self.n_pix = 0
         self.updates = 0  # moving frames seen in total
@@ -103,29 +239,52 @@ class FpnEstimator:
         self.energy = None  # running level of the column innovation's energy
         self._above = 0
         self._prev_frame: np.ndarray | None = None  # the previous frame (float32), for the motion gate
+        self._window: np.ndarray | None = None  # phase correlation's Hanning window, for the last shape
+        self._explained: np.ndarray | None = None  # [4, 4] tiles the last registered shift explained
         self.moving = False
+        self.shift: tuple[float, float] | None = None  # the last frame's registered shift (px), if any
+        self.registered = 0  # updates from a registered difference (the rest: high-pass)
+        self.checks = 0  # registered frames that checked the estimate before learning from them
+        self.check_ratio = 1.0  # their running ratio: registered difference energy with / without it
 
     @property
     def converged(self) -> bool:
-        """Whether the estimate is trusted (``warmup_frames`` moving frames seen)."""
-        return self.updates >= self.config.warmup_frames
+        """Whether the estimate is trusted: ``warmup_frames`` moving frames seen and, once registered
+        frames have checked it (:meth:`_check_estimate`), it removes more of the pattern than it adds."""
+        if self.updates < self.config.warmup_frames:
+            return False
+        return self.checks == 0 or self.check_ratio < self.config.trust_ratio
+
+    def _new_profiles(self) -> None:
+        h, w = self.shape
+        tc = self.config.time_constant
+        self.col_lf = SmoothProfile(w, time_constant=tc) if self.config.register_profiles else None
+        self.row_lf = SmoothProfile(h, time_constant=tc) if self.config.register_profiles else None
 
     def pattern(self) -> np.ndarray | None:
         """The current pattern estimate ``[H, W]`` float32 (None before the first frame)."""
         if self.shape is None:
             return None
-        return self.col[None, :] + self.row[:, None] + self.pix
+        col = self.col if self.col_lf is None else self.col + self.col_lf.value
+        row = self.row if self.row_lf is None else self.row + self.row_lf.value
+        return col[None, :] + row[:, None] + self.pix
 
     def state_dict(self) -> dict[str, Any]:
         """Plain arrays and numbers; :meth:`load_state_dict` restores them exactly."""
         d: dict[str, Any] = {"format": STATE_FORMAT, "config": dataclasses.asdict(self.config)}
-        for k in ("n", "n_pix", "updates", "frames", "jumps", "_above"):
+        for k in ("n", "n_pix", "updates", "frames", "jumps", "_above", "registered", "checks"):
             d[k] = int(getattr(self, k))
+        d["check_ratio"] = float(self.check_ratio)
         d["moving"] = bool(self.moving)
         d["energy"] = None if self.energy is None else float(self.energy)
         for k in ("col", "row", "pix", "_prev_frame"):
             v = getattr(self, k)
             d[k] = None if v is None else v.copy()
+        for k in ("col_lf", "row_lf"):
+            prof = getattr(self, k)
+            d[k + "_count"] = None if prof is None else int(prof.count)
+            for part in ("A", "b", "value"):
+                d[f"{k}_{part}"] = None if prof is None else getattr(prof, part).copy()
         return d
 
     def load_state_dict(self, d: dict[str, Any]) -> None:
@@ -134,12 +293,25 @@ class FpnEstimator:
         self.config = FpnConfig(**d["config"])
         for k in ("n", "n_pix", "updates", "frames", "jumps", "_above"):
             setattr(self, k, int(d[k]))
+        self.registered = int(d.get("registered", 0))
+        self.checks = int(d.get("checks", 0))
+        self.check_ratio = float(d.get("check_ratio", 1.0))
         self.moving = bool(d["moving"])
         self.energy = None if d["energy"] is None else float(d["energy"])
         for k in ("col", "row", "pix", "_prev_frame"):
             v = d[k]
             setattr(self, k, None if v is None else np.array(v, dtype=np.float32))
         self.shape = None if self.col is None else (len(self.row), len(self.col))
+        self.col_lf = self.row_lf = None
+        if self.shape is not None:
+            self._new_profiles()
+            for k in ("col_lf", "row_lf"):
+                prof = getattr(self, k)
+                if prof is not None and d.get(k + "_A") is not None:
+                    prof.count = int(d[k + "_count"])
+                    prof.A = np.array(d[k + "_A"], dtype=np.float64)
+                    prof.b = np.array(d[k + "_b"], dtype=np.float64)
+                    prof.value = np.array(d[k + "_value"], dtype=np.float32)
 
     def save(self, path: str | Path) -> Path:
         """Write the state to ``path`` (.npz), atomically (temporary name, then rename)."""
@@ -165,7 +337,8 @@ class FpnEstimator:
         try:
             with np.load(path, allow_pickle=False) as z:
                 d = json.loads(str(z["meta"]))
-                for k in ("col", "row", "pix", "_prev_frame"):
+                for k in ("col", "row", "pix", "_prev_frame") + tuple(
+                        f"{lf}_{part}" for lf in ("col_lf", "row_lf") for part in ("A", "b", "value")):
                     d[k] = z[k] if k in z.files else None
         except (OSError, KeyError, ValueError) as exc:
             raise TidyError(f"{path}: not a saved FPN state ({exc})") from None
@@ -182,49 +355,184 @@ class FpnEstimator:
             self.col = np.zeros(w, np.float32)
             self.row = np.zeros(h, np.float32)
             self.pix = np.zeros((h, w), np.float32)
+            self._new_profiles()
         elif x.shape != self.shape:
             raise TidyError(f"FpnEstimator: frame is {x.shape[1]}x{x.shape[0]}, the stream's earlier frames "
                             f"were {self.shape[1]}x{self.shape[0]} (reset() for a new camera)")
         return np.array(x, dtype=np.float32)  # always our own copy: the motion gate keeps it as is
 
-    def _motion(self, x: np.ndarray) -> bool:
-        """Whether the image moved since the previous frame.
+    def _motion(self, x: np.ndarray, prev: np.ndarray) -> bool:
+        """The block gate: whether the whole image changed coherently since the previous frame.
 
         ``d = x - x_prev`` holds no fixed pattern (it cancels) and, on a still camera, only temporal
         noise, which averaging 8x8 blocks shrinks about 8-fold; scene motion is spatially coherent
-        and survives the averaging. So the ratio of the block-averaged change to the per-pixel change
-        (times 8) is about 1 for a still camera and well above for a moving one, whatever the
-        scene's contrast or the noise level.
+        and survives the averaging. So in a tile the ratio of the block-averaged change to the
+        per-pixel change (times 8) is about 1 for a still camera and well above for a moving one. The
+        camera moved when at least ``motion_tiles`` of a 4x4 grid of tiles did: a moving object (a
+        person walking, smoke) on a still camera changes a few tiles. A low-contrast scene under
+        strong noise changes too little per block; :meth:`_register` sees it.
         """
         import cv2
 
-        prev, self._prev_frame = self._prev_frame, x
-        if prev is None:
-            return False
         d = x - prev
         d -= float(d.mean())  # a global offset step (drift, a shutter) is not motion
         h, w = d.shape
-        small = cv2.resize(d, (max(1, w // 8), max(1, h // 8)), interpolation=cv2.INTER_AREA)
-        full = float(np.mean(np.abs(d))) + 1e-6
-        return 8.0 * float(np.mean(np.abs(small))) / full > self.config.motion_threshold
+        bh, bw = h // 32, w // 32  # 4x4 tiles of 8x8 blocks
+        if bh < 1 or bw < 1:
+            small = cv2.resize(d, (max(1, w // 8), max(1, h // 8)), interpolation=cv2.INTER_AREA)
+            full = float(np.mean(np.abs(d))) + 1e-6
+            return 8.0 * float(np.mean(np.abs(small))) / full > self.config.motion_threshold
+        d = d[: 32 * bh, : 32 * bw]
+        small = cv2.resize(d, (4 * bw, 4 * bh), interpolation=cv2.INTER_AREA)
+        # without what varies over more than ~40 px: the sensor's own slow drift and haze change the
+        # whole frame smoothly on a still camera, a moving edge changes it at every scale
+        small = np.abs(small - cv2.blur(small, (5, 5), borderType=cv2.BORDER_REFLECT))
+        coherent = small.reshape(4, bh, 4, bw).mean(axis=(1, 3))
+        per_pixel = np.abs(d).reshape(4, 8 * bh, 4, 8 * bw).mean(axis=(1, 3)) + 1e-6
+        moved = 8.0 * coherent / per_pixel > self.config.motion_threshold
+        return float(np.mean(moved)) >= self.config.motion_tiles
 
-    def correct(self, frame: np.ndarray) -> np.ndarray:
-        """``frame - pattern`` as float32 (the frame itself before the first update)."""
-        x = self._check(frame)
-        return x - self.pattern()
+    def _register(self, y: np.ndarray, prev: np.ndarray) -> tuple[float, float] | None:
+        """The global shift ``(dx, dy)`` from ``prev`` to ``y`` (both pattern-corrected), if it explains the change.
 
-    def step(self, frame: np.ndarray, moving: bool | None = None) -> np.ndarray:
-        """Update on ``frame`` when the image moved (or ``moving`` says so) and return it corrected."""
+        Phase correlation of the two frames at quarter resolution, their column and row means removed
+        (a column or row pattern would pull the peak to zero shift), integrates the whole frame, so a
+        low-contrast pan under strong noise still gives a clear peak. The shift *explains* the change
+        when, in at least ``motion_tiles`` of a 4x4 grid of tiles, the low-passed (4x4 at half
+        resolution: noise shrinks, scene structure stays) registered difference ``y - prev(shifted)``
+        keeps under ``register_ratio`` of the energy of ``y - prev``. A camera pan moves every tile;
+        a moving object (smoke, a person) on a still camera moves a few, and in the others the shift
+        only adds a mismatch; on a still scene the shift is zero or explains nothing.
+        """
         import cv2
 
         cfg = self.config
-        x = self._check(frame)
-        self.frames += 1
-        seen_motion = self._motion(x)
-        self.moving = seen_motion if moving is None else bool(moving)
-        y = x - self.pattern()
-        if not self.moving:
-            return y
+        h, w = y.shape
+        if h < 64 or w < 64:
+            return None
+        hs, ws = h // 2, w // 2
+        a = _demean(cv2.resize(prev, (ws, hs), interpolation=cv2.INTER_AREA))
+        b = _demean(cv2.resize(y, (ws, hs), interpolation=cv2.INTER_AREA))
+        qa = cv2.resize(a, (ws // 2, hs // 2), interpolation=cv2.INTER_AREA)
+        qb = cv2.resize(b, (ws // 2, hs // 2), interpolation=cv2.INTER_AREA)
+        if self._window is None or self._window.shape != qa.shape:
+            self._window = cv2.createHanningWindow((qa.shape[1], qa.shape[0]), cv2.CV_32F)
+        (dx, dy), _ = cv2.phaseCorrelate(qa, qb, self._window)
+        dx *= ws / qa.shape[1]  # in half-resolution pixels
+        dy *= hs / qa.shape[0]
+        if math.hypot(dx, dy) * 2.0 < cfg.min_shift_px or not (abs(dx) < ws / 4 and abs(dy) < hs / 4):
+            return None
+        moved = cv2.warpAffine(a, np.float32([[1, 0, dx], [0, 1, dy]]), (ws, hs), flags=cv2.INTER_LINEAR,
+                               borderMode=cv2.BORDER_REFLECT)
+        m = 2 + int(math.ceil(max(abs(dx), abs(dy))))
+        d = b - a
+        registered = cv2.blur(b - moved, (4, 4))[m:hs - m, m:ws - m] ** 2
+        unregistered = cv2.blur(d, (4, 4))[m:hs - m, m:ws - m] ** 2
+        th, tw = registered.shape[0] // 4, registered.shape[1] // 4
+        tiles = lambda e: e[:4 * th, :4 * tw].reshape(4, th, 4, tw).mean(axis=(1, 3))  # noqa: E731
+        reg, unreg = tiles(registered), tiles(unregistered)
+        # the noise's own low-pass energy in a difference (its fine-scale part, robustly, over the 16
+        # pixels a 4x4 box averages): a tile that changed no more than that can explain nothing
+        fine = (d - cv2.blur(d, (3, 3)))[m:hs - m, m:ws - m]
+        noise = (1.4826 * float(np.median(np.abs(fine[::2, ::2])))) ** 2 * (9.0 / 8.0) / 16.0
+        changed = unreg > cfg.change_factor * noise
+        explained = changed & (reg < cfg.register_ratio * unreg)
+        if float(np.mean(explained)) < cfg.motion_tiles:
+            return None
+        self._explained = changed & (reg < cfg.register_fit * unreg)
+        return 2.0 * dx, 2.0 * dy
+
+    def _pair(self, x: np.ndarray, prev: np.ndarray, pattern: np.ndarray, dx: float, dy: float) -> "_Pair":
+        """The registered differences of a pair, raw and corrected by ``pattern``, and where they hold."""
+        import cv2
+
+        h, w = x.shape
+        M = np.float32([[1, 0, dx], [0, 1, dy]])
+        warp = lambda a: cv2.warpAffine(a, M, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)  # noqa: E731
+        raw = x - warp(prev)
+        cor = raw - pattern
+        cor += warp(pattern)  # (x - P) - (prev - P)(shifted): the shift is linear
+        m = 2 + int(math.ceil(max(abs(dx), abs(dy))))
+        weight = cv2.resize(self._explained.astype(np.float32), (w, h), interpolation=cv2.INTER_NEAREST)
+        weight[:m] = 0.0
+        weight[h - m:] = 0.0
+        weight[:, :m] = 0.0
+        weight[:, w - m:] = 0.0
+        return _Pair(raw, cor, weight, weight > 0)
+
+    def _registered_pixels(self, pair: "_Pair", dx: float, dy: float, outside: np.ndarray) -> np.ndarray:
+        """The per-pixel innovation from the registered difference, its column and row means taken out.
+
+        ``e(p) = y(p) - prev(p - u)`` holds only ``dP(p) - dP(p - u)`` (the residual pattern at two
+        places) and noise; its adjoint ``(e(p) - e(p + u)) / 2`` estimates ``dP(p)``, the neighbour's
+        share averaging out over frames with different shifts. Where either place is outside the
+        frame (a border as wide as the shift) or in a tile the shift did not explain
+        (:meth:`_register`: a parallax or a moving object breaks it there), the innovation is
+        ``outside`` (the high-pass one).
+        """
+        import cv2
+
+        h, w = pair.cor.shape
+        e = pair.cor * pair.weight
+        back = np.float32([[1, 0, -dx], [0, 1, -dy]])
+        both = pair.weight * np.roll(pair.weight, (-int(round(dy)), -int(round(dx))), axis=(0, 1))
+        g = 0.5 * (e - cv2.warpAffine(e, back, (w, h), flags=cv2.INTER_LINEAR, borderValue=0))
+        # the pixels' part holds no column or row mean: those are the columns' and rows' (dc, dr)
+        inside = both > 0
+        g *= both
+        g -= (g.sum(axis=0) / np.maximum(both.sum(axis=0), 1.0))[None, :]
+        g *= both
+        g -= (g.sum(axis=1) / np.maximum(both.sum(axis=1), 1.0))[:, None]
+        return np.where(inside, g, outside).astype(np.float32)
+
+    def _check_estimate(self, pair: "_Pair") -> None:
+        """Check the estimate on a registered pair it has not learnt from yet.
+
+        In the registered difference the scene cancels and what is left is the pattern's difference
+        at two places plus noise. A right estimate removes that part (the difference of the corrected
+        frames is smaller than the raw frames'); one that holds the scene (a burn-in) or noise adds
+        its own difference. ``check_ratio`` is the running ratio of the two energies (inside the
+        explained tiles, squares clipped at 4 robust deviations of the raw difference).
+        """
+        if pair.inside.sum() < 64:
+            return
+        raw, cor = pair.raw[pair.inside], pair.cor[pair.inside]
+        lim = 4.0 * 1.4826 * float(np.median(np.abs(raw[::5]))) + 1e-6
+        ratio = float(np.mean(np.minimum(cor * cor, lim * lim)) / (np.mean(np.minimum(raw * raw, lim * lim)) + 1e-9))
+        self.checks += 1
+        self.check_ratio = ratio if self.checks == 1 else 0.7 * self.check_ratio + 0.3 * ratio
+
+    def _update_profiles(self, pair: "_Pair", dx: float, dy: float) -> None:
+        """Refit the wide column and row offsets to this registered pair.
+
+        The residual ``e = (x - prev(shifted)) - (P - P(shifted))`` against the current pattern
+        ``P`` is clipped at ``clip_sigma`` robust deviations (parallax, moving objects) inside the
+        tiles the shift explains; its column means plus the current profile's own difference are the
+        column profile's observed difference, and likewise for rows.
+        """
+        cfg = self.config
+        if pair.inside.sum() < 64:
+            return
+        e, weight = pair.cor, pair.weight
+        h, w = e.shape
+        lim = cfg.clip_sigma * 1.4826 * float(np.median(np.abs(e[pair.inside][::7]))) + 1e-6
+        ec = np.clip(e, -lim, lim) * weight
+        cw, rw = weight.sum(axis=0), weight.sum(axis=1)
+        pos_c, pos_r = np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64)
+        for prof, s, total, count, pos in ((self.col_lf, dx, ec.sum(axis=0), cw, pos_c),
+                                           (self.row_lf, dy, ec.sum(axis=1), rw, pos_r)):
+            if abs(s) < 0.5:
+                continue  # a profile shows only along the axis the frame moved
+            v = prof.value.astype(np.float64)
+            own = v - np.interp(pos - s, pos, v)
+            seen = count >= 0.5 * count.max()
+            prof.add(s, total / np.maximum(count, 1.0) + own, seen)
+
+    def _highpass_innovation(self, y: np.ndarray):
+        """Innovations ``(dc, dr, r)`` from the high-pass residual of one corrected frame."""
+        import cv2
+
+        cfg = self.config
         r = y - cv2.blur(y, (cfg.smooth_px, cfg.smooth_px), borderType=cv2.BORDER_REFLECT)
         lim = cfg.clip_sigma * 1.4826 * float(np.median(np.abs(r[::4, ::4]))) + 1e-6
         rc = np.clip(r, -lim, lim)  # columns and rows: scene edges must not dominate a mean
@@ -235,6 +543,59 @@ class FpnEstimator:
         # vary with motion and average out
         r -= dc[None, :]
         r -= dr[:, None]
+        return dc, dr, r
+
+    def correct(self, frame: np.ndarray) -> np.ndarray:
+        """``frame - pattern`` as float32 (the frame itself before the first update)."""
+        x = self._check(frame)
+        return x - self.pattern()
+
+    def step(self, frame: np.ndarray, moving: bool | None = None, rotation_px: float | None = None) -> np.ndarray:
+        """Update on ``frame`` when the image moved (or ``moving`` says so) and return it corrected.
+
+        ``rotation_px``: how far a gyro says the view rotated since the previous frame (px); under
+        ``still_px`` the frame counts as still (``moving=False``), from ``move_px`` on as moving,
+        in between the image decides.
+
+        A frame whose change a global shift explains (:meth:`_register`) updates from the registered
+        difference; one that moved otherwise (the block gate, or ``moving=True`` from a gyro) from
+        its high-pass residual.
+        """
+        cfg = self.config
+        x = self._check(frame)
+        self.frames += 1
+        prev, self._prev_frame = self._prev_frame, x
+        pattern = self.pattern()
+        y = x - pattern
+        shift = None
+        if prev is not None and cfg.register:
+            shift = self._register(y, prev - pattern)
+            if shift is None and self.updates > 0:
+                # an estimate that holds a scene (a burn-in) is itself a pattern that pulls the
+                # corrected frames' registration to zero: the raw frames may still register
+                shift = self._register(x, prev)
+        seen_motion = shift is not None or (prev is not None and cfg.block_gate and self._motion(x, prev))
+        if moving is None and rotation_px is not None:
+            if rotation_px < cfg.still_px:
+                moving = False
+            elif rotation_px >= cfg.move_px:
+                moving = True
+        self.moving = seen_motion if moving is None else bool(moving)
+        self.shift = shift
+        pair = None if shift is None else self._pair(x, prev, pattern, *shift)
+        if pair is not None and self.updates > 0:
+            self._check_estimate(pair)  # before it learns from this pair
+        if not self.moving:
+            return y
+        dc, dr, r = self._highpass_innovation(y)
+        if shift is not None and cfg.register_pixels and math.hypot(*shift) >= 1.0:
+            # the per-pixel part from the registered difference, where the scene cancels (the columns and
+            # rows see the scene average out within the frame already, and a registered difference
+            # shows them only attenuated by how far the frame moved along their axis)
+            r = self._registered_pixels(pair, *shift, r)
+            self.registered += 1
+        if pair is not None and self.col_lf is not None:
+            self._update_profiles(pair, *shift)
         self._watch_jumps(dc)
         self.n += 1
         self.updates += 1
@@ -259,6 +620,9 @@ class FpnEstimator:
                 self.jumps += 1
                 self.n = 0
                 self.n_pix = 0
+                for prof in (self.col_lf, self.row_lf):
+                    if prof is not None:
+                        prof.reset()
                 self._above = 0
             return
         self._above = 0
@@ -278,6 +642,8 @@ class VideoDenoiser:
 
     stateful = True
     """One instance per image stream (the harness gives a stereo pair's right camera its own)."""
+    takes_rotation = True
+    """``__call__`` takes ``rotation_px`` (the harness passes the gyro's, where the sequence has an IMU)."""
 
     def __init__(self, denoiser: Callable[[np.ndarray], np.ndarray] | None = None,
                  config: FpnConfig | None = None) -> None:
@@ -299,10 +665,11 @@ class VideoDenoiser:
     def load(self, path: str | Path) -> None:
         self.fpn.load(path)
 
-    def correct(self, frame: np.ndarray, moving: bool | None = None) -> np.ndarray:
-        """The pattern-corrected frame in the input's dtype (uncorrected during warm-up)."""
+    def correct(self, frame: np.ndarray, moving: bool | None = None, rotation_px: float | None = None) -> np.ndarray:
+        """The pattern-corrected frame in the input's dtype (uncorrected during warm-up); ``moving``
+        and ``rotation_px`` as :meth:`FpnEstimator.step` takes them."""
         x = np.asarray(frame)
-        y = self.fpn.step(x, moving=moving)
+        y = self.fpn.step(x, moving=moving, rotation_px=rotation_px)
         if not self.fpn.converged:
             return x
         if x.dtype == np.uint8:
@@ -311,6 +678,6 @@ class VideoDenoiser:
             return np.clip(np.rint(y), 0, 65535).astype(np.uint16)
         return y.astype(x.dtype)
 
-    def __call__(self, frame: np.ndarray, moving: bool | None = None) -> np.ndarray:
-        y = self.correct(frame, moving=moving)
+    def __call__(self, frame: np.ndarray, moving: bool | None = None, rotation_px: float | None = None) -> np.ndarray:
+        y = self.correct(frame, moving=moving, rotation_px=rotation_px)
         return y if self.denoiser is None else self.denoiser(y)
