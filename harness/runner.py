@@ -344,6 +344,19 @@ class FrameStream:
         }
         self.warnings: Counter = Counter()
         self.denoise_ms: dict[str, list[float]] = {n: [] for n in plan.variants}
+        self._last_t_ns: int | None = None  # the previous frame's stamp, for the gyro's rotation
+
+    def _rotation_px(self, frame) -> float | None:
+        """How far the gyro says the view rotated since the previous frame (px), or None (no IMU)."""
+        from harness.core.so3 import gyro_rotation, rotation_flow_px
+
+        t0, self._last_t_ns = self._last_t_ns, frame.t_ns
+        seq = self.plan.sequence
+        if t0 is None or not seq.has_imu:
+            return None
+        cam = seq.camera
+        R = gyro_rotation(frame.imu, t0, frame.t_ns, seq.T_imu_cam)
+        return rotation_flow_px(R, cam.fx, cam.fy, cam.width, cam.height)
 
     def read(self):
         """Frames in increasing time, checked, with their 8-bit input (and clean / right) images."""
@@ -376,18 +389,22 @@ class FrameStream:
 
     def denoise_all(self, item) -> dict[str, tuple]:
         """Variant -> (denoised 8-bit image, its milliseconds, denoised right image or None)."""
-        _, input8, clean8, right8, clean_right8 = item
+        frame, input8, clean8, right8, clean_right8 = item
+        # a temporal denoiser that takes the gyro's rotation (``takes_rotation``) gets it: a still
+        # camera then learns nothing from people walking past (both cameras of a rig rotate alike)
+        rot = {"rotation_px": self._rotation_px(frame)}
         outputs = {}
         for name in self.plan.variants:
             den = self.branches.denoisers[name]
+            kw = rot if getattr(den, "takes_rotation", False) else {}
             t0 = time.perf_counter()
-            img8 = clean8 if den is None else den(input8)
+            img8 = clean8 if den is None else den(input8, **kw)
             ms = (time.perf_counter() - t0) * 1e3
             self.denoise_ms[name].append(ms)
             r8 = None
             if self.branches.need_right:
                 rden = self.right_denoisers[name]
-                r8 = clean_right8 if rden is None else rden(right8)
+                r8 = clean_right8 if rden is None else rden(right8, **kw)
             outputs[name] = (img8, ms, r8)
         return outputs
 

@@ -43,21 +43,21 @@ def independent():
 
 
 def test_tidy_video_beats_single_frame_methods_and_its_stateless_self(own):
-    # measured (v1 network): AbsRel tidy_video_v1 0.108, tidy_v1 0.127, fpn_video 0.142,
-    # stateless 0.149, destripe 0.319
+    # measured (v1 network): AbsRel tidy_video_v1 0.093, tidy_v1 0.126, fpn_video 0.126,
+    # stateless 0.154, destripe 0.319
     a = {v: m["abs_rel"] for v, m in own.items()}
     for other in ("destripe", "tidy_v1", "fpn_video", "tidy_video_v1_nostate"):
         assert a["tidy_video_v1"] < 0.92 * a[other], (other, a)
     assert own["tidy_video_v1"]["density"] > own["tidy_v1"]["density"]
     assert own["tidy_video_v1"]["flicker"] < own["tidy_v1"]["flicker"]
-    # v2 (shipped lite2.pt, measured): tidy_video 0.109 against its stateless self 0.145.
-    # Single-frame v2 is better still here (0.096): with v2 the temporal gain on depth is gone.
+    # v2 (shipped lite2.pt, measured): tidy_video 0.094 against its stateless self 0.157.
+    # Single-frame v2 is within 3 % here (0.096): no temporal claim against it on this family.
     assert a["tidy_video"] < 0.85 * a["tidy_video_nostate"], a
     assert own["tidy_video"]["density"] > own["tidy_video_nostate"]["density"]
 
 
 def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(independent):
-    # measured (v1 network): AbsRel tidy_video_v1 0.118, fpn_video 0.117, tidy_v1 0.147, stateless 0.157,
+    # measured (v1 network): AbsRel tidy_video_v1 0.100, fpn_video 0.101, tidy_v1 0.147, stateless 0.158,
     # destripe 0.311
     a = {v: m["abs_rel"] for v, m in independent.items()}
     for other in ("destripe", "tidy_v1", "tidy_video_v1_nostate"):
@@ -66,10 +66,12 @@ def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(indepen
     assert independent["tidy_video_v1"]["a1"] >= independent["fpn_video"]["a1"]
     assert independent["tidy_video_v1"]["flicker"] < min(independent["tidy_v1"]["flicker"],
                                                          independent["fpn_video"]["flicker"])
-    # v2 (shipped lite2.pt, measured): tidy_video 0.100, fpn_video 0.117, stateless 0.154;
-    # single-frame tidy 0.103 is within 3 %: no temporal claim against it
-    for other in ("destripe", "fpn_video", "tidy_video_nostate"):
-        assert a["tidy_video"] < 0.95 * a[other], (other, a)
+    # v2 (shipped lite2.pt, measured): tidy_video 0.087, fpn_video 0.101, single-frame tidy 0.103,
+    # stateless 0.156. With the registered estimate (tidy.video: the wide column offsets fitted to
+    # registered differences) the temporal path beats single-frame v2 here; the high-pass estimate
+    # alone gave 0.100 against 0.103, no claim.
+    for other in ("destripe", "fpn_video", "tidy_video_nostate", "tidy"):
+        assert a["tidy_video"] < 0.9 * a[other], (other, a)
 
 
 def test_v2_generalises_better_than_v1_on_the_independent_family(independent, own):
@@ -125,3 +127,27 @@ def test_tio_on_a_strong_static_pattern_the_temporal_estimate_beats_single_frame
     static = {v: [t["static_ratio"] for t in res[v].trials] for v in ("tidy", "tidy_video")}
     assert max(static["tidy_video"]) < min(static["tidy"]), static
     assert m["fpn_video_nostate"]["failed"] and m["fpn_video_nostate"]["n_failed"] == 5
+
+
+def test_the_runner_hands_a_temporal_denoiser_the_gyro_rotation(monkeypatch):
+    """With an IMU the runner passes each frame's gyro rotation in pixels (the first frame: none);
+    without one it passes None, and the image alone decides."""
+    import tidy.video as video
+
+    seen: list = []
+    orig = video.FpnEstimator.step
+
+    def spy(self, frame, moving=None, rotation_px=None):
+        seen.append(rotation_px)
+        return orig(self, frame, moving=moving, rotation_px=rotation_px)
+
+    monkeypatch.setattr(video.FpnEstimator, "step", spy)
+    seq = SyntheticSequence("corridor", "circle", frames=12, noise="indoor_severe", width=160, height=128)
+    harness.run("vo", seq, variants=["fpn_video"], sinks=False)
+    assert seen[0] is None and all(isinstance(r, float) for r in seen[1:]) and len(seen) == 12
+    # the circle turns the view 0.4-1.2 px a frame at this size
+    assert 0.2 < min(seen[1:]) and max(seen[1:]) < 5.0, seen
+    seen.clear()
+    monkeypatch.setattr(SyntheticSequence, "has_imu", False)
+    harness.run("vo", seq, variants=["fpn_video"], sinks=False)
+    assert seen and all(r is None for r in seen)

@@ -1,4 +1,5 @@
-"""Rotations from a gyro: the SO(3) exponential and the camera rotation between two frames."""
+"""Rotations from a gyro: the SO(3) exponential, the camera rotation between two frames and the image
+motion it makes."""
 
 from __future__ import annotations
 
@@ -59,3 +60,18 @@ def so3_project(R: np.ndarray) -> np.ndarray:
     U, _, Vt = np.linalg.svd(R)
     D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt)) or 1.0])
     return U @ D @ Vt
+
+
+def rotation_flow_px(R: np.ndarray | None, fx: float, fy: float, width: int, height: int) -> float | None:
+    """How far (px) the camera rotation ``R`` moves the image, at most: the pan/tilt angles times
+    the focal length, plus the roll times the half diagonal; ``None`` for ``R`` None."""
+    if R is None:
+        return None
+    R = np.asarray(R, dtype=np.float64)
+    c = float(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
+    th = float(np.arccos(c))
+    if th < 1e-12:
+        return 0.0
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2.0 * np.sin(th))
+    w = axis * th
+    return float(np.hypot(w[0] * fy, w[1] * fx) + abs(w[2]) * 0.5 * np.hypot(width, height))

@@ -8,7 +8,9 @@ The names pipelines use for them, and for the classical filters of :mod:`tidy.cl
 * ``tidy_video``: temporal TIDY (:class:`tidy.video.VideoDenoiser`): the sequence's fixed pattern,
   estimated online from the frames in which the image moves, is removed before the TIDY network
   (params: those of ``tidy`` plus :class:`tidy.video.FpnConfig`'s fields). ``fpn_video``: the
-  pattern estimate alone, no network (the ablation). Both keep state: one instance per stream.
+  pattern estimate alone, no network (the ablation). Both keep state: one instance per stream. On
+  a sequence with an IMU the runner passes each frame's gyro rotation (``rotation_px``): a camera
+  standing still learns nothing from people walking past, a turning one learns without a shift.
 * ``oracle_clean``: not a denoiser; the runner feeds the noise-free frame of the same instant
   (synthetic sequences only), tone-mapped like the noisy one: the front-end's upper bound.
 * ``add_noise``: deliberately worsens the input (Gaussian ``sigma`` plus column stripes of
