@@ -1,0 +1,221 @@
+"""Temporal TIDY on real thermal content: panning crops of real frames and real still-camera sequences.
+
+Two kinds of real footage, each with a static fixed pattern plus temporal noise added
+(:func:`video_pattern`: this file's own model, written apart from the training generator and never
+trained on: smoothed column offsets, row offsets, per-pixel offsets, hot and dead pixels, a column
+gain, per-frame Gaussian noise):
+
+* **Panning** (:func:`pan_frames`): a 360x270 window slides over one real frame of
+  ``clean/roadscene`` (the reported set) or ``clean/infrared100`` (the set the gate and update were
+  tuned on) at about 3 px a frame, its vertical speed varying: real content with a known motion. At
+  full contrast (temporal sigma 4) and squeezed to 0.3 of its contrast (sigma 8: the low-contrast
+  pan under strong noise where the earlier gate stayed shut).
+* **Still camera** (``seq/tno_fire``, ``seq/tno_fire_heli``; ``seq/tno_tree`` moves a little):
+  smoke, a helicopter and people move in front of a camera that stands still. The gate must stay
+  shut (no burn-in): ``tidy_video`` then equals ``tidy``.
+
+Each case runs ``--trials`` pattern/noise seeds. PSNR is against the frames as they were before the
+pattern and noise (the real frames' own mild noise included), averaged over the frames from
+``--start`` (20) on; ``warm-up`` is ``tidy_video - tidy`` over the frames before. The baselines are
+the destriper and, on every ``--bm3d-every``-th evaluated frame (BM3D takes seconds a frame), BM3D
+and destripe + BM3D. ``*_hp`` rows are the earlier estimator (``register=False, block_gate=True``:
+the high-pass update and the block gate alone), the ablation.
+
+    .venv/bin/python bench/video_real.py [--data ../shared/data/thermal] [--images 3] [--trials 3]
+        [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+from machine import machine_line  # noqa: E402
+
+DATA = ROOT.parent / "shared" / "data" / "thermal"
+STILL = ("tno_fire", "tno_fire_heli", "tno_tree")
+
+
+def pan_frames(image: np.ndarray, n: int = 40, size: tuple[int, int] = (360, 270), speed: float = 3.0,
+               contrast: float = 1.0) -> list[np.ndarray]:
+    """``n`` float32 windows of ``size`` (w, h) sliding over ``image`` (its contrast scaled about its mean)."""
+    import cv2
+
+    img = image.astype(np.float32)
+    m = float(img.mean())
+    img = m + contrast * (img - m)
+    w, h = size
+    out = []
+    for k in range(n):
+        x = 20.0 + speed * k * math.cos(0.3)
+        y = 20.0 + 0.9 * speed * k * math.sin(k / 15.0)
+        M = np.float32([[1, 0, -x], [0, 1, -y]])
+        out.append(cv2.warpAffine(img, M, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT))
+    return out
+
+
+def video_pattern(h: int, w: int, seed: int, column: float = 8.0, row: float = 3.0, pixel: float = 3.0,
+                  gain: float = 0.03, hot: int = 30) -> tuple[np.ndarray, np.ndarray]:
+    """A static fixed pattern ``(offset [h, w], gain [w])``: smoothed column offsets (std ``column``),
+    row offsets, per-pixel offsets, ``hot`` hot or dead pixels (+-80) and a per-column gain."""
+    import cv2
+
+    r = np.random.default_rng(seed)
+    c = cv2.GaussianBlur(r.normal(0, 1, (1, w)).astype(np.float32), (0, 0), 0.7).ravel()
+    c = column * c / (c.std() + 1e-9)
+    p = c[None, :] + r.normal(0, row, h)[:, None] + r.normal(0, pixel, (h, w))
+    idx = r.choice(h * w, hot, replace=False)
+    p.flat[idx] += r.choice([-80.0, 80.0], hot)
+    return p.astype(np.float32), (1.0 + r.normal(0, gain, w)).astype(np.float32)
+
+
+def add_noise(clean: list[np.ndarray], seed: int, sigma: float) -> list[np.ndarray]:
+    """``clean`` frames with one static :func:`video_pattern` and per-frame Gaussian noise, as uint8."""
+    h, w = clean[0].shape
+    offset, gain = video_pattern(h, w, seed)
+    r = np.random.default_rng(seed + 1000)
+    m = float(np.mean(clean[0]))
+    return [np.clip(np.rint(m + gain[None, :] * (c - m) + offset + r.normal(0, sigma, c.shape)), 0, 255).astype(np.uint8)
+            for c in clean]
+
+
+def still_frames(data: Path, name: str) -> list[np.ndarray]:
+    import cv2
+
+    files = sorted((data / "seq" / name).glob("*.png"))
+    return [cv2.imread(str(f), cv2.IMREAD_GRAYSCALE).astype(np.float32) for f in files]
+
+
+def psnr(a: np.ndarray, b: np.ndarray) -> float:
+    mse = float(np.mean((np.asarray(a, np.float64) - np.clip(b, 0, 255)) ** 2))
+    return 10.0 * math.log10(255.0 ** 2 / max(mse, 1e-10))
+
+
+def variants(den, bm3d: bool = True) -> dict:
+    """Name -> a factory of a fresh per-stream denoiser (uint8 -> uint8)."""
+    from tidy.classical import get as classical
+    from tidy.video import FpnConfig, VideoDenoiser
+
+    hp = FpnConfig(register=False, block_gate=True)
+    v = {
+        "none": lambda: (lambda x: x),
+        "destripe": lambda: classical("destripe"),
+        "tidy": lambda: den,
+        "fpn_video_hp": lambda: VideoDenoiser(None, hp),
+        "fpn_video": lambda: VideoDenoiser(None),
+        "tidy_video_hp": lambda: VideoDenoiser(den, hp),
+        "tidy_video": lambda: VideoDenoiser(den),
+    }
+    if bm3d:
+        v["bm3d"] = lambda: classical("bm3d")
+        v["destripe_bm3d"] = lambda: classical("destripe_bm3d")
+    return v
+
+
+STATELESS = ("none", "destripe", "tidy", "bm3d", "destripe_bm3d")
+
+
+def run_case(clean: list[np.ndarray], noisy: list[np.ndarray], den, start: int, bm3d_every: int) -> dict:
+    """Per variant: mean PSNR from ``start`` on, and for the temporal ones the gate's updates."""
+    out: dict = {}
+    for name, make in variants(den, bm3d=bm3d_every > 0).items():
+        f = make()
+        slow = name in ("bm3d", "destripe_bm3d")
+        ps, warm = [], []
+        for k, (x, c) in enumerate(zip(noisy, clean)):
+            if slow and (k < start or (k - start) % bm3d_every):
+                continue  # single-frame: only the frames it is scored on
+            y = f(x)
+            (ps if k >= start else warm).append(psnr(y, c))
+        out[name] = float(np.mean(ps))
+        if warm:
+            out[name + "@warmup"] = float(np.mean(warm))
+        if hasattr(f, "fpn"):
+            out[name + "#updates"] = int(f.fpn.updates)
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", type=Path, default=DATA)
+    ap.add_argument("--images", type=int, default=3, help="real frames per clean set to pan over")
+    ap.add_argument("--trials", type=int, default=3, help="pattern/noise seeds per case")
+    ap.add_argument("--frames", type=int, default=40)
+    ap.add_argument("--start", type=int, default=20, help="frames before this are the warm-up")
+    ap.add_argument("--bm3d-every", type=int, default=5, help="BM3D on every k-th scored frame (0: none)")
+    ap.add_argument("--sets", default="roadscene,infrared100")
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args()
+    if not (args.data / "clean").is_dir():
+        print(f"{args.data}: no real thermal data here (clean/, seq/); pass --data", file=sys.stderr)
+        return 2
+    import cv2
+
+    from tidy.denoiser import Denoiser
+
+    den = Denoiser.from_pretrained("lite2")
+    print(machine_line(1))
+    t_start = time.time()
+    cases = []
+    for set_name in args.sets.split(","):
+        files = sorted((args.data / "clean" / set_name).glob("*.png"))[: args.images]
+        for f in files:
+            img = cv2.imread(str(f), cv2.IMREAD_GRAYSCALE)
+            for contrast, sigma in ((1.0, 4.0), (0.3, 8.0)):
+                clean = pan_frames(img, n=args.frames, contrast=contrast)
+                cases.append((f"pan {set_name}/{f.stem} c{contrast} s{sigma:g}", "pan", set_name, clean, sigma))
+    for name in STILL:
+        if (args.data / "seq" / name).is_dir():
+            for sigma in (2.0, 4.0, 8.0):
+                cases.append((f"still {name} s{sigma:g}", "still", name, still_frames(args.data, name), sigma))
+    results = []
+    for label, kind, set_name, clean, sigma in cases:
+        trials = []
+        for t in range(args.trials):
+            noisy = add_noise(clean, seed=100 + t, sigma=sigma)
+            start = args.start if kind == "pan" else 1
+            trials.append(run_case(clean, noisy, den, start, args.bm3d_every if kind == "pan" else 0))
+        keys = trials[0].keys()
+        row = {"case": label, "kind": kind, "set": set_name, "sigma": sigma,
+               "mean": {k: float(np.mean([tr[k] for tr in trials])) for k in keys},
+               "min": {k: float(np.min([tr[k] for tr in trials])) for k in keys},
+               "max": {k: float(np.max([tr[k] for tr in trials])) for k in keys}}
+        gain = [tr["tidy_video"] - tr["tidy"] for tr in trials]
+        row["gain"] = gain  # per trial: tidy_video - tidy
+        row["warmup_gain"] = [tr["tidy_video@warmup"] - tr["tidy@warmup"] for tr in trials if "tidy@warmup" in tr]
+        results.append(row)
+        m = row["mean"]
+        print(f"{label:44s} tidy {m['tidy']:6.2f}  tidy_video {m['tidy_video']:6.2f} "
+              f"(gain {min(gain):+.2f}..{max(gain):+.2f})  fpn_video {m['fpn_video']:6.2f}  "
+              f"updates {m['tidy_video#updates']:.0f}/{len(clean) - 1}  [{time.time() - t_start:.0f} s]", flush=True)
+    _table(results)
+    if args.json:
+        args.json.write_text(json.dumps({"machine": machine_line(1), "args": {k: str(v) for k, v in vars(args).items()},
+                                         "results": results}, indent=1))
+    return 0
+
+
+def _table(results: list[dict]) -> None:
+    cols = ["none", "destripe", "bm3d", "destripe_bm3d", "tidy", "fpn_video_hp", "fpn_video", "tidy_video_hp",
+            "tidy_video"]
+    print("\n| case | " + " | ".join(cols) + " | tidy_video - tidy (band) | warm-up | updates |")
+    print("|---" * (len(cols) + 4) + "|")
+    for r in results:
+        m, g, wg = r["mean"], r["gain"], r["warmup_gain"]
+        cells = [f"{m[c]:.2f}" if c in m else "-" for c in cols]
+        warm = f"{min(wg):+.2f}..{max(wg):+.2f}" if wg else "-"
+        print(f"| {r['case']} | " + " | ".join(cells)
+              + f" | {np.mean(g):+.2f} ({min(g):+.2f}..{max(g):+.2f}) | {warm} | {m['tidy_video#updates']:.0f} |")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
