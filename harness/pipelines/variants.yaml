@@ -13,6 +13,10 @@ variants:
   # pair keeps two estimates), removed before TIDY-lite; fpn_video is that estimate alone.
   tidy_video: {denoiser: tidy_video, params: {model: lite2, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v2"}
   fpn_video: {denoiser: fpn_video, description: "scene-based NUC alone (tidy_video's ablation)"}
+  # The same without the registration (the high-pass update and the block gate alone): the
+  # registered update's ablation.
+  tidy_video_hp: {denoiser: tidy_video, params: {model: lite2, backend: onnx, spin: false, register: false, block_gate: true}, description: "high-pass scene-based NUC + TIDY-lite v2 (the registration's ablation)"}
+  fpn_video_hp: {denoiser: fpn_video, params: {register: false, block_gate: true}, description: "high-pass scene-based NUC alone"}
   # TIDY-lite v1 (tidy/weights/lite.pt).
   tidy_v1: {denoiser: tidy, params: {model: lite, backend: onnx, spin: false}, description: "TIDY-lite v1 (shipped weights)"}
   tidy_video_v1: {denoiser: tidy_video, params: {model: lite, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v1"}
