@@ -22,7 +22,7 @@ and destripe + BM3D. ``*_hp`` rows are the earlier estimator (``register=False, 
 the high-pass update and the block gate alone), the ablation.
 
     .venv/bin/python bench/video_real.py [--data ../shared/data/thermal] [--images 3] [--trials 3]
-        [--json out.json]
+        [--sets roadscene,infrared100] [--still tno_fire,tno_fire_heli,tno_tree] [--json out.json]
 """
 
 from __future__ import annotations
@@ -152,7 +152,8 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=40)
     ap.add_argument("--start", type=int, default=20, help="frames before this are the warm-up")
     ap.add_argument("--bm3d-every", type=int, default=5, help="BM3D on every k-th scored frame (0: none)")
-    ap.add_argument("--sets", default="roadscene,infrared100")
+    ap.add_argument("--sets", default="roadscene,infrared100", help="clean sets to pan over ('' for none)")
+    ap.add_argument("--still", default=",".join(STILL), help="still-camera sequences ('' for none)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     if not (args.data / "clean").is_dir():
@@ -166,14 +167,14 @@ def main() -> int:
     print(machine_line(1))
     t_start = time.time()
     cases = []
-    for set_name in args.sets.split(","):
+    for set_name in filter(None, args.sets.split(",")):
         files = sorted((args.data / "clean" / set_name).glob("*.png"))[: args.images]
         for f in files:
             img = cv2.imread(str(f), cv2.IMREAD_GRAYSCALE)
             for contrast, sigma in ((1.0, 4.0), (0.3, 8.0)):
                 clean = pan_frames(img, n=args.frames, contrast=contrast)
                 cases.append((f"pan {set_name}/{f.stem} c{contrast} s{sigma:g}", "pan", set_name, clean, sigma))
-    for name in STILL:
+    for name in filter(None, args.still.split(",")):
         if (args.data / "seq" / name).is_dir():
             for sigma in (2.0, 4.0, 8.0):
                 cases.append((f"still {name} s{sigma:g}", "still", name, still_frames(args.data, name), sigma))

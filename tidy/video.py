@@ -195,9 +195,13 @@ class FpnConfig:
     explained by the registered shift: a moving object on a still camera moves a few tiles."""
     min_shift_px: float = 0.5
     """Shorter shifts do not count as motion (px at the input's resolution)."""
-    trust_ratio: float = 0.95
-    """The estimate is applied only while, on registered frames it had not learnt from, it leaves
-    under this share of the raw registered difference's energy (:meth:`FpnEstimator._check_estimate`)."""
+    trust_ratio: float = 0.6
+    """Once registered frames have checked the estimate before it learnt from them, it is applied from
+    when it leaves under this share of the raw registered difference's energy
+    (:meth:`FpnEstimator._check_estimate`: an estimate of a few frames removes part of the pattern
+    and adds its own noise, which the network handles worse than the pattern itself) ..."""
+    distrust_ratio: float = 0.95
+    """... until it leaves more than this share."""
     register_profiles: bool = True
     """Fit the column and row offsets wider than ``smooth_px`` (which the high-pass estimate cannot
     see, and which the network then takes for the scene's shading) to the registered differences
@@ -246,6 +250,7 @@ class FpnEstimator:
         self.registered = 0  # updates from a registered difference (the rest: high-pass)
         self.checks = 0  # registered frames that checked the estimate before learning from them
         self.check_ratio = 1.0  # their running ratio: registered difference energy with / without it
+        self.trusted = False  # check_ratio fell under trust_ratio and has not risen over distrust_ratio since
 
     @property
     def converged(self) -> bool:
@@ -253,7 +258,7 @@ class FpnEstimator:
         frames have checked it (:meth:`_check_estimate`), it removes more of the pattern than it adds."""
         if self.updates < self.config.warmup_frames:
             return False
-        return self.checks == 0 or self.check_ratio < self.config.trust_ratio
+        return self.checks == 0 or self.trusted
 
     def _new_profiles(self) -> None:
         h, w = self.shape
@@ -275,6 +280,7 @@ class FpnEstimator:
         for k in ("n", "n_pix", "updates", "frames", "jumps", "_above", "registered", "checks"):
             d[k] = int(getattr(self, k))
         d["check_ratio"] = float(self.check_ratio)
+        d["trusted"] = bool(self.trusted)
         d["moving"] = bool(self.moving)
         d["energy"] = None if self.energy is None else float(self.energy)
         for k in ("col", "row", "pix", "_prev_frame"):
@@ -296,6 +302,7 @@ class FpnEstimator:
         self.registered = int(d.get("registered", 0))
         self.checks = int(d.get("checks", 0))
         self.check_ratio = float(d.get("check_ratio", 1.0))
+        self.trusted = bool(d.get("trusted", False))
         self.moving = bool(d["moving"])
         self.energy = None if d["energy"] is None else float(d["energy"])
         for k in ("col", "row", "pix", "_prev_frame"):
@@ -501,6 +508,11 @@ class FpnEstimator:
         ratio = float(np.mean(np.minimum(cor * cor, lim * lim)) / (np.mean(np.minimum(raw * raw, lim * lim)) + 1e-9))
         self.checks += 1
         self.check_ratio = ratio if self.checks == 1 else 0.7 * self.check_ratio + 0.3 * ratio
+        # with hysteresis, so that the correction does not switch on and off from frame to frame
+        if self.check_ratio < self.config.trust_ratio:
+            self.trusted = True
+        elif self.check_ratio > self.config.distrust_ratio:
+            self.trusted = False
 
     def _update_profiles(self, pair: "_Pair", dx: float, dy: float) -> None:
         """Refit the wide column and row offsets to this registered pair.
