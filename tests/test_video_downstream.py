@@ -43,21 +43,21 @@ def independent():
 
 
 def test_tidy_video_beats_single_frame_methods_and_its_stateless_self(own):
-    # measured (v1 network): AbsRel tidy_video_v1 0.093, tidy_v1 0.126, fpn_video 0.126,
-    # stateless 0.154, destripe 0.319
+    # measured (v1 network): AbsRel tidy_video_v1 0.094, tidy_v1 0.126, fpn_video 0.129,
+    # stateless 0.165, destripe 0.319
     a = {v: m["abs_rel"] for v, m in own.items()}
     for other in ("destripe", "tidy_v1", "fpn_video", "tidy_video_v1_nostate"):
         assert a["tidy_video_v1"] < 0.92 * a[other], (other, a)
     assert own["tidy_video_v1"]["density"] > own["tidy_v1"]["density"]
     assert own["tidy_video_v1"]["flicker"] < own["tidy_v1"]["flicker"]
-    # v2 (shipped lite2.pt, measured): tidy_video 0.094 against its stateless self 0.157.
-    # Single-frame v2 is within 3 % here (0.096): no temporal claim against it on this family.
+    # v2 (shipped lite2.pt, measured): tidy_video 0.098 against its stateless self 0.165.
+    # Single-frame v2 is within 2 % here (0.096): no temporal claim against it on this family.
     assert a["tidy_video"] < 0.85 * a["tidy_video_nostate"], a
     assert own["tidy_video"]["density"] > own["tidy_video_nostate"]["density"]
 
 
 def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(independent):
-    # measured (v1 network): AbsRel tidy_video_v1 0.100, fpn_video 0.101, tidy_v1 0.147, stateless 0.158,
+    # measured (v1 network): AbsRel tidy_video_v1 0.093, fpn_video 0.098, tidy_v1 0.147, stateless 0.201,
     # destripe 0.311
     a = {v: m["abs_rel"] for v, m in independent.items()}
     for other in ("destripe", "tidy_v1", "tidy_video_v1_nostate"):
@@ -66,10 +66,10 @@ def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(indepen
     assert independent["tidy_video_v1"]["a1"] >= independent["fpn_video"]["a1"]
     assert independent["tidy_video_v1"]["flicker"] < min(independent["tidy_v1"]["flicker"],
                                                          independent["fpn_video"]["flicker"])
-    # v2 (shipped lite2.pt, measured): tidy_video 0.087, fpn_video 0.101, single-frame tidy 0.103,
-    # stateless 0.156. With the registered estimate (tidy.video: the wide column offsets fitted to
+    # v2 (shipped lite2.pt, measured): tidy_video 0.083, fpn_video 0.098, single-frame tidy 0.103,
+    # stateless 0.192. With the registered estimate (tidy.video: the wide column offsets fitted to
     # registered differences) the temporal path beats single-frame v2 here; the high-pass estimate
-    # alone gave 0.100 against 0.103, no claim.
+    # alone (tidy_video_hp) gives 0.100 against 0.103, no claim.
     for other in ("destripe", "fpn_video", "tidy_video_nostate", "tidy"):
         assert a["tidy_video"] < 0.9 * a[other], (other, a)
 
