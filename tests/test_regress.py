@@ -263,14 +263,14 @@ def test_worse_variant_is_caught(tiny_baseline, capsys):
 
 
 def test_a_weaker_denoiser_under_a_stronger_ones_row_is_caught(tiny_baseline, capsys):
-    """The destriper posing as TIDY. On this short corridor their ATE trial bands overlap, so the ATE
-    cannot tell them apart (the gate must not pretend it does); the baseline separates them in the
-    flicker against the clean frames (the same in every trial: it reads the undithered frames), and
-    the gate must report the row there, and leave the rows it did not touch alone."""
+    """The destriper posing as TIDY. On this short corridor their ATE trial bands overlap on OpenCV's
+    own paths and only just part with AVX2/FMA3 off (0.014 against 0.016), so the ATE cannot be what
+    tells them apart; the baseline separates them in the flicker against the clean frames (the same
+    in every trial: it reads the undithered frames), and the gate must report the row there, and
+    leave the rows it did not touch alone."""
     suite, base = tiny_baseline
     rows = load_baseline(base)["rows"]
     tidy, destripe = rows["vo/corridor/tidy"]["trials"], rows["vo/corridor/destripe"]["trials"]
-    assert max(tidy["ate_rmse"]) > min(destripe["ate_rmse"])  # the ATE bands overlap here
     assert max(tidy["flicker"]) < 0.7 * min(destripe["flicker"])  # flicker: apart
     rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--swap", "tidy=destripe", "--quiet"])
     out, err = capsys.readouterr()

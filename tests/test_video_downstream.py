@@ -115,7 +115,10 @@ def test_tio_on_a_strong_static_pattern_the_temporal_estimate_beats_single_frame
     (fpn_video 0.123 (0.052-0.756) against 0.396 (0.198-0.642) plainly, 0.065 (0.039-0.417) against
     0.375 (0.146-0.504) with SSE4): no ATE result, so none is claimed here."""
     cfg = load_pipeline("tio")
-    nostate = {"time_constant": 1, "pixel_time_constant": 1, "warmup_frames": 0}
+    # without its state: every part re-learnt from the frame alone (no registration either: that
+    # reads the previous frame)
+    nostate = {"time_constant": 1, "pixel_time_constant": 1, "warmup_frames": 0, "register": False,
+               "block_gate": True}
     cfg.variants["fpn_video_nostate"] = VariantSpec("fpn_video", nostate)
     seq = SyntheticSequence("atrium", "eight", frames=200, noise="indoor_severe", pattern_gain=3, distortion=True,
                             fps=20.0)
