@@ -67,6 +67,18 @@ def _demean(a: np.ndarray) -> np.ndarray:
     return a - a.mean(axis=1, keepdims=True)
 
 
+def _solve_spd(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``M^-1 b`` for a small symmetric positive-definite ``M`` (Cholesky: LAPACK's dposv, which at this
+    size leaves BLAS's worker threads asleep; a general solve wakes them, and on a busy machine they cost
+    ten times the arithmetic)."""
+    from scipy.linalg import lapack
+
+    _, x, info = lapack.dposv(M, b)
+    if info != 0:
+        return np.linalg.lstsq(M, b, rcond=None)[0]
+    return x
+
+
 class SmoothProfile:
     """A smooth 1-D offset profile (columns or rows) fitted to the differences a known shift shows.
 
@@ -90,6 +102,8 @@ class SmoothProfile:
         self.basis = np.zeros((n, len(knots)))
         self.basis[np.arange(n), k] = 1.0 - f
         self.basis[np.arange(n), k + 1] = f
+        # the basis is two hats a row: knot ``_knot[p]`` with weight ``1 - _frac[p]``, the next with ``_frac[p]``
+        self._knot, self._frac = k, f
         self.reset()
 
     def reset(self) -> None:
@@ -99,6 +113,10 @@ class SmoothProfile:
         self.count = 0
         self.value = np.zeros(self.n, np.float32)
 
+    def _at(self, c: np.ndarray) -> np.ndarray:
+        """The profile with knot values ``c`` at every position (``basis @ c``), float32."""
+        return (c[self._knot] * (1.0 - self._frac) + c[self._knot + 1] * self._frac).astype(np.float32)
+
     def add(self, shift: float, diff: np.ndarray, seen: np.ndarray) -> None:
         """``diff[j] = C(j) - C(j - shift)`` observed where ``seen[j]``; refit ``value``."""
         k = int(math.floor(shift))
@@ -107,35 +125,45 @@ class SmoothProfile:
         j = j[(j - k - 1 >= 0) & (j - k < self.n)]
         if len(j) < 8:
             return
-        B = self.basis
-        K = B[j] - (1.0 - f) * B[j - k] - f * B[j - k - 1]
+        # the rows of K = B[j] - (1 - f) B[j - k] - f B[j - k - 1] hold six entries (two hats each),
+        # so K^T K and K^T d are sums of 6x6 outer products: bincounts, no dense product
+        m = self.basis.shape[1]
+        cols = np.empty((len(j), 6), np.int64)
+        vals = np.empty((len(j), 6))
+        for t, (p, wgt) in enumerate(((j, 1.0), (j - k, -(1.0 - f)), (j - k - 1, -f))):
+            cols[:, 2 * t], cols[:, 2 * t + 1] = self._knot[p], self._knot[p] + 1
+            vals[:, 2 * t], vals[:, 2 * t + 1] = wgt * (1.0 - self._frac[p]), wgt * self._frac[p]
         d = diff[j].astype(np.float64)
-        K = K - K.mean(axis=0, keepdims=True)  # a constant in the differences (the rows' share) is not C
-        d = d - d.mean()
+        d = d - d.mean()  # a constant in the differences (the rows' share) is not C: K's column means go too
+        KtK = np.bincount((cols[:, :, None] * m + cols[:, None, :]).ravel(),
+                          weights=(vals[:, :, None] * vals[:, None, :]).ravel(), minlength=m * m).reshape(m, m)
+        mu = np.bincount(cols.ravel(), weights=vals.ravel(), minlength=m) / len(j)
+        Ktd = np.bincount(cols.ravel(), weights=(vals * d[:, None]).ravel(), minlength=m)
         self.count += 1
         a = 1.0 / min(self.count, self.time_constant)
         self.A *= 1.0 - a
         self.b *= 1.0 - a
-        self.A += a * (K.T @ K) / len(j)
-        self.b += a * (K.T @ d) / len(j)
+        self.A += (a / len(j)) * KtK - a * np.outer(mu, mu)  # (K - mean)^T (K - mean) / N
+        self.b += (a / len(j)) * Ktd
         if self.count > 8 and self.count % self.solve_every:
             return  # the normal equations keep every frame; the solve (O(knots^3)) can wait a frame or two
         m = self.A.shape[0]
         reg = self.ridge * (np.trace(self.A) / m + 1e-12)
         M = self.A + reg * np.eye(m) + np.full((m, m), 1.0 / m)  # the last term: a zero mean
-        c = np.linalg.solve(M, self.b)
+        c = _solve_spd(M, self.b)
         # the applied profile follows the fit half-way each frame: the early fits jump, and a
         # correction that jumps makes the output flicker
-        self.value = (self.value + self.follow * ((B @ c).astype(np.float32) - self.value)).astype(np.float32)
+        self.value = (self.value + self.follow * (self._at(c) - self.value)).astype(np.float32)
 
 
 @dataclass
 class _Pair:
-    """A registered pair: ``raw = x - prev(shifted)``, ``cor`` the same of the corrected frames, and
-    ``weight`` (1 inside the explained tiles, off the borders the shift uncovers; ``inside`` as bool)."""
+    """A registered pair: ``cor = y - prev_y(shifted)`` of the corrected frames, ``raw2`` the same of
+    the raw frames on the half grid (``[::2, ::2]``: the check's statistics), ``weight`` (1 inside
+    the explained tiles, off the borders the shift uncovers; ``inside`` as bool)."""
 
-    raw: np.ndarray
     cor: np.ndarray
+    raw2: np.ndarray
     weight: np.ndarray
     inside: np.ndarray
 
@@ -449,23 +477,27 @@ class FpnEstimator:
         self._explained = changed & (reg < cfg.register_fit * unreg)
         return 2.0 * dx, 2.0 * dy
 
-    def _pair(self, x: np.ndarray, prev: np.ndarray, pattern: np.ndarray, dx: float, dy: float) -> "_Pair":
-        """The registered differences of a pair, raw and corrected by ``pattern``, and where they hold."""
+    def _pair(self, x: np.ndarray, y: np.ndarray, prev: np.ndarray, prev_y: np.ndarray,
+              dx: float, dy: float) -> "_Pair":
+        """The registered differences of a pair, corrected (``y``, ``prev_y``) and raw (``x``, ``prev``,
+        on the half grid), and where they hold."""
         import cv2
 
         h, w = x.shape
-        M = np.float32([[1, 0, dx], [0, 1, dy]])
-        warp = lambda a: cv2.warpAffine(a, M, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)  # noqa: E731
-        raw = x - warp(prev)
-        cor = raw - pattern
-        cor += warp(pattern)  # (x - P) - (prev - P)(shifted): the shift is linear
+        cor = y - cv2.warpAffine(prev_y, np.float32([[1, 0, dx], [0, 1, dy]]), (w, h), flags=cv2.INTER_LINEAR,
+                                 borderMode=cv2.BORDER_REFLECT)
+        # the raw warp sampled at the even pixels only: ``warp(prev)[::2, ::2]`` at a quarter of the cost
+        h2, w2 = (h + 1) // 2, (w + 1) // 2
+        raw2 = x[::2, ::2] - cv2.warpAffine(prev, np.float32([[2, 0, -dx], [0, 2, -dy]]), (w2, h2),
+                                            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                                            borderMode=cv2.BORDER_REFLECT)
         m = 2 + int(math.ceil(max(abs(dx), abs(dy))))
         weight = cv2.resize(self._explained.astype(np.float32), (w, h), interpolation=cv2.INTER_NEAREST)
         weight[:m] = 0.0
         weight[h - m:] = 0.0
         weight[:, :m] = 0.0
         weight[:, w - m:] = 0.0
-        return _Pair(raw, cor, weight, weight > 0)
+        return _Pair(cor, raw2, weight, weight > 0)
 
     def _registered_pixels(self, pair: "_Pair", dx: float, dy: float, outside: np.ndarray) -> np.ndarray:
         """The per-pixel innovation from the registered difference, its column and row means taken out.
@@ -490,7 +522,7 @@ class FpnEstimator:
         g -= (g.sum(axis=0) / np.maximum(both.sum(axis=0), 1.0))[None, :]
         g *= both
         g -= (g.sum(axis=1) / np.maximum(both.sum(axis=1), 1.0))[:, None]
-        return np.where(inside, g, outside).astype(np.float32)
+        return np.where(inside, g, outside).astype(np.float32, copy=False)
 
     def _check_estimate(self, pair: "_Pair") -> None:
         """Check the estimate on a registered pair it has not learnt from yet.
@@ -501,10 +533,11 @@ class FpnEstimator:
         its own difference. ``check_ratio`` is the running ratio of the two energies (inside the
         explained tiles, squares clipped at 4 robust deviations of the raw difference).
         """
-        if pair.inside.sum() < 64:
+        inside = pair.inside[::2, ::2]
+        raw, cor = pair.raw2[inside], pair.cor[::2, ::2][inside]  # the half grid: statistics only
+        if len(raw) < 16:
             return
-        raw, cor = pair.raw[pair.inside], pair.cor[pair.inside]
-        lim = 4.0 * 1.4826 * float(np.median(np.abs(raw[::5]))) + 1e-6
+        lim = 4.0 * 1.4826 * float(np.median(np.abs(raw[::2]))) + 1e-6
         ratio = float(np.mean(np.minimum(cor * cor, lim * lim)) / (np.mean(np.minimum(raw * raw, lim * lim)) + 1e-9))
         self.checks += 1
         self.check_ratio = ratio if self.checks == 1 else 0.7 * self.check_ratio + 0.3 * ratio
@@ -527,7 +560,7 @@ class FpnEstimator:
             return
         e, weight = pair.cor, pair.weight
         h, w = e.shape
-        lim = cfg.clip_sigma * 1.4826 * float(np.median(np.abs(e[pair.inside][::7]))) + 1e-6
+        lim = cfg.clip_sigma * 1.4826 * float(np.median(np.abs(e[::2, ::2][pair.inside[::2, ::2]][::2]))) + 1e-6
         ec = np.clip(e, -lim, lim) * weight
         cw, rw = weight.sum(axis=0), weight.sum(axis=1)
         pos_c, pos_r = np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64)
@@ -580,8 +613,9 @@ class FpnEstimator:
         pattern = self.pattern()
         y = x - pattern
         shift = None
+        prev_y = None if prev is None else prev - pattern
         if prev is not None and cfg.register:
-            shift = self._register(y, prev - pattern)
+            shift = self._register(y, prev_y)
             if shift is None and self.updates > 0:
                 # an estimate that holds a scene (a burn-in) is itself a pattern that pulls the
                 # corrected frames' registration to zero: the raw frames may still register
@@ -594,7 +628,7 @@ class FpnEstimator:
                 moving = True
         self.moving = seen_motion if moving is None else bool(moving)
         self.shift = shift
-        pair = None if shift is None else self._pair(x, prev, pattern, *shift)
+        pair = None if shift is None else self._pair(x, y, prev, prev_y, *shift)
         if pair is not None and self.updates > 0:
             self._check_estimate(pair)  # before it learns from this pair
         if not self.moving:
