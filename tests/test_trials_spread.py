@@ -140,3 +140,16 @@ def test_pattern_gain_scales_the_column_pattern():
     assert cols(b) > 2 * cols(a)
     with pytest.raises(harness.HarnessError, match="pattern_gain"):
         SyntheticSequence("corridor", "circle", frames=1, pattern_gain=-1)
+
+
+def test_temporal_gain_scales_the_temporal_noise_only():
+    base, quiet = camera_noise("indoor_severe"), camera_noise("indoor_severe", 3.0, 0.25)
+    assert quiet.netd_mk == 0.25 * base.netd_mk and quiet.row_temporal_sigma == 0.25 * base.row_temporal_sigma
+    assert quiet.col_offset_sigma == 3 * base.col_offset_sigma
+    # two frames of a still camera differ by the temporal noise alone
+    diff = lambda **kw: np.std(np.subtract(*[f.image.astype(float) for f in SyntheticSequence(  # noqa: E731
+        "corridor", "static", frames=2, width=64, height=48, **kw).frames()]))
+    d1, d4 = diff(), diff(temporal_gain=0.25)
+    assert 0.15 < d4 / d1 < 0.4, (d1, d4)
+    with pytest.raises(harness.HarnessError, match="temporal_gain applies to tidy.noise presets only"):
+        SyntheticSequence("corridor", "circle", frames=1, noise="indep_v1", temporal_gain=0.5)

@@ -132,6 +132,39 @@ def test_tio_on_a_strong_static_pattern_the_temporal_estimate_beats_single_frame
     assert m["fpn_video_nostate"]["failed"] and m["fpn_video_nostate"]["n_failed"] == 5
 
 
+def _apart_worse(res, a: str, b: str, key: str, higher_is_better: bool) -> bool:
+    """Whether every working trial of variant ``a`` is worse in ``key`` than every one of ``b``: the
+    trial bands lie apart, ``a``'s on the worse side."""
+    va, vb = ([t[key] for t in res[v].trials if not t["failed"]] for v in (a, b))
+    return max(va) < min(vb) if higher_is_better else min(va) > max(vb)
+
+
+@pytest.mark.slow
+def test_tio_after_the_pattern_correction_the_network_costs_the_tracker_nothing():
+    """Odometry on a camera whose static stripes dominate and whose temporal noise is a quarter of the
+    preset's (640x512, pattern x3, temporal x0.25, 200 frames at 20 Hz, distorted), 5 perturbation
+    trials: once the estimate removed the pattern the frames are nearly clean, and a network that
+    smooths them costs the tracker. Temporal TIDY (v2) is no worse than the estimate alone or
+    single-frame TIDY, the trial bands apart, in ATE, in mean track length or in the share of inliers.
+    The same check fails for the v1 network, whose tracks are shorter outside the bands. Measured (min-max over
+    5 trials, plain / with AVX2,FMA3 off): ATE fpn_video 0.031-0.067 / 0.043-0.055, tidy_video
+    0.052-0.061 / 0.027-0.047, tidy_video_v1 0.048-0.076 / 0.037-0.070, tidy 0.27-1.75 / 0.34-0.61;
+    mean track length fpn_video 9.34-9.51 / 9.47-9.63, tidy_video 9.45-9.63 / 9.54-9.82, tidy_video_v1
+    6.99-7.39 / 7.02-7.16 frames."""
+    seq = SyntheticSequence("atrium", "eight", frames=200, noise="indoor_severe", pattern_gain=3, temporal_gain=0.25,
+                            distortion=True, fps=20.0)
+    names = ["tidy", "fpn_video", "tidy_video", "tidy_video_v1"]
+    res = harness.run(load_pipeline("tio"), seq, variants=names, trials=5, sinks=False).variants
+    checks = (("ate_rmse", False), ("mean_track_length", True), ("inlier_ratio", True))
+    for other in ("fpn_video", "tidy"):
+        assert not res["tidy_video"].metrics["failed"]
+        for key, higher in checks:
+            assert not _apart_worse(res, "tidy_video", other, key, higher), (other, key, res["tidy_video"].metrics)
+    # the simplest alternative, the v1 network after the same correction, fails this test
+    assert any(_apart_worse(res, "tidy_video_v1", "fpn_video", key, higher) for key, higher in checks)
+    assert _apart_worse(res, "tidy_video_v1", "fpn_video", "mean_track_length", True)
+
+
 def test_the_runner_hands_a_temporal_denoiser_the_gyro_rotation(monkeypatch):
     """With an IMU the runner passes each frame's gyro rotation in pixels (the first frame: none);
     without one it passes None, and the image alone decides."""

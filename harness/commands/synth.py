@@ -48,6 +48,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--distortion", action="store_true", help="render through an OBV-like barrel distortion")
     p.add_argument("--pattern-gain", type=float, default=1.0,
                    help="scale the noise preset's column/row fixed pattern (3: static stripes dominate; default 1)")
+    p.add_argument("--temporal-gain", type=float, default=1.0,
+                   help="scale the noise preset's temporal noise (0.25 with --pattern-gain 3: nearly clean frames "
+                        "once the pattern is removed; default 1)")
     p.add_argument("--supersample", type=int, default=1, choices=(1, 2), help="2 = 2x2 anti-aliasing (slower)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -84,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         scene=args.scene, trajectory=args.trajectory, frames=args.frames, noise=args.noise, seed=args.seed,
         stereo=args.stereo, fps=args.fps, imu_rate_hz=args.imu_rate, width=args.width, height=args.height,
         distortion=args.distortion, supersample=args.supersample, pattern_gain=args.pattern_gain,
+        temporal_gain=args.temporal_gain,
     )  # fmt: skip
     name = args.name or seq.name
     bar = None
@@ -107,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     dt = time.perf_counter() - t0
     gt = seq.ground_truth()
     print(f"wrote {path}: {len(seq)} frames {args.width}x{args.height}, {gt.length_m:.1f} m path, "
-          f"noise {args.noise} (pattern x{args.pattern_gain:g}), seed {args.seed}, {len(seq) / dt:.1f} frames/s")  # fmt: skip
+          f"noise {args.noise} (pattern x{args.pattern_gain:g}, temporal x{args.temporal_gain:g}), seed {args.seed}, {len(seq) / dt:.1f} frames/s")  # fmt: skip
     if args.format != "pairs":  # training pairs are not a sequence to run
         pipe = "depth" if args.stereo and args.format in ("ms2", "obv") else "tio"
         print(f"run it:  harness run {pipe} --seq {path}")

@@ -77,6 +77,10 @@ class SyntheticConfig:
     """Scales the preset's column and row fixed pattern (offsets, column gains, column drift): 3 gives
     a camera whose static stripes dominate the image, to test trackers against. tidy.noise presets
     only: with an INDEP_PRESETS noise it must stay 1 (set the IndepCameraConfig strengths instead)."""
+    temporal_gain: float = 1.0
+    """Scales the preset's temporal noise (NETD and the row noise): 0.25 with ``pattern_gain`` 3 gives a
+    camera whose frames, once the static pattern is removed, are nearly clean (what a denoiser after a
+    pattern correction must leave alone). tidy.noise presets only, like ``pattern_gain``."""
 
     def world_config(self) -> WorldConfig:
         """The scene, camera path and camera of the sequence (:mod:`tidy.sim` checks them)."""
@@ -99,25 +103,31 @@ class SyntheticConfig:
             raise HarnessError(f"synthetic: frames must be >= 1, got {self.frames}")
         if self.fps <= 0 or self.imu_rate_hz <= 0:
             raise HarnessError(f"synthetic: fps and imu_rate_hz must be positive, got {self.fps}, {self.imu_rate_hz}")
-        if not self.pattern_gain >= 0:
-            raise HarnessError(f"synthetic: pattern_gain must be >= 0, got {self.pattern_gain}")
-        if self.noise in INDEP_PRESETS and self.noise not in NOISE_PRESETS and self.pattern_gain != 1.0:
-            raise HarnessError(f"synthetic: pattern_gain applies to tidy.noise presets only, not to the independent "
-                               f"preset {self.noise!r} (got pattern_gain={self.pattern_gain:g}; leave it at 1)")  # fmt: skip
+        for key in ("pattern_gain", "temporal_gain"):
+            gain = getattr(self, key)
+            if not gain >= 0:
+                raise HarnessError(f"synthetic: {key} must be >= 0, got {gain}")
+            if self.noise in INDEP_PRESETS and self.noise not in NOISE_PRESETS and gain != 1.0:
+                raise HarnessError(f"synthetic: {key} applies to tidy.noise presets only, not to the independent "
+                                   f"preset {self.noise!r} (got {key}={gain:g}; leave it at 1)")  # fmt: skip
 
 
-def camera_noise(preset: str, pattern_gain: float = 1.0):
-    """The :class:`tidy.noise.NoiseConfig` of ``preset`` with its column/row fixed pattern scaled."""
+def camera_noise(preset: str, pattern_gain: float = 1.0, temporal_gain: float = 1.0):
+    """The :class:`tidy.noise.NoiseConfig` of ``preset`` with its column/row fixed pattern and its
+    temporal noise scaled."""
     import dataclasses
 
     from tidy.noise import get_noise_config
 
     cfg = get_noise_config(preset)
-    if pattern_gain == 1.0:
-        return cfg
-    g = float(pattern_gain)
-    return dataclasses.replace(cfg, col_offset_sigma=cfg.col_offset_sigma * g, row_offset_sigma=cfg.row_offset_sigma * g,
-                               col_gain_sigma=cfg.col_gain_sigma * g, drift_column=cfg.drift_column * g)  # fmt: skip
+    if pattern_gain != 1.0:
+        g = float(pattern_gain)
+        cfg = dataclasses.replace(cfg, col_offset_sigma=cfg.col_offset_sigma * g, row_offset_sigma=cfg.row_offset_sigma * g,
+                                  col_gain_sigma=cfg.col_gain_sigma * g, drift_column=cfg.drift_column * g)  # fmt: skip
+    if temporal_gain != 1.0:
+        t = float(temporal_gain)
+        cfg = dataclasses.replace(cfg, netd_mk=cfg.netd_mk * t, row_temporal_sigma=cfg.row_temporal_sigma * t)
+    return cfg
 
 
 def synthetic_camera(width: int = 640, height: int = 512, distortion: bool = False) -> CameraModel:
@@ -155,7 +165,8 @@ class SyntheticSequence(Sequence):
         self.config = c = config
         self.name = f"{c.scene}_{c.trajectory}"
         self.source = f"synthetic:{c.scene}/{c.trajectory}/seed={c.seed}/noise={c.noise}" + (
-            f"/pattern_gain={c.pattern_gain:g}" if c.pattern_gain != 1.0 else "")
+            f"/pattern_gain={c.pattern_gain:g}" if c.pattern_gain != 1.0 else "") + (
+            f"/temporal_gain={c.temporal_gain:g}" if c.temporal_gain != 1.0 else "")
         self.camera = synthetic_camera(c.width, c.height, c.distortion)
         self.stereo = (
             StereoExtrinsics(np.eye(3), np.array([-c.baseline_m, 0.0, 0.0]), right_camera=self.camera) if c.stereo else None
@@ -224,7 +235,7 @@ class SyntheticSequence(Sequence):
             cam_l = IndependentCamera(c.height, c.width, seed=self._cam_seeds[0], config=cfg)
             cam_r = IndependentCamera(c.height, c.width, seed=self._cam_seeds[1], config=cfg) if c.stereo else None
         else:
-            noise = camera_noise(c.noise, c.pattern_gain)
+            noise = camera_noise(c.noise, c.pattern_gain, c.temporal_gain)
             cam_l = SimulatedCamera(noise, c.height, c.width, seed=self._cam_seeds[0])
             cam_r = SimulatedCamera(noise, c.height, c.width, seed=self._cam_seeds[1]) if c.stereo else None
         times = self.frame_times_ns()
