@@ -41,7 +41,7 @@ def invert_plugin(tmp_path, monkeypatch):
 def test_builtins_are_tidys_classical_filters_and_the_harness_own():
     names = R.available_denoisers()
     assert list(R.classical_denoisers()) == list(classical.CLASSICAL)
-    assert set(names) == set(classical.CLASSICAL) | {"tidy", "tidy_video", "fpn_video", "add_noise", "oracle_clean"}
+    assert set(names) == set(classical.CLASSICAL) | {"tidy", "tidy_video", "fpn_video", "destripe_tidy", "add_noise", "oracle_clean"}
     assert names["wavelet"] == "tidy.classical:wavelet_bayes"
 
 
@@ -121,7 +121,7 @@ def test_variants_file_errors_name_the_problem(tmp_path):
 def test_presets_share_one_variant_set():
     tio, depth = load_pipeline("tio"), load_pipeline("depth")
     assert list(tio.variants) == ["none", "tidy", "tidy_video", "fpn_video", "tidy_video_hp", "fpn_video_hp", "tidy_v1",
-                                  "tidy_video_v1", "median",
+                                  "tidy_video_v1", "destripe_tidy", "median",
                                   "bilateral", "gaussian", "nlm", "destripe", "bm3d", "destripe_bm3d", "clean", "worse"]
     assert list(depth.variants) == [v for v in tio.variants if v != "nlm"]
     assert all(depth.variants[k] == tio.variants[k] for k in depth.variants)

@@ -108,12 +108,16 @@ def test_each_stereo_camera_keeps_its_own_pattern_state(monkeypatch):
 def test_tio_on_a_strong_static_pattern_the_temporal_estimate_beats_single_frame_tidy():
     """Odometry on a camera whose static stripes dominate (640x512, pattern x3, 200 frames at 20 Hz,
     distorted), 5 perturbation trials. What holds on OpenCV's own paths and with AVX2/FMA3 off
-    (bench/README.md, "Numbers that hold on another CPU"; 7 trials each): the temporal pattern
-    estimate, alone (fpn_video) or before TIDY (tidy_video), beats single-frame TIDY with separate
-    bands; before TIDY it lowers the share of static tracks below TIDY's in every trial; without
-    its state it cannot track at all. Against the single-frame destriper the bands overlap on both paths
-    (fpn_video 0.123 (0.052-0.756) against 0.396 (0.198-0.642) plainly, 0.065 (0.039-0.417) against
-    0.375 (0.146-0.504) with SSE4): no ATE result, so none is claimed here."""
+    (bench/README.md, "No harm after the pattern correction"): the temporal pattern estimate, alone
+    (fpn_video) or before TIDY (tidy_video), beats single-frame TIDY with separate bands (ATE
+    fpn_video 0.024-0.072 and tidy_video 0.045-0.064 over 7 trials against tidy 0.341-1.125
+    plainly; 0.039-0.087 and 0.035-0.071 against 0.279-1.395 with SSE4); without its state it
+    cannot track at all. The destriper before TIDY (destripe_tidy), a single-frame method, also
+    beats TIDY alone with separate bands (0.044-0.108 plainly, 0.043-0.166 with SSE4): what TIDY
+    leaves of a strong pattern's whole-column offsets is what costs the odometry. Against the
+    single-frame destriper the bands overlap on both paths: no ATE result, so none is claimed. The
+    share of static tracks is lower with tidy_video than with tidy in every SSE4 trial, but plainly
+    one trial of five reaches tidy's lowest (0.0267 against 0.0266): not claimed either."""
     cfg = load_pipeline("tio")
     # without its state: every part re-learnt from the frame alone (no registration either: that
     # reads the previous frame)
@@ -122,13 +126,11 @@ def test_tio_on_a_strong_static_pattern_the_temporal_estimate_beats_single_frame
     cfg.variants["fpn_video_nostate"] = VariantSpec("fpn_video", nostate)
     seq = SyntheticSequence("atrium", "eight", frames=200, noise="indoor_severe", pattern_gain=3, distortion=True,
                             fps=20.0)
-    names = ["tidy", "fpn_video", "fpn_video_nostate", "tidy_video"]
+    names = ["tidy", "fpn_video", "fpn_video_nostate", "tidy_video", "destripe_tidy"]
     res = harness.run(cfg, seq, variants=names, trials=5, sinks=False).variants
     m = {v: r.metrics for v, r in res.items()}
-    for v in ("fpn_video", "tidy_video"):
+    for v in ("fpn_video", "tidy_video", "destripe_tidy"):
         assert not m[v]["failed"] and m[v]["ate_hi"] < m["tidy"]["ate_lo"], (v, m[v], m["tidy"])
-    static = {v: [t["static_ratio"] for t in res[v].trials] for v in ("tidy", "tidy_video")}
-    assert max(static["tidy_video"]) < min(static["tidy"]), static
     assert m["fpn_video_nostate"]["failed"] and m["fpn_video_nostate"]["n_failed"] == 5
 
 

@@ -20,6 +20,8 @@ variants:
   # TIDY-lite v1 (tidy/weights/lite.pt).
   tidy_v1: {denoiser: tidy, params: {model: lite, backend: onnx, spin: false}, description: "TIDY-lite v1 (shipped weights)"}
   tidy_video_v1: {denoiser: tidy_video, params: {model: lite, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v1"}
+  # The destriper before TIDY-lite v2: for tracking on a strong static pattern (it costs image quality).
+  destripe_tidy: {denoiser: destripe_tidy, params: {model: lite2, backend: onnx, spin: false}, description: "moment-matching destriper, then TIDY-lite v2"}
   median: {denoiser: median, params: {ksize: 5}}
   bilateral: {denoiser: bilateral, params: {d: 9, sigma_color: 30.0, sigma_space: 5.0}}
   gaussian: {denoiser: gaussian, params: {sigma: 1.5}}

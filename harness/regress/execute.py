@@ -62,7 +62,7 @@ def _resolve_pipeline(run: RunSpec, suite: SuiteConfig):
 def _skip_reason(cfg, variant: str) -> str | None:
     """Why a variant cannot run in this checkout (shipped TIDY weights missing), else None."""
     vs = cfg.variant(variant)
-    if vs.denoiser not in ("tidy", "tidy_video"):  # the variants that load TIDY weights
+    if vs.denoiser not in ("tidy", "tidy_video", "destripe_tidy"):  # the variants that load TIDY weights
         return None
     try:
         from tidy import weights as W

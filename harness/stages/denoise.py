@@ -11,6 +11,11 @@ The names pipelines use for them, and for the classical filters of :mod:`tidy.cl
   pattern estimate alone, no network (the ablation). Both keep state: one instance per stream. On
   a sequence with an IMU the runner passes each frame's gyro rotation (``rotation_px``): a camera
   standing still learns nothing from people walking past, a turning one learns without a shift.
+* ``destripe_tidy``: the moment-matching destriper (:func:`tidy.classical.destripe`), then the TIDY
+  network (params: those of ``tidy``): a single-frame variant for tracking. It removes whole
+  columns' offsets the network leaves (a tracker's static features on a strong pattern) and with
+  them some of the scene's own column structure, which costs image quality (bench/README.md, "No
+  harm after the pattern correction").
 * ``oracle_clean``: not a denoiser; the runner feeds the noise-free frame of the same instant
   (synthetic sequences only), tone-mapped like the noisy one: the front-end's upper bound.
 * ``add_noise``: deliberately worsens the input (Gaussian ``sigma`` plus column stripes of
@@ -40,6 +45,13 @@ def tidy_denoiser(model: str | None = None, backend: str = "onnx", device: str =
     except ImportError as exc:
         raise HarnessError(f"variant 'tidy' is not available in this build ({exc})") from None
     return den
+
+
+def destripe_tidy_denoiser(model: str | None = None, backend: str = "onnx", device: str = "cpu", **kw: Any) -> DenoiseFn:
+    from tidy.classical import destripe
+
+    den = tidy_denoiser(model, backend, device, **kw)
+    return lambda img: den(destripe(img))
 
 
 def _fpn_config(params: dict[str, Any], variant: str):

@@ -42,6 +42,7 @@ BUILTIN_DENOISERS: dict[str, str] = {
     "tidy": "harness.stages.denoise:tidy_denoiser",
     "tidy_video": "harness.stages.denoise:tidy_video_denoiser",
     "fpn_video": "harness.stages.denoise:fpn_video_denoiser",
+    "destripe_tidy": "harness.stages.denoise:destripe_tidy_denoiser",
     "add_noise": "harness.stages.denoise:add_noise_denoiser",
     "oracle_clean": "harness.stages.denoise:oracle_clean",
 }
