@@ -4,7 +4,8 @@
 # Gaussian share (0.18 -> 0.35, sigma U(2, 30)), 256-px crops of batch 4 (about 1.2x stage 3's
 # pixels per step; a stripe a few columns wide is seen over more rows), a lower peak lr for a
 # fine-tune. The held-out families (bench/heldout_noise.py) stay unseen; selection is on val_presets.
-# Resume this stage from train_state/lite2_s4/last.pt (see train_state/README.md).
+# Its final checkpoint is in the git history (train_state/lite2_s4/last.pt at 57e0fa7; tidy/weights/README.md,
+# "Earlier checkpoints"); stage 5 continues from it.
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2_s4.yaml --out runs/train/lite2_s4
 name: lite2_s4
 seed: 3

@@ -4,7 +4,9 @@
 # Gaussian share 0.28, the wide pattern family back to 0.50 and the stripe family 0.07, 256-px crops of
 # batch 4, a gentler peak lr (1.2e-4). The held-out families (bench/heldout_noise.py) stay unseen;
 # selection is on val_presets.
-# Resume this stage from train_state/lite2_s5/last.pt (see train_state/README.md).
+# init_from is stage 4's checkpoint, in the git history since stage 5 replaced it (restore it with
+# `git show 57e0fa7:train_state/lite2_s4/last.pt > train_state/lite2_s4/last.pt`: tidy/weights/README.md,
+# "Earlier checkpoints"). Resume this stage from train_state/lite2_s5/last.pt (see train_state/README.md).
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2_s5.yaml --out runs/train/lite2_s5
 name: lite2_s5
 seed: 4

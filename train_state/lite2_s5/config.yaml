@@ -1,7 +1,7 @@
-name: lite2_s4
-seed: 3
+name: lite2_s5
+seed: 4
 max_steps: 200000
-max_minutes: 105.0
+max_minutes: 100.0
 threads: 1
 device: cpu
 amp: false
@@ -13,7 +13,7 @@ export_dtype: float16
 model:
   preset: lite2
   overrides: {}
-  init_from: train_state/lite2_s3/last.pt
+  init_from: train_state/lite2_s4/last.pt
 data:
   clean_dirs:
   - ../shared/data/thermal/clean/roadscene
@@ -23,10 +23,10 @@ data:
   crop: 256
   batch_size: 4
   noise_mix:
-    wide8: 0.45
+    wide8: 0.5
     raw16: 0.1
-    stripe8: 0.05
-    gaussian: 0.35
+    stripe8: 0.07
+    gaussian: 0.28
     clean: 0.05
   wide8:
     strength:
@@ -46,7 +46,7 @@ data:
   val_max_files: 12
   final_val_full: false
 optim:
-  lr: 0.0002
+  lr: 0.00012
   betas:
   - 0.9
   - 0.9
