@@ -71,7 +71,7 @@ def _solve_spd(M: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``M^-1 b`` for a small symmetric positive-definite ``M`` (Cholesky: LAPACK's dposv, which at this
     size leaves BLAS's worker threads asleep; a general solve wakes them, and on a busy machine they cost
     ten times the arithmetic)."""
-    from scipy.linalg import lapack
+    from scipy.linalg import lapack  # imported once by SmoothProfile(): the first solve pays nothing
 
     _, x, info = lapack.dposv(M, b)
     if info != 0:
@@ -93,6 +93,8 @@ class SmoothProfile:
 
     def __init__(self, n: int, spacing: int = 4, time_constant: int = 150, ridge: float = 1e-3,
                  follow: float = 0.5, solve_every: int = 3) -> None:
+        import scipy.linalg.lapack  # noqa: F401  (for _solve_spd: a first import takes tens of ms)
+
         self.n, self.time_constant, self.ridge, self.follow = int(n), int(time_constant), float(ridge), float(follow)
         self.solve_every = int(solve_every)
         knots = np.arange(0.0, n - 1 + spacing, spacing)
