@@ -101,15 +101,13 @@ class SmoothProfile:
         pos = np.arange(n, dtype=np.float64)
         k = np.minimum(np.searchsorted(knots, pos, side="right") - 1, len(knots) - 2)
         f = (pos - knots[k]) / (knots[k + 1] - knots[k])
-        self.basis = np.zeros((n, len(knots)))
-        self.basis[np.arange(n), k] = 1.0 - f
-        self.basis[np.arange(n), k + 1] = f
-        # the basis is two hats a row: knot ``_knot[p]`` with weight ``1 - _frac[p]``, the next with ``_frac[p]``
+        # the basis, two hats a row: knot ``_knot[p]`` with weight ``1 - _frac[p]``, the next with ``_frac[p]``
+        self.knots = len(knots)
         self._knot, self._frac = k, f
         self.reset()
 
     def reset(self) -> None:
-        m = self.basis.shape[1]
+        m = self.knots
         self.A = np.zeros((m, m))
         self.b = np.zeros(m)
         self.count = 0
@@ -129,7 +127,7 @@ class SmoothProfile:
             return
         # the rows of K = B[j] - (1 - f) B[j - k] - f B[j - k - 1] hold six entries (two hats each),
         # so K^T K and K^T d are sums of 6x6 outer products: bincounts, no dense product
-        m = self.basis.shape[1]
+        m = self.knots
         cols = np.empty((len(j), 6), np.int64)
         vals = np.empty((len(j), 6))
         for t, (p, wgt) in enumerate(((j, 1.0), (j - k, -(1.0 - f)), (j - k - 1, -f))):

@@ -61,8 +61,10 @@ def _resolve_pipeline(run: RunSpec, suite: SuiteConfig):
 
 def _skip_reason(cfg, variant: str) -> str | None:
     """Why a variant cannot run in this checkout (shipped TIDY weights missing), else None."""
+    from harness.stages.denoise import NETWORK_DENOISERS
+
     vs = cfg.variant(variant)
-    if vs.denoiser not in ("tidy", "tidy_video", "destripe_tidy"):  # the variants that load TIDY weights
+    if vs.denoiser not in NETWORK_DENOISERS:
         return None
     try:
         from tidy import weights as W

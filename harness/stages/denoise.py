@@ -32,6 +32,10 @@ from harness.errors import HarnessError
 
 DenoiseFn = Callable[[np.ndarray], np.ndarray]
 
+NETWORK_DENOISERS = ("tidy", "tidy_video", "destripe_tidy")
+"""The factories here that load TIDY weights (their ``model`` param): a checkout without the shipped
+weights skips their variants."""
+
 
 def tidy_denoiser(model: str | None = None, backend: str = "onnx", device: str = "cpu", **kw: Any) -> DenoiseFn:
     from tidy.errors import TidyError
