@@ -254,3 +254,36 @@ def test_obv_extracted_folder_named_after_bag(tmp_path):
     seq = open_sequence("H_a_circle_1", registry=reg)
     assert type(seq).__name__ == "ObvExtractedSequence" and seq.gt_frame == "lidar_odometry_body"
     assert [f.t_ns - T0 for f in seq.frames()] == [0, DT]
+
+
+SYNTH_SMALL = """
+version: 1
+datasets:
+  synthetic:
+    reader: synthetic
+    root: ${TIDY_CACHE}/synthetic
+    sequences:
+      small: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 90, seed: 0, width: 320, height: 256}
+"""
+
+
+def test_synthetic_sequence_and_its_cached_bag_give_the_same_tio_trial(tmp_path, monkeypatch):
+    """``harness.run`` on the in-memory sequence and on the bag it caches (what ``harness run tio``
+    reads) must give the same trial to the last digit: the same frames, IMU samples and the same
+    stated IMU noise, which the VIO weighs its IMU factors with."""
+    import harness
+    from harness.datasets.synthetic import SyntheticSequence
+    from harness.pipeline import load_pipeline
+
+    monkeypatch.setenv("TIDY_DATASETS", str(tmp_path / "no-user-file.yaml"))
+    monkeypatch.setenv("TIDY_CACHE", str(tmp_path / "cache"))
+    bag = open_sequence("small", registry=load_registry(write_yaml(tmp_path / "r.yaml", SYNTH_SMALL)))
+    mem = SyntheticSequence(scene="corridor", trajectory="circle", noise="indoor_severe", frames=90, seed=0,
+                            width=320, height=256)
+    assert mem.imu_noise == bag.imu_noise and mem.imu_noise.source == "synthetic IMU"
+    got = [harness.run(load_pipeline("tio"), s, variants=["destripe"], trials=1, sinks=False).variants["destripe"]
+           for s in (bag, mem)]
+    a, b = (dict(v.trials[0]) for v in got)
+    assert np.isfinite(a["ate_rmse"]) and a["ate_rmse"] < 0.5
+    for k in ("ate_rmse", "mean_track_length", "inlier_ratio"):
+        assert a[k] == b[k], (k, a[k], b[k])

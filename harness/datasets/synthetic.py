@@ -26,7 +26,7 @@ from typing import Iterator
 import numpy as np
 
 from harness.core.sequence import CameraModel, Frame, ImuBatch, Pose, Sequence, SequenceInfo, StereoExtrinsics, Trajectory
-from harness.datasets.imu_sim import IMU_NOISE_OFF, T_IMU_CAM, ImuModel, ImuNoiseConfig
+from harness.datasets.imu_sim import IMU_NOISE_OFF, T_IMU_CAM, ImuModel, ImuNoiseConfig, stated_noise
 from harness.errors import HarnessError
 from tidy.errors import TidyError
 from tidy.sim.render import Renderer
@@ -174,7 +174,11 @@ class SyntheticSequence(Sequence):
         self.T_imu_cam = T_IMU_CAM.copy()
         self.world = SimWorld(c.world_config())
         self.scene, self.path = self.world.scene, self.world.path
-        self.imu_model = ImuModel(self.path, self.T_imu_cam, ImuNoiseConfig() if c.imu_noise else IMU_NOISE_OFF, seed=c.seed)
+        imu_cfg = ImuNoiseConfig() if c.imu_noise else IMU_NOISE_OFF
+        self.imu_model = ImuModel(self.path, self.T_imu_cam, imu_cfg, seed=c.seed)
+        # what the simulated IMU's datasheet says, as its cached bag's reader states it: the VIO
+        # weighs its IMU factors with these, so both entry points must give the same ones
+        self.imu_noise = stated_noise(imu_cfg)
         ss = np.random.SeedSequence([c.seed, 5150])
         self._cam_seeds = [int(x) for x in ss.generate_state(2)]
 
