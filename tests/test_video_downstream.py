@@ -150,9 +150,9 @@ def test_tio_after_the_pattern_correction_the_network_costs_the_tracker_nothing(
     single-frame TIDY, the trial bands apart, in ATE, in mean track length or in the share of inliers.
     The same check fails for the v1 network, whose tracks are shorter outside the bands. Measured (min-max over
     5 trials, plain / with AVX2,FMA3 off): ATE fpn_video 0.031-0.067 / 0.043-0.055, tidy_video
-    0.052-0.061 / 0.027-0.047, tidy_video_v1 0.048-0.076 / 0.037-0.070, tidy 0.27-1.75 / 0.34-0.61;
+    0.051-0.061 / 0.027-0.047, tidy_video_v1 0.048-0.076 / 0.040-0.074, tidy 0.27-1.75 / 0.34-0.61;
     mean track length fpn_video 9.34-9.51 / 9.47-9.63, tidy_video 9.45-9.63 / 9.54-9.82, tidy_video_v1
-    6.99-7.39 / 7.02-7.16 frames."""
+    6.99-7.39 / 7.05-7.28 frames."""
     seq = SyntheticSequence("atrium", "eight", frames=200, noise="indoor_severe", pattern_gain=3, temporal_gain=0.25,
                             distortion=True, fps=20.0)
     names = ["tidy", "fpn_video", "tidy_video", "tidy_video_v1"]
