@@ -256,15 +256,8 @@ def test_obv_extracted_folder_named_after_bag(tmp_path):
     assert [f.t_ns - T0 for f in seq.frames()] == [0, DT]
 
 
-SYNTH_SMALL = """
-version: 1
-datasets:
-  synthetic:
-    reader: synthetic
-    root: ${TIDY_CACHE}/synthetic
-    sequences:
-      small: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 90, seed: 0, width: 320, height: 256}
-"""
+SYNTH_SMALL = SYNTH.replace("tiny: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 3, seed: 0, width: 64, height: 48}",
+                            "small: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 90, seed: 0, width: 320, height: 256}")
 
 
 def test_synthetic_sequence_and_its_cached_bag_give_the_same_tio_trial(tmp_path, monkeypatch):
