@@ -41,8 +41,15 @@ datasets:
     #   here without it, e.g. a synthetic one, keeps its poses as they are): the GT
     #   (/aft_mapped_to_init, A-LOAM) is the LiDAR body, T_lidar_thermal =
     #   inv(Transformation_RGB_to_LiDAR) @ T_rgb_thermal, a 0.19 m lever arm.
+    # Camera-IMU conventions, verified against Kalibr's sources (ethz-asl/kalibr: wiki "yaml formats",
+    # IccUtil.py printResultTxt, IccSensors.py addCameraErrorTerms) and pinned by tests/test_obv_conventions.py:
+    # T_ic "(cam0 to imu0)" maps camera points into the IMU frame and is T_imu_cam as is (T_ci and a
+    # camchain's T_cam_imu map IMU -> camera and are inverted); "timeshift cam0 to imu0 (t_imu = t_cam +
+    # shift)" is imu_time_offset_s, and IMU stamps come onto the camera clock as t_imu - shift (-0.0288 s:
+    # the IMU's stamp of an instant is 28.8 ms smaller than the camera's). The shift is Kalibr's for
+    # cam0 (the RGB camera), used for the thermal camera as is: its own latency is not calibrated.
     # The direction of "RGB_to_X" is not documented; both are read as poses (harness.datasets.calib,
-    # EXTRINSIC_CONVENTION), unverified against the data. The -0.0288 s time shift is Kalibr's for cam0.
+    # EXTRINSIC_CONVENTION), still unverified against the data.
     calibration:
       file: calibration/Handheld_thermal.txt
       imu_cam_file: calibration/Handheld_imu_cam.txt

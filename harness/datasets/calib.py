@@ -169,7 +169,10 @@ def parse_kalibr_report(path: str | Path) -> tuple[np.ndarray, float]:
 
     Accepts ``T_ic: (cam0 to imu0)`` (used as is) or ``T_ci: (imu0 to cam0)`` (inverted), a 3x3
     rotation alone (translation zero), and ``timeshift cam0 to imu0: [s] (t_imu = t_cam + shift)``.
-    A camchain yaml's ``T_cam_imu`` (imu -> cam) and ``timeshift_cam_imu`` are read too.
+    A camchain yaml's ``T_cam_imu`` (imu -> cam) and ``timeshift_cam_imu`` are read too. These are
+    Kalibr's own conventions (``IccUtil.printResultTxt`` prints ``T_ci`` = IMU-to-camera and ``T_ic``
+    its inverse; wiki "yaml formats": ``T_cam_imu`` "from IMU to camera coordinates",
+    ``timeshift_cam_imu`` "t_imu = t_cam + shift"); tests/test_obv_conventions.py pins them.
     """
     path = Path(path)
     try:

@@ -6,9 +6,17 @@ handheld/UGV, mono8 on the UAV), IMU ``/imu/data`` (100 Hz), ground truth ``/aft
 (``PoseStamped``, UAV). Synthetic bags written by :func:`write_obv_bag` add ``/flir_boson/image_clean``,
 ``/flir_boson_right/image_raw`` (+ ``_clean``) and ``/thermal/depth`` (32FC1 metres).
 
-**Clocks.** Frame times are image header stamps (bag record time when a stamp is zero). IMU stamps
-are converted to the camera clock with the Kalibr shift: ``t_cam = t_imu - offset`` where
-``t_imu = t_cam + offset`` (handheld offset -0.0288 s).
+**Clocks and extrinsic (Kalibr's conventions, checked against its sources; pinned by
+tests/test_obv_conventions.py).** Frame times are image header stamps (bag record time when a stamp
+is zero). OBV's ``calibration/<Platform>_imu_cam.txt`` are Kalibr result texts; Kalibr prints
+``T_ci: (imu0 to cam0)`` (IMU -> camera coordinates; a camchain's ``T_cam_imu``) and ``T_ic: (cam0 to
+imu0)``, its inverse (ethz-asl/kalibr, ``kalibr_imu_camera_calibration/IccUtil.py`` ``printResultTxt``;
+wiki "yaml formats"). ``T_ic`` maps camera points into the IMU frame and is ``T_imu_cam`` as is. Its
+``timeshift cam0 to imu0`` is ``t_imu = t_cam + shift`` (an observation stamped ``t_cam`` sits at IMU
+time ``t_cam + shift``: ``IccSensors.py`` ``addCameraErrorTerms``), so IMU stamps come onto the camera
+clock as ``t_cam = t_imu - offset`` (handheld offset -0.0288 s: the IMU's stamp of an instant is
+28.8 ms smaller than the camera's). OBV's Kalibr cam0 is the RGB camera; the thermal camera's
+extrinsic is composed with RGB->thermal and the shift is used as is (see :func:`load_calibration`).
 
 **Ground-truth frame.** OBV's ``/aft_mapped_to_init`` is the LiDAR-odometry (A-LOAM) pose of the
 LiDAR-mapping body frame, *not* the thermal camera. Unless ``T_body_cam`` (camera in that body frame)
