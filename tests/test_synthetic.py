@@ -147,6 +147,74 @@ def test_imu_integration_reproduces_gt(imu_noise, rot_tol_deg, pos_tol_m):
     assert pos_err < pos_tol_m, pos_err
 
 
+def _integration_error(seq, seconds: float = 3.0) -> float:
+    """Position error (m) of the IMU body after integrating ``seconds`` of ideal IMU from its true state."""
+    ft = seq.frame_times_ns()
+    n = int(seconds * seq.config.fps) + 1
+    batches = [seq.imu_between(int(ft[i - 1]), int(ft[i]), np.random.default_rng(i)) for i in range(1, n)]
+    ts = np.concatenate([b.t_ns for b in batches])
+    p_i, v_i, R_wi = seq.imu_model.imu_state(seq.path_time(ts[:1]))
+    _R, _v, p, _t = _integrate(batches, R_wi[0], v_i[0], p_i[0])
+    p_true, _, _ = seq.imu_model.imu_state(seq.path_time(ts[-1:]))
+    return float(np.linalg.norm(p - p_true[0]))
+
+
+RIGS = {
+    "walk_kalibr_shifted": dict(trajectory="walk", extrinsic="kalibr", imu_time_shift_s=-0.0288, speed_mps=0.9),
+    "circle_lever10_400hz": dict(trajectory="circle", extrinsic="kalibr", lever_arm_m=0.10, imu_rate_hz=400.0),
+    "eight_identity_no_lever": dict(trajectory="eight", extrinsic="identity", lever_arm_m=0.0),
+}
+
+
+@pytest.mark.parametrize("rig", sorted(RIGS))
+def test_rig_imu_integrates_to_the_trajectory(rig, monkeypatch):
+    """Every rig of the matrix (extrinsic, lever arm, rate, time shift as data): 3 s of its ideal IMU
+    (1 kHz, so the discretisation stays sub-millimetre) integrated from the true IMU state land on the
+    IMU's true position within 0.5 mm (measured 0.04 mm at most), a check written apart from the
+    estimator (no gtsam, no ImuBuffer). With the lever arm's terms left out of the specific force, the
+    rigs with a lever arm miss by 13-29 mm: the check sees a generator that ignores the lever arm."""
+    params = dict(frames=200, noise="clean", width=32, height=24, imu_noise=False, fps=20.0, imu_rate_hz=1000.0)
+    params.update(RIGS[rig])
+    seq = SyntheticSequence(scene="corridor", **params)
+    assert seq.imu_time_offset_s == pytest.approx(RIGS[rig].get("imu_time_shift_s", 0.0))
+    err = _integration_error(seq)
+    assert err < 5e-4, err
+    lever = np.linalg.norm(seq.T_imu_cam[:3, 3])
+    if lever > 0:
+        from harness.datasets import imu_sim
+
+        def no_lever(self, t):
+            s = self.path.state(t)
+            R_wi = s.R @ self.R_ic.T
+            return s.omega_cam @ self.R_ic.T, np.einsum("nji,nj->ni", R_wi, s.a - GRAVITY_W[None, :])
+
+        monkeypatch.setattr(imu_sim.ImuModel, "ideal", no_lever)
+        assert _integration_error(seq) > 0.005
+
+
+def test_rig_time_shift_stamps_the_imu_clock_and_survives_the_bag(tmp_path):
+    """A rig whose IMU stamps carry a time shift: the IMU samples on its own clock's grid (camera-clock
+    stamps + shift are multiples of 1/rate), the values are the true ones at the camera-clock stamps,
+    and the OBV bag written from it states the shift and reads back the same camera-clock stamps."""
+    from harness.datasets.obv import ObvBagSequence, ObvTopics, load_calibration, write_obv_bag
+
+    shift = -0.0288
+    seq = SyntheticSequence("corridor", "walk", frames=6, noise="clean", width=32, height=24, imu_noise=False,
+                            fps=20.0, imu_rate_hz=100.0, imu_time_shift_s=shift)
+    frames = list(seq.frames())
+    t = np.concatenate([f.imu.t_ns for f in frames])
+    on_imu_clock = t + int(round(shift * 1e9)) - 1_000_000_000
+    assert np.all(on_imu_clock % 10_000_000 == 0), on_imu_clock[:4]
+    gyro, accel = seq.imu_model.ideal(seq.path_time(t))
+    np.testing.assert_allclose(np.concatenate([f.imu.accel for f in frames]), accel, atol=1e-12)
+    bag = write_obv_bag(seq, tmp_path / "rig.bag")
+    cal = load_calibration(bag, None, None, None)
+    assert cal.imu_time_offset_s == pytest.approx(shift)
+    back = ObvBagSequence(bag, cal, ObvTopics(), T_body_cam=None, gt_frame="camera")
+    t_back = np.concatenate([f.imu.t_ns for f in back.frames() if f.imu is not None])
+    np.testing.assert_array_equal(np.sort(np.unique(t_back)), np.sort(np.unique(t[t <= frames[-1].t_ns])))
+
+
 def test_imu_batches_partition_time_and_static_imu_reads_gravity():
     seq = SyntheticSequence("room", "static", frames=6, noise="clean", width=32, height=24, imu_noise=False)
     frames = list(seq.frames())

@@ -31,6 +31,40 @@ T_IMU_CAM = np.array(
     ]
 )
 
+# Camera -> IMU as Kalibr estimated it on the OdomBeyondVision handheld rig (``T_ic``, unrounded):
+# an arbitrary rotation a few degrees off the axis permutation above.
+T_IMU_CAM_KALIBR = np.array(
+    [
+        [-0.999272, -0.03814874, -0.00038945, 0.02803435],
+        [0.00081491, -0.01113781, -0.99993764, -0.06177305],
+        [0.03814202, -0.99921, 0.01116079, -0.09881003],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+)
+
+EXTRINSICS: dict[str, np.ndarray] = {
+    "obv_axes": T_IMU_CAM,
+    "kalibr": T_IMU_CAM_KALIBR,
+    "identity": np.eye(4),
+}
+"""Named camera -> IMU extrinsics of the simulated rig (``T_imu_cam``)."""
+
+
+def rig_extrinsic(name: str, lever_arm_m: float | None = None) -> np.ndarray:
+    """``T_imu_cam`` of the named extrinsic; with ``lever_arm_m`` its translation is rescaled to that
+    length (0: IMU and camera share an origin; a zero translation takes the direction of
+    ``obv_axes``'s)."""
+    if name not in EXTRINSICS:
+        raise ValueError(f"unknown extrinsic {name!r}; choose one of {sorted(EXTRINSICS)}")
+    T = EXTRINSICS[name].copy()
+    if lever_arm_m is not None:
+        if not lever_arm_m >= 0:
+            raise ValueError(f"lever_arm_m must be >= 0, got {lever_arm_m}")
+        t = T[:3, 3] if np.linalg.norm(T[:3, 3]) > 0 else T_IMU_CAM[:3, 3]
+        T[:3, 3] = float(lever_arm_m) * t / np.linalg.norm(t)
+    return T
+
+
 @dataclass(frozen=True)
 class ImuNoiseConfig:
     """IMU noise (defaults: OdomBeyondVision's Kalibr densities, a consumer MEMS IMU)."""
@@ -50,6 +84,15 @@ class ImuNoiseConfig:
 
 
 IMU_NOISE_OFF = ImuNoiseConfig(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def scaled_bias(n: ImuNoiseConfig, scale: float) -> ImuNoiseConfig:
+    """``n`` with its gyro and accelerometer biases (constant and slow) scaled by ``scale``."""
+    import dataclasses
+
+    return dataclasses.replace(n, gyro_bias_sigma=n.gyro_bias_sigma * scale, accel_bias_sigma=n.accel_bias_sigma * scale,
+                               gyro_bias_wander=n.gyro_bias_wander * scale,
+                               accel_bias_wander=n.accel_bias_wander * scale)  # fmt: skip
 
 
 def stated_noise(n: ImuNoiseConfig) -> ImuNoise:

@@ -26,7 +26,7 @@ from typing import Iterator
 import numpy as np
 
 from harness.core.sequence import CameraModel, Frame, ImuBatch, Pose, Sequence, SequenceInfo, StereoExtrinsics, Trajectory
-from harness.datasets.imu_sim import IMU_NOISE_OFF, T_IMU_CAM, ImuModel, ImuNoiseConfig, stated_noise
+from harness.datasets.imu_sim import EXTRINSICS, IMU_NOISE_OFF, ImuModel, ImuNoiseConfig, rig_extrinsic, scaled_bias, stated_noise
 from harness.errors import HarnessError
 from tidy.errors import TidyError
 from tidy.sim.render import Renderer
@@ -69,6 +69,18 @@ class SyntheticConfig:
     """Mean walking speed (m/s)."""
     imu_noise: bool = True
     """Add IMU white noise and bias (False: ideal readings)."""
+    imu_bias_scale: float = 1.0
+    """Scales the simulated IMU's gyro and accelerometer biases (constant and slow parts)."""
+    extrinsic: str = "obv_axes"
+    """The camera -> IMU rotation (harness.datasets.imu_sim.EXTRINSICS): obv_axes (the OBV handheld
+    Kalibr result rounded to an axis permutation), kalibr (that result unrounded), identity."""
+    lever_arm_m: float | None = None
+    """The IMU's offset from the camera (m) along the extrinsic's own direction (None: the
+    extrinsic's own, 12 cm; 0: none). The IMU's specific force is simulated at the IMU."""
+    imu_time_shift_s: float = 0.0
+    """Camera-IMU time shift the IMU stamps carry, as a Kalibr calibration states it
+    (``t_imu = t_cam + shift``): the IMU samples on its own clock's grid, the sequence states the
+    shift as ``imu_time_offset_s`` and delivers the stamps on the camera clock, as a reader does."""
     supersample: int = 1
     """1, or 2 for 2x2 anti-aliasing (about 4x slower)."""
     psf_sigma_px: float = 0.5
@@ -103,6 +115,13 @@ class SyntheticConfig:
             raise HarnessError(f"synthetic: frames must be >= 1, got {self.frames}")
         if self.fps <= 0 or self.imu_rate_hz <= 0:
             raise HarnessError(f"synthetic: fps and imu_rate_hz must be positive, got {self.fps}, {self.imu_rate_hz}")
+        if self.extrinsic not in EXTRINSICS:
+            raise HarnessError(f"synthetic: unknown extrinsic {self.extrinsic!r}; choose one of {sorted(EXTRINSICS)}")
+        if self.lever_arm_m is not None and not self.lever_arm_m >= 0:
+            raise HarnessError(f"synthetic: lever_arm_m must be >= 0 or None, got {self.lever_arm_m}")
+        if not (self.imu_bias_scale >= 0 and abs(self.imu_time_shift_s) < 1.0):
+            raise HarnessError(f"synthetic: need imu_bias_scale >= 0 and |imu_time_shift_s| < 1 s, got "
+                               f"{self.imu_bias_scale}, {self.imu_time_shift_s}")  # fmt: skip
         for key in ("pattern_gain", "temporal_gain"):
             gain = getattr(self, key)
             if not gain >= 0:
@@ -110,6 +129,15 @@ class SyntheticConfig:
             if self.noise in INDEP_PRESETS and self.noise not in NOISE_PRESETS and gain != 1.0:
                 raise HarnessError(f"synthetic: {key} applies to tidy.noise presets only, not to the independent "
                                    f"preset {self.noise!r} (got {key}={gain:g}; leave it at 1)")  # fmt: skip
+
+
+    def imu_noise_config(self) -> ImuNoiseConfig:
+        """The simulated IMU's noise and bias."""
+        return scaled_bias(ImuNoiseConfig(), self.imu_bias_scale) if self.imu_noise else IMU_NOISE_OFF
+
+    def T_imu_cam(self) -> np.ndarray:
+        """The rig's camera -> IMU extrinsic."""
+        return rig_extrinsic(self.extrinsic, self.lever_arm_m)
 
 
 def camera_noise(preset: str, pattern_gain: float = 1.0, temporal_gain: float = 1.0):
@@ -171,10 +199,11 @@ class SyntheticSequence(Sequence):
         self.stereo = (
             StereoExtrinsics(np.eye(3), np.array([-c.baseline_m, 0.0, 0.0]), right_camera=self.camera) if c.stereo else None
         )
-        self.T_imu_cam = T_IMU_CAM.copy()
+        self.T_imu_cam = c.T_imu_cam()
+        self.imu_time_offset_s = float(c.imu_time_shift_s)
         self.world = SimWorld(c.world_config())
         self.scene, self.path = self.world.scene, self.world.path
-        imu_cfg = ImuNoiseConfig() if c.imu_noise else IMU_NOISE_OFF
+        imu_cfg = c.imu_noise_config()
         self.imu_model = ImuModel(self.path, self.T_imu_cam, imu_cfg, seed=c.seed)
         # what the simulated IMU's datasheet says, as its cached bag's reader states it: the VIO
         # weighs its IMU factors with these, so both entry points must give the same ones
@@ -193,12 +222,14 @@ class SyntheticSequence(Sequence):
         return (np.asarray(t_ns, dtype=np.int64) - START_TIME_NS).astype(np.float64) * 1e-9
 
     def imu_times_ns(self, t_from_ns: int, t_to_ns: int) -> np.ndarray:
-        """IMU sample stamps in ``(t_from_ns, t_to_ns]`` on the fixed grid ``START + k / rate``."""
+        """IMU sample stamps in ``(t_from_ns, t_to_ns]`` on the camera clock: the IMU samples on its own
+        clock's grid ``START + k / rate``, which reads ``imu_time_shift_s`` ahead of the camera's."""
         r = self.config.imu_rate_hz
-        k0 = int(np.floor((t_from_ns - START_TIME_NS) * 1e-9 * r)) - 1
-        k1 = int(np.ceil((t_to_ns - START_TIME_NS) * 1e-9 * r)) + 1
+        shift = int(round(self.config.imu_time_shift_s * 1e9))
+        k0 = int(np.floor((t_from_ns + shift - START_TIME_NS) * 1e-9 * r)) - 1
+        k1 = int(np.ceil((t_to_ns + shift - START_TIME_NS) * 1e-9 * r)) + 1
         k = np.arange(k0, k1 + 1, dtype=np.float64)
-        t = START_TIME_NS + np.round(k * 1e9 / r).astype(np.int64)
+        t = START_TIME_NS + np.round(k * 1e9 / r).astype(np.int64) - shift
         return t[(t > t_from_ns) & (t <= t_to_ns)]
 
     # -- geometry ---------------------------------------------------------------------------------

@@ -14,7 +14,8 @@ Conventions:
   is x forward, y left, z up, and ``R_BODY_CAM`` makes the camera look along body +x.
 
 Named paths (``circle``, ``linear``, ``eight``) scale to the scene's walkable region and are
-periodic, so any number of frames stays inside the scene.
+periodic, so any number of frames stays inside the scene. ``walk`` goes forward from the region's
+start along its heading and does not come back: it stays inside the corridor for its first 20 m.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ GRAVITY_W = np.array([0.0, 0.0, -9.81])
 # Columns are the camera axes (x right, y down, z forward) in the body frame (x fwd, y left, z up).
 R_BODY_CAM = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
-TRAJECTORIES: tuple[str, ...] = ("circle", "linear", "eight", "static")
+TRAJECTORIES: tuple[str, ...] = ("circle", "linear", "eight", "static", "walk")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -39,15 +40,18 @@ TRAJECTORIES: tuple[str, ...] = ("circle", "linear", "eight", "static")
 
 @dataclass(frozen=True)
 class Sinusoids:
-    """``f(t) = c + sum_k a_k sin(w_k t + p_k)``; ``terms`` holds ``(a_k, w_k, p_k)``."""
+    """``f(t) = c + rate t + sum_k a_k sin(w_k t + p_k)``; ``terms`` holds ``(a_k, w_k, p_k)``."""
 
     c: float = 0.0
     terms: tuple[tuple[float, float, float], ...] = ()
+    rate: float = 0.0
 
     def eval(self, t: np.ndarray, order: int = 0) -> np.ndarray:
         """The ``order``-th derivative (0, 1 or 2) at times ``t`` [N] seconds."""
         t = np.asarray(t, dtype=np.float64)
-        out = np.full(t.shape, self.c if order == 0 else 0.0)
+        out = np.full(t.shape, (self.c if order == 0 else self.rate if order == 1 else 0.0))
+        if order == 0 and self.rate:
+            out += self.rate * t
         for a, w, p in self.terms:
             ph = w * t + p
             if order == 0:
@@ -169,6 +173,9 @@ def make_path(name: str, region: WalkRegion, speed: float = 0.75, seed: int = 0)
     * ``linear``: back and forth along the region's x axis with a walking sway.
     * ``eight``: a figure eight (Lissajous 1:2).
 
+    * ``walk``: forward along +x from the region's low-x end at ``speed``, with a slow lateral
+      sway, a gentle yaw swing (+-6 deg) and the head bob; it does not turn back.
+
     * ``static``: the camera held still at the region's centre (for fixed-pattern tests and
       noise calibration; the IMU then reads gravity plus noise).
 
@@ -195,6 +202,10 @@ def make_path(name: str, region: WalkRegion, speed: float = 0.75, seed: int = 0)
         x = Sinusoids(region.cx, ((ax, w, 0.0),))
         y = Sinusoids(region.cy, ((0.03, 2 * np.pi * 0.9, 0.0), (0.25 * ay, 0.5 * w, 0.3)))
         yaw_terms = ((0.15, 0.7 * w + 0.2, 0.5),)
+    elif name == "walk":
+        x = Sinusoids(region.cx - region.ax, ((0.04, 2 * np.pi * 0.9, 0.0),), rate=speed)
+        y = Sinusoids(region.cy, ((0.15, 2 * np.pi * 0.07, 0.4), (0.02, 2 * np.pi * 0.9, 1.2)))
+        yaw_terms = ((np.deg2rad(6.0), 2 * np.pi * 0.11, 0.3), (np.deg2rad(3.0), 2 * np.pi * 0.23, 2.0))
     else:  # eight
         # Mean speed of the 1:2 Lissajous with unit w, found numerically once.
         tt = np.linspace(0, 2 * np.pi, 4001)

@@ -36,11 +36,13 @@ class SyntheticReader(ReaderBase):
 
         bag = ensure_synthetic(ds, seq, root, progress=options.progress)
         cal = load_calibration(bag, None, None, None)  # the calibration text written beside the bag
-        from harness.datasets.imu_sim import IMU_NOISE_OFF, ImuNoiseConfig, stated_noise
+        from harness.datasets.imu_sim import stated_noise
+        from harness.datasets.synthetic import SyntheticConfig
 
         # The synthetic bag's GT topic holds the camera pose itself: no body-to-camera transform.
         out = ObvBagSequence(bag, cal, ObvTopics(), name=seq.name, dataset=ds.name, T_body_cam=None, gt_frame="camera")
-        out.imu_noise = stated_noise(ImuNoiseConfig() if seq.params.get("imu_noise", True) else IMU_NOISE_OFF)
+        params = {k: v for k, v in seq.params.items() if k != "depth"}
+        out.imu_noise = stated_noise(SyntheticConfig(**params).imu_noise_config())
         return out
 
 
