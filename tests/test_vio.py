@@ -18,6 +18,7 @@ import pytest
 
 from harness.core.sequence import ImuBatch
 from harness.core.so3 import so3_exp
+from harness.eval.gravity import GravityEstimate, concat_imu, estimate_gravity
 from harness.eval.trajectory import evaluate_trajectory
 from harness.vo.odometry import MonoOdometry, OdometryConfig
 
@@ -52,7 +53,9 @@ def _run(corridor, config=None, T_imu_cam=None, imu_map=None, mono=False):
     for tf, imu in frames:
         est.step(tf, imu if imu_map is None else imu_map(imu))
     res = est.result()
-    return res, evaluate_trajectory(seq.ground_truth(), res.trajectory, align="sim3" if mono else "4dof")
+    gt = seq.ground_truth()
+    gravity = None if mono else estimate_gravity(gt, seq.T_imu_cam, concat_imu(imu for _, imu in frames))
+    return res, evaluate_trajectory(gt, res.trajectory, align="sim3" if mono else "4dof", gravity=gravity)
 
 
 def _small(m) -> bool:
@@ -130,10 +133,11 @@ def test_evaluate_4dof_and_unaligned_on_a_known_transform():
         T[i, :3, :3] = rot_z(ai)
     gt = Trajectory.from_matrices(t, T)
     moved = Trajectory.from_matrices(t, apply_to_poses(T, rot_z(0.7), np.array([3.0, -1.0, 0.5])))
-    m = evaluate_trajectory(gt, moved, align="4dof")
+    z_up = GravityEstimate.stated()  # the world of this ground truth is z-up by construction
+    m = evaluate_trajectory(gt, moved, align="4dof", gravity=z_up)
     assert m.ate_rmse < 1e-9 and m.ate_unaligned_rmse < 1e-9 and m.rpe_t_rel_pct < 1e-6, m
     rolled = Trajectory.from_matrices(t, apply_to_poses(T, so3_exp(np.radians([10.0, 0.0, 0.0])), np.zeros(3)))
-    r = evaluate_trajectory(gt, rolled, align="4dof")
+    r = evaluate_trajectory(gt, rolled, align="4dof", gravity=z_up)
     assert r.ate_rmse > 0.02 and r.ate_unaligned_rmse > 0.02, r
     assert evaluate_trajectory(gt, rolled, align="se3").ate_rmse < 1e-9  # SE(3) removes it
 

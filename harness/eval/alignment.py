@@ -4,7 +4,9 @@ A visual-inertial estimator observes gravity and metric scale, so its unobservab
 rotation about gravity (yaw) and a translation: it is aligned to the ground truth by the 4-DoF
 :func:`align_position_yaw` (the convention of OpenVINS's ov_eval and rpg_trajectory_evaluation).
 A vision-only estimator also leaves scale and roll/pitch free and takes a Sim(3) (evo's Umeyama).
-Both frames must be z-up (gravity along -z) for the 4-DoF alignment to mean anything.
+Both frames must be z-up (gravity along -z) for the 4-DoF alignment to mean anything: the
+evaluation levels a ground truth that is not by the gravity its IMU gives
+(:mod:`harness.eval.gravity`) and refuses the 4-DoF ATE when none can be told.
 
 Least squares over the associated positions ``p_gt ~ R_z(yaw) p_est + t``: with both sets centred
 (``a`` the estimate, ``b`` the ground truth), ``sum b . R_z a`` is

@@ -8,10 +8,19 @@ Definitions (what the numbers in ``metrics.json`` and the Table II-like summary 
   (position + yaw, :func:`harness.eval.alignment.align_position_yaw`: what a visual-inertial
   estimate leaves unobserved; both worlds z-up) or ``none``. One transform for the whole
   trajectory: an estimate that re-initialised with a new, arbitrary scale is not forgiven.
+* **Gravity before 4-DoF**: the 4-DoF alignment needs the ground truth's gravity direction
+  (``gravity``, a :class:`harness.eval.gravity.GravityEstimate` from the IMU). When its up is
+  tilted from +z by more than ``level_above_deg`` (a y-down camera-style world, NED, a tilted
+  LiDAR-odometry start), the ground truth is first rotated about the origin (positions and
+  orientations) so that gravity is -z; ``gt_gravity_tilt_deg`` records the tilt. Without a
+  gravity that can be told (no IMU, too few samples, an ``|g|`` far from 9.81) the 4-DoF ATE is
+  refused: a failed result whose reason says why. ``ate_se3_rmse`` is evo's SE(3) ATE beside it
+  (it needs no gravity). ``T_align`` is the transform used, carried back into the ground truth's
+  world as given, so a drawing of the aligned estimate shows what the ATE measured.
 * **Unaligned ATE** (``ate_unaligned_rmse``): nothing fitted; the estimate's first matched pose is
   put on the ground truth's first position and heading (the 4 DoF no estimator can know at its
   start), as OdomBeyondVision evaluates its baselines. Small only for an estimator that observes
-  scale and gravity, on a z-up ground truth.
+  scale and gravity, on a z-up ground truth (for ``4dof``: the levelled one).
 * **Relative error per distance** (``rpe_t_rel_pct``, ``rpe_r_rel_deg_per_m``):
   :func:`harness.eval.relative_error.relative_errors` over 10-50 % of the path, on the aligned
   estimate (so a Sim(3)-aligned one is scaled first).
@@ -34,7 +43,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
@@ -42,6 +51,7 @@ import numpy as np
 from harness.core.sequence import Trajectory
 from harness.errors import HarnessError
 from harness.eval.alignment import align_position_yaw, apply_to_poses, rot_z
+from harness.eval.gravity import GravityEstimate
 from harness.eval.relative_error import relative_errors
 
 ALIGNMENTS = ("sim3", "se3", "4dof", "none")
@@ -61,6 +71,8 @@ class TrajectoryMetrics:
     rpe_r_rel_deg_per_m: float = math.nan
     ate_unaligned_rmse: float = math.nan  # metres; first pose on the ground truth's position and heading
     ate_alignment: str = ""  # the alignment before ate_rmse: sim3, se3, 4dof or none
+    ate_se3_rmse: float = math.nan  # metres; evo's SE(3) ATE, beside a 4dof ate_rmse
+    gt_gravity_tilt_deg: float = math.nan  # 4dof: the ground truth's up from +z (deg), from the IMU
     n_matched: int = 0
     coverage: float = 0.0  # matched / ground-truth poses
     scale: float = math.nan  # Sim(3) scale applied to the estimate (1 for se3/none)
@@ -69,6 +81,10 @@ class TrajectoryMetrics:
     reason: str = ""
     n_trials: int = 1  # > 1 for a median over trials
     n_failed: int = 0
+    T_align: np.ndarray | None = field(default=None, repr=False, compare=False)
+    """``[4, 4]`` ``[s R | t]`` mapping the estimate's poses into the ground truth's world as given (the
+    levelling of a tilted ground truth undone), i.e. the alignment behind ``ate_rmse``; ``None`` when
+    nothing was aligned. Not part of :meth:`as_dict` (the sinks take it from the stage's artifacts)."""
 
     @property
     def rpe_rmse(self) -> float:
@@ -85,6 +101,7 @@ class TrajectoryMetrics:
     def as_dict(self) -> dict[str, Any]:
         """Plain data for JSON (``nan`` stays ``nan``; writers turn it into ``null``)."""
         d = asdict(self)
+        del d["T_align"]
         d["ate_percent"] = self.ate_percent
         return d
 
@@ -104,9 +121,14 @@ def evaluate_trajectory(
     align: str = "sim3",
     min_poses: int = 3,
     min_coverage: float = 0.3,
+    gravity: GravityEstimate | None = None,
+    level_above_deg: float = 1.0,
 ) -> TrajectoryMetrics:
     """ATE/RPE of ``est`` against ``gt`` (both ``T_world_cam``), aligned by ``align``.
 
+    ``gravity`` (needed by ``4dof``): the ground truth's gravity
+    (:func:`harness.eval.gravity.estimate_gravity`); a ground truth whose up is more than
+    ``level_above_deg`` from +z is levelled before the 4-DoF alignment (see the module docstring).
     Neither input is modified. Bad arguments (unknown ``align``, empty ground truth) raise
     :class:`HarnessError`; an estimate that cannot be evaluated returns ``failed=True``.
     """
@@ -144,18 +166,33 @@ def evaluate_trajectory(
 
     est_a = copy.deepcopy(est_m)  # evo aligns in place
     scale = 1.0
+    T_align = np.eye(4)
+    tilt = se3_rmse = math.nan
     if align == "4dof":
+        if gravity is None:
+            return fail("4-DoF ATE refused: the ground truth's gravity direction is unknown (no IMU given)",
+                        n_matched=n, coverage=coverage)
+        if not gravity.ok:
+            return fail(f"4-DoF ATE refused: the ground truth's gravity cannot be told: {gravity.reason}",
+                        n_matched=n, coverage=coverage)
+        tilt = gravity.tilt_deg
+        R_lvl = gravity.levelling() if tilt > level_above_deg else np.eye(3)
+        if tilt > level_above_deg:  # rotate the ground truth about the origin so that gravity is -z
+            ref_m = _evo_from_matrices(apply_to_poses(np.array(ref_m.poses_se3), R_lvl, np.zeros(3)), ref_m.timestamps)
         try:
             R4, t4 = align_position_yaw(est_m.positions_xyz, ref_m.positions_xyz)
         except HarnessError as exc:
             return fail(f"alignment failed: {exc}", n_matched=n, coverage=coverage)
         est_a = _evo_from_matrices(apply_to_poses(np.array(est_m.poses_se3), R4, t4), est_m.timestamps)
+        T_align[:3, :3], T_align[:3, 3] = R_lvl.T @ R4, R_lvl.T @ t4
+        se3_rmse = _se3_ate(ref_m, est_m)
     elif align != "none":
         try:
-            _r, _t, s = est_a.align(ref_m, correct_scale=(align == "sim3"))
+            r, t, s = est_a.align(ref_m, correct_scale=(align == "sim3"))
         except Exception as exc:  # Umeyama fails on degenerate geometry
             return fail(f"alignment failed: {str(exc).splitlines()[0]}", n_matched=n, coverage=coverage)
         scale = float(s)
+        T_align[:3, :3], T_align[:3, 3] = scale * np.asarray(r), np.asarray(t)
     if not np.all(np.isfinite(est_a.positions_xyz)):
         return fail("alignment produced non-finite positions", n_matched=n, coverage=coverage)
 
@@ -179,6 +216,8 @@ def evaluate_trajectory(
         rpe_r_rel_deg_per_m=float(rel["rpe_r_rel_deg_per_m"]),
         ate_unaligned_rmse=unaligned_ate(np.array(ref_m.poses_se3), np.array(est_m.poses_se3)),
         ate_alignment=align,
+        ate_se3_rmse=se3_rmse,
+        gt_gravity_tilt_deg=tilt,
         ate_rmse=float(ape.get_statistic(StatisticsType.rmse)),
         ate_mean=float(ape.get_statistic(StatisticsType.mean)),
         ate_median=float(ape.get_statistic(StatisticsType.median)),
@@ -191,7 +230,24 @@ def evaluate_trajectory(
         gt_length_m=gt_len,
         failed=False,
         reason="",
+        T_align=T_align,
     )
+
+
+def _se3_ate(ref_m, est_m) -> float:
+    """evo's SE(3) ATE RMSE (m) of matched evo trajectories (Umeyama without scale); ``nan`` when
+    Umeyama fails. An SE(3) alignment needs no gravity, so any rotation of ``ref_m`` gives the same."""
+    from evo.core import metrics
+    from evo.core.metrics import PoseRelation, StatisticsType
+
+    est_a = copy.deepcopy(est_m)
+    try:
+        est_a.align(ref_m, correct_scale=False)
+    except Exception:  # noqa: BLE001 - evo raises plain exceptions on degenerate input
+        return math.nan
+    ape = metrics.APE(PoseRelation.translation_part)
+    ape.process_data((ref_m, est_a))
+    return float(ape.get_statistic(StatisticsType.rmse))
 
 
 def unaligned_ate(gt: np.ndarray, est: np.ndarray) -> float:
@@ -246,6 +302,8 @@ def median_of_trials(trials: Sequence[TrajectoryMetrics]) -> TrajectoryMetrics:
         rpe_r_rel_deg_per_m=med("rpe_r_rel_deg_per_m"),
         ate_unaligned_rmse=med("ate_unaligned_rmse"),
         ate_alignment=ok[0].ate_alignment,
+        ate_se3_rmse=med("ate_se3_rmse"),
+        gt_gravity_tilt_deg=med("gt_gravity_tilt_deg"),
         n_matched=int(np.median([t.n_matched for t in ok])),
         coverage=med("coverage"),
         scale=med("scale"),

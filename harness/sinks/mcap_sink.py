@@ -13,8 +13,9 @@ Topics (``<v>`` is a variant name; schemas from ``foxglove_schemas_protobuf``)::
     /<v>/pose          foxglove.PoseInFrame in ``world``: the estimate, Sim(3)-aligned online to
                        the ground truth known so far (raw estimate in frame ``<v>_odom`` when
                        there is no ground truth); absent until the estimate has initialised
-    /<v>/path_aligned  foxglove.PosesInFrame, once at the end: the whole estimate Sim(3)-aligned
-                       to the whole ground truth (:func:`harness.sinks.report.aligned`)
+    /<v>/path_aligned  foxglove.PosesInFrame, once at the end: the whole estimate aligned to the
+                       whole ground truth by the transform of its ATE (Sim(3) when it has none;
+                       :func:`harness.sinks.report.aligned_paths`)
     /gt/pose           foxglove.PoseInFrame in ``world``: the ground-truth camera pose
     /gt/path           foxglove.PosesInFrame, once with the first frame: the whole ground truth
     /tf                foxglove.FrameTransform ``world -> camera`` (ground truth) and
@@ -83,6 +84,7 @@ SUMMARY_SCHEMA = {
             "ate_rmse": {"type": ["number", "null"]}, "ate_lo": {"type": ["number", "null"]},
             "ate_hi": {"type": ["number", "null"]}, "ate_band": {"type": "string"},
             "ate_alignment": {"type": "string"}, "ate_unaligned_rmse": {"type": ["number", "null"]},
+            "ate_se3_rmse": {"type": ["number", "null"]}, "gt_gravity_tilt_deg": {"type": ["number", "null"]},
             "rpe_t_rel_pct": {"type": ["number", "null"]}, "rpe_r_rel_deg_per_m": {"type": ["number", "null"]},
             "success_rate": {"type": ["number", "null"]},
             "ate_trials": {"type": "array", "items": {"type": ["number", "null"]}},

@@ -6,7 +6,7 @@ Layout of ``runs/<pipeline>/<dataset>/<seq>/<time>/``::
     metrics.json         per variant: ATE, RPE, init frame, lost frames, track statistics, flicker, ms/frame
     gt.tum               ground truth (T_world_cam, TUM: t x y z qx qy qz qw)
     <variant>.tum        each variant's estimate (the trial nearest the median ATE), in its own monocular frame
-    trajectories.png     top view: ground truth and each variant's Sim(3)-aligned estimate
+    trajectories.png     top view: ground truth and each variant's estimate, aligned as its ATE was
     features.png         features per frame and static-feature ratio per variant
 
 All files are written to a temporary name and renamed (:func:`tidy.fileio.atomic_write`; the TUM
@@ -54,9 +54,16 @@ def write_metrics(out_dir: Path, metrics: dict[str, Any]) -> Path:
     return path
 
 
-def aligned(gt: Trajectory, est: Trajectory, max_diff_s: float = 0.01) -> np.ndarray | None:
-    """``est`` positions after Sim(3) Umeyama alignment to ``gt`` (matched poses only), or None."""
+def aligned(gt: Trajectory, est: Trajectory, max_diff_s: float = 0.01, T_align: np.ndarray | None = None
+            ) -> np.ndarray | None:
+    """``est`` positions in ``gt``'s world: mapped by ``T_align`` (``[4, 4]`` ``[s R | t]``, the
+    transform the evaluation used: :attr:`harness.eval.trajectory.TrajectoryMetrics.T_align`) when
+    given, all of them; else after a Sim(3) Umeyama alignment to ``gt`` (matched poses only); or None."""
     import copy
+
+    if T_align is not None:
+        T = np.asarray(T_align, dtype=np.float64)
+        return est.positions @ T[:3, :3].T + T[:3, 3]
 
     from evo.core import sync
 
@@ -70,7 +77,10 @@ def aligned(gt: Trajectory, est: Trajectory, max_diff_s: float = 0.01) -> np.nda
 
 
 def aligned_paths(result, variants=None) -> dict[str, np.ndarray]:
-    """Each variant's estimated positions after :func:`aligned` to the run's ground truth.
+    """Each variant's estimated positions after :func:`aligned` to the run's ground truth, by the
+    transform its ATE was computed with (the artifact ``alignment``: e.g. a 4-DoF alignment to a
+    ground truth levelled by the IMU's gravity); a variant whose evaluation aligned nothing (it
+    failed first) is drawn Sim(3)-aligned.
 
     Variants without ground truth, with fewer than 3 poses or whose alignment fails are left out;
     ``variants`` (default: all of the result's) gives the names and their order.
@@ -84,7 +94,7 @@ def aligned_paths(result, variants=None) -> dict[str, np.ndarray]:
         est = None if vr is None else vr.artifacts.get("trajectory")
         if est is None or len(est) < 3:
             continue
-        pts = aligned(gt, est)
+        pts = aligned(gt, est, T_align=vr.artifacts.get("alignment"))
         if pts is not None:
             out[name] = pts
     return out
@@ -132,7 +142,7 @@ def plot_trajectories(result, path: Path) -> None:
         if est is None or len(est) < 3 or gt is None:
             ax.plot([], [], label=label)
             continue
-        p = aligned(gt, est)
+        p = aligned(gt, est, T_align=v.artifacts.get("alignment"))
         if p is None:
             ax.plot([], [], label=label)
             continue
@@ -142,7 +152,9 @@ def plot_trajectories(result, path: Path) -> None:
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(f"{result.sequence}: Sim(3)-aligned estimates (top view)")
+    how = sorted({str(v.metrics.get("ate_alignment") or "sim3") for v in result.variants.values()
+                  if hasattr(v, "metrics")}) or ["sim3"]
+    ax.set_title(f"{result.sequence}: estimates aligned as their ATE ({', '.join(how)}; top view)")
     fig.tight_layout()
     _save_figure(fig, path)
 
@@ -225,6 +237,7 @@ TIO_COLUMNS = [
 VIO_COLUMNS = [
     ("ate_rmse", "ATE [m]", 3),
     ("ate_percent", "ATE [%]", 2),
+    ("ate_se3_rmse", "SE(3) [m]", 3),
     ("ate_unaligned_rmse", "unaligned [m]", 3),
     ("rpe_t_rel_pct", "RPE/dist [%]", 2),
     ("success_rate", "success", 2),
@@ -279,6 +292,7 @@ def ate_overlaps(metrics: dict[str, dict[str, Any]]) -> dict[str, list[str]]:
 TIMING_KEYS = frozenset({"denoise_ms_mean", "depth_ms"})  # the tables' measured-time columns
 
 SUMMARY_KEYS = ("ate_rmse", "ate_percent", "ate_trials", "ate_lo", "ate_hi", "ate_band", "ate_alignment",
+                "ate_se3_rmse", "gt_gravity_tilt_deg",
                 "ate_unaligned_rmse", "rpe_t_rel_pct", "rpe_r_rel_deg_per_m", "success_rate", "failed", "init_frame",
                 "abs_rel", "a1")
 
@@ -337,7 +351,8 @@ def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> s
     for name, m in metrics.items():
         row = [name]
         for key, _, digits in present:
-            if key in ("ate_rmse", "ate_percent", "rpe_trans_rmse", "ate_unaligned_rmse", "rpe_t_rel_pct") and m.get("failed"):
+            if key in ("ate_rmse", "ate_percent", "ate_se3_rmse", "rpe_trans_rmse", "ate_unaligned_rmse",
+                       "rpe_t_rel_pct") and m.get("failed"):
                 row.append("Fail")
             else:
                 row.append(_fmt(m.get(key), digits))
@@ -350,6 +365,10 @@ def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> s
     title = f"{result.pipeline} on {result.dataset}/{result.sequence}: {result.n_frames} frames"
     if gt_len is not None:
         title += f", ground-truth path {gt_len:.2f} m"
+    tilts = [float(m["gt_gravity_tilt_deg"]) for m in metrics.values()
+             if isinstance(m.get("gt_gravity_tilt_deg"), (int, float)) and math.isfinite(m["gt_gravity_tilt_deg"])]
+    if tilts:  # a property of the ground truth and the IMU, the same for every variant
+        title += f"; its up {float(np.median(tilts)):.1f} deg from +z (by the IMU)"
     missing = getattr(result, "gt_missing", None)
     if missing:
         title += f"; no GT ({missing}): nothing evaluated against it"

@@ -24,8 +24,9 @@ Entities (``<v>`` is a variant name)::
                                     flag, a thin pole up to the variant's name, one label height per variant
     /world/<v>/state                while the variant has no pose: a labelled marker at the camera
     /world/gt/start                 "ground truth (start)" (one label, not one per strip)
-    /world/<v>/aligned              at the end: the whole estimate Sim(3)-aligned to the whole
-                                    ground truth (static; :func:`harness.sinks.report.aligned`)
+    /world/<v>/aligned              at the end: the whole estimate aligned to the whole ground truth
+                                    by the transform of its ATE (Sim(3) when it has none; static;
+                                    :func:`harness.sinks.report.aligned_paths`)
     /metrics/<m>/<v>                Scalars: features, static_ratio, we, wdsi, flicker (only with
                                     clean frames, from the second frame), denoise_ms
     /metrics/flicker_note           TextDocument (static), only without clean frames: why there is no

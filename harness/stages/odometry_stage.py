@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.eval.gravity import GravityEstimate, concat_imu, estimate_gravity
 from harness.eval.trajectory import TrajectoryMetrics, ate_spread, evaluate_trajectory, median_of_trials
 from harness.stages.base import Stage, StageContext
 from harness.core.run_types import FrameData
@@ -29,6 +30,12 @@ class EvaluationConfig:
     """Largest time difference when associating estimate and ground-truth poses (s)."""
     align: str = "sim3"
     """Alignment before ATE: sim3 (monocular scale), se3, 4dof (position + yaw, a VIO's gauge) or none."""
+    gt_gravity_level_above_deg: float = 1.0
+    """4dof: a ground truth whose up (from the IMU's specific force and the ground-truth orientation)
+    is tilted from +z by more than this (deg) is rotated so that gravity is -z before the alignment."""
+    gt_gravity_tolerance: float = 0.1
+    """4dof: the largest relative difference of that estimate's ``|g|`` from 9.81 m/s^2; a larger
+    one (an inconsistent extrinsic, time base or unit) refuses the 4-DoF ATE."""
     reference_width: int = 640
     """The pixel thresholds (``init_parallax_px``, ``init_static_px``, ``kf_parallax_px``) are for
     an image this wide and scale with the sequence's camera width (0: use them as given)."""
@@ -77,6 +84,10 @@ class OdometryStage(Stage):
         self.odo = self._make_estimator(config, ctx)
         self._result = None
         self._t_span: tuple[int, int] | None = None  # first and last frame stamps seen
+        # the frames' IMU batches, kept for the gravity check of a 4-DoF evaluation (the same
+        # objects every variant and trial sees, so one copy of the IMU however many branches)
+        self._imu: list = []
+        self._tm: TrajectoryMetrics | None = None
 
     def _make_estimator(self, config, ctx: StageContext):
         return MonoOdometry(front_end_config(config, ctx), ctx.sequence.camera, T_imu_cam=ctx.sequence.T_imu_cam)
@@ -89,6 +100,8 @@ class OdometryStage(Stage):
             raise HarnessError(f"stage {self.name!r} needs the 'klt' stage before it in the pipeline")
         # the frame's T_world_cam (or None) under the key the sinks read, whichever estimator made it
         fd.outputs["odometry"] = self.odo.step(tf, fd.frame.imu)
+        if self.config.align == "4dof" and fd.frame.imu is not None and len(fd.frame.imu):
+            self._imu.append(fd.frame.imu)
         t = int(fd.frame.t_ns)
         self._t_span = (t, t) if self._t_span is None else (self._t_span[0], t)
 
@@ -114,13 +127,34 @@ class OdometryStage(Stage):
             out.update(tm.as_dict())
             out["evaluated"] = False
             return out
-        tm = evaluate_trajectory(gt, res.trajectory, max_diff_s=self.config.max_diff_s, align=self.config.align)
-        out.update(tm.as_dict())
+        out.update(self._evaluate(gt, res.trajectory).as_dict())
         out["evaluated"] = True
         return out
 
+    def _evaluate(self, gt, est) -> TrajectoryMetrics:
+        if self._tm is None:
+            c = self.config
+            gravity = self._gravity(gt) if c.align == "4dof" else None
+            self._tm = evaluate_trajectory(gt, est, max_diff_s=c.max_diff_s, align=c.align, gravity=gravity,
+                                           level_above_deg=c.gt_gravity_level_above_deg)  # fmt: skip
+        return self._tm
+
+    def _gravity(self, gt) -> GravityEstimate:
+        """The ground truth's gravity from the IMU seen while streaming (``gt``: the processed part)."""
+        seq = self.ctx.sequence
+        gt_frame = getattr(seq, "gt_frame", "camera")
+        if gt_frame != "camera":
+            return GravityEstimate.failed(f"the ground truth gives poses of the {gt_frame}, not of the camera, "
+                                          "so no extrinsic carries its orientation to the IMU")
+        if not getattr(seq, "has_imu", False) and not self._imu:
+            return GravityEstimate.failed("the sequence has no IMU")
+        return estimate_gravity(gt, seq.T_imu_cam, concat_imu(self._imu), g_tolerance=self.config.gt_gravity_tolerance)
+
     def artifacts(self) -> dict[str, Any]:
-        return {"trajectory": self._final().trajectory}
+        out = {"trajectory": self._final().trajectory}
+        if self._tm is not None and self._tm.T_align is not None:
+            out["alignment"] = self._tm.T_align  # what the sinks draw the estimate with
+        return out
 
     def warnings(self) -> dict[str, int]:
         return dict(self._final().warnings)
