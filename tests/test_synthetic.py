@@ -386,3 +386,23 @@ def test_box_culling_changes_nothing(scene):
         t2, f2, _ = r.cast(Ri, pi, r.rays, cull=False)
         np.testing.assert_array_equal(t1, t2)
         np.testing.assert_array_equal(f1, f2)
+
+
+def test_undistort_points_inverts_the_distortion_in_the_corners():
+    """Undistorted pixels re-distorted land on the pixels they came from, corners included, to 1e-6 px;
+    OpenCV's default five fixed-point steps miss there by 0.2 px (a radial bias the VIO reads as scale)."""
+    import cv2
+
+    cam = synthetic_camera(640, 512, distortion=True)
+    u, v = np.meshgrid(np.linspace(0, 639, 33), np.linspace(0, 511, 27))
+    pts = np.column_stack([u.ravel(), v.ravel()])
+
+    def redistort(und):
+        xy = (und - cam.K[:2, 2]) / np.diag(cam.K)[:2]
+        out, _ = cv2.projectPoints(np.column_stack([xy, np.ones(len(xy))]).reshape(-1, 1, 3), np.zeros(3),
+                                   np.zeros(3), cam.K, cam.dist)
+        return out.reshape(-1, 2)
+
+    assert np.abs(redistort(cam.undistort_points(pts)) - pts).max() < 1e-6
+    naive = cv2.undistortPoints(pts.reshape(-1, 1, 2), cam.K, cam.dist, P=cam.K).reshape(-1, 2)
+    assert np.linalg.norm(redistort(naive) - pts, axis=1).max() > 0.1

@@ -96,6 +96,39 @@ def test_vio_with_flipped_accelerometer_sign_fails(corridor):
 
 
 @pytest.mark.slow
+def test_measured_pixel_noise_weighs_clean_tracks_closer(corridor, vio_run):
+    """``pixel_sigma_auto`` reads the tracks' noise off the initial adjustment (clean frames: about
+    0.18 px, against the fixed 1 px) and weighs them by it against the IMU: the 4-DoF ATE falls to
+    under 0.3 % of the path, which the fixed 1 px misses (bench/vio_matrix.py: 0.21 % against
+    0.54 % over three trials)."""
+    _, fixed = vio_run
+    seq, frames = corridor
+    est = Vio(VioConfig(pixel_sigma_auto=True), seq.camera, seq.T_imu_cam)
+    for tf, imu in frames:
+        est.step(tf, imu)
+    assert est.stats.pixel_sigma and 0.15 <= est.stats.pixel_sigma[0] < 0.3, est.stats.pixel_sigma
+    gt = seq.ground_truth()
+    gravity = estimate_gravity(gt, seq.T_imu_cam, concat_imu(imu for _, imu in frames))
+    auto = evaluate_trajectory(gt, est.result().trajectory, align="4dof", gravity=gravity)
+    assert not auto.failed and auto.ate_percent < 0.3, auto
+    assert fixed.ate_percent > 0.3 and auto.ate_rmse < 0.7 * fixed.ate_rmse, (auto, fixed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("gyro", ["zeroed", "flipped"])
+def test_vio_with_a_broken_gyro_fails(corridor, gyro):
+    """The VIO uses its gyro: zeroed, the alignment finds no rotation to match the camera's; flipped,
+    the rotations disagree. Either way it never initialises or ends far off."""
+    def broken(b):
+        if b is None:
+            return None
+        return ImuBatch(b.t_ns, np.zeros_like(b.gyro) if gyro == "zeroed" else -b.gyro, b.accel)
+
+    res, m = _run(corridor, imu_map=broken)
+    assert res.init_frame is None or not _small(m), (res.init_frame, m)
+
+
+@pytest.mark.slow
 def test_vio_with_wrong_extrinsic_rotation_fails(corridor):
     seq, _ = corridor
     T = seq.T_imu_cam.copy()
@@ -149,3 +182,19 @@ def test_success_rate_is_the_share_of_trials_never_lost_too_long():
     trials = [{"success": ok, "evaluated": False} for ok in (True, False, True, True)]
     out = OdometryStage.combine(trials)
     assert out["success_rate"] == 0.75 and out["success_trials"] == [True, False, True, True]
+
+
+def test_so3_log_inverts_exp_up_to_a_half_turn():
+    """One SO(3) module: ``so3_log(so3_exp(w)) == w`` for angles from 0 to just under pi, and at pi the
+    axis is found (up to sign); the naive ``th / (2 sin th)`` form loses the axis there."""
+    from harness.core.so3 import so3_angle_deg, so3_log
+
+    rng = np.random.default_rng(3)
+    for th in (0.0, 1e-6, 0.3, 2.0, math.pi - 1e-3, math.pi - 1e-6):
+        k = rng.standard_normal(3)
+        k /= np.linalg.norm(k)
+        w = so3_log(so3_exp(th * k))
+        np.testing.assert_allclose(w, th * k, atol=1e-5)
+        assert so3_angle_deg(so3_exp(th * k)) == pytest.approx(math.degrees(th), abs=1e-4)
+    w = so3_log(so3_exp(math.pi * np.array([0.0, 0.6, 0.8])))
+    assert abs(abs(float(w @ [0.0, 0.6, 0.8])) - math.pi) < 1e-9

@@ -25,7 +25,8 @@ from pathlib import Path
 
 FORMATS = ("obv", "ms2", "vivid", "pairs")
 SCENES = ("corridor", "atrium", "room")  # tidy.sim.scene.SCENES (not imported for --help speed)
-TRAJECTORIES = ("circle", "linear", "eight", "static")
+TRAJECTORIES = ("circle", "linear", "eight", "static", "walk")
+EXTRINSICS = ("obv_axes", "kalibr", "identity")  # harness.datasets.imu_sim.EXTRINSICS
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -51,6 +52,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--temporal-gain", type=float, default=1.0,
                    help="scale the noise preset's temporal noise (0.25 with --pattern-gain 3: nearly clean frames "
                         "once the pattern is removed; default 1)")
+    p.add_argument("--extrinsic", default="obv_axes", choices=EXTRINSICS,
+                   help="camera-IMU rotation: obv_axes (OBV handheld, rounded), kalibr (unrounded), identity")
+    p.add_argument("--lever-arm", type=float, default=None,
+                   help="IMU offset from the camera in metres (default: the extrinsic's own, 12 cm; 0: none)")
+    p.add_argument("--imu-time-shift", type=float, default=0.0,
+                   help="time shift the IMU stamps carry, stated in the calibration (t_imu = t_cam + shift; s)")
+    p.add_argument("--imu-bias-scale", type=float, default=1.0, help="scale the simulated IMU biases (default 1)")
+    p.add_argument("--speed", type=float, default=0.75, help="mean walking speed in m/s (default 0.75)")
     p.add_argument("--supersample", type=int, default=1, choices=(1, 2), help="2 = 2x2 anti-aliasing (slower)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -87,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
         scene=args.scene, trajectory=args.trajectory, frames=args.frames, noise=args.noise, seed=args.seed,
         stereo=args.stereo, fps=args.fps, imu_rate_hz=args.imu_rate, width=args.width, height=args.height,
         distortion=args.distortion, supersample=args.supersample, pattern_gain=args.pattern_gain,
-        temporal_gain=args.temporal_gain,
+        temporal_gain=args.temporal_gain, extrinsic=args.extrinsic, lever_arm_m=args.lever_arm,
+        imu_time_shift_s=args.imu_time_shift, imu_bias_scale=args.imu_bias_scale, speed_mps=args.speed,
     )  # fmt: skip
     name = args.name or seq.name
     bar = None

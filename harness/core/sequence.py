@@ -25,6 +25,10 @@ from typing import Any, Iterator
 import numpy as np
 
 
+
+# cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS (3), 50 steps, to 1e-10 in normalised coordinates
+_UNDISTORT_CRITERIA = (3, 50, 1e-10)
+
 @dataclass(frozen=True)
 class CameraModel:
     """Pinhole camera with OpenCV radial-tangential distortion ``(k1, k2, p1, p2, k3)``."""
@@ -65,13 +69,18 @@ class CameraModel:
         return bool(np.any(self.dist != 0))
 
     def undistort_points(self, pts: np.ndarray) -> np.ndarray:
-        """Pixel points ``[N, 2]`` -> undistorted pixel points ``[N, 2]`` (same K, no distortion)."""
+        """Pixel points ``[N, 2]`` -> undistorted pixel points ``[N, 2]`` (same K, no distortion).
+
+        The inversion iterates until it is exact (OpenCV's default five fixed-point steps leave a
+        radial error of up to 0.4 px in the corners of a strongly barrel-distorted image: a bias
+        every estimator downstream reads as geometry)."""
         pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
         if not self.is_distorted or len(pts) == 0:
             return pts.copy()
         import cv2
 
-        out = cv2.undistortPoints(pts.reshape(-1, 1, 2), self.K, self.dist, P=self.K)
+        out = cv2.undistortPoints(pts.reshape(-1, 1, 2), self.K, self.dist, R=None, P=self.K,
+                                  criteria=_UNDISTORT_CRITERIA)
         return out.reshape(-1, 2)
 
 

@@ -1,5 +1,6 @@
-"""Rotations from a gyro: the SO(3) exponential, the camera rotation between two frames and the image
-motion it makes."""
+"""SO(3): the exponential and logarithm, the smallest rotation between two directions, the nearest
+rotation to a matrix, and rotations from a gyro (the camera rotation between two frames and the image
+motion it makes). Every module of the harness takes its rotation maths from here."""
 
 from __future__ import annotations
 
@@ -16,6 +17,44 @@ def so3_exp(w: np.ndarray) -> np.ndarray:
     k = w / th
     Kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
     return np.eye(3) + np.sin(th) * Kx + (1 - np.cos(th)) * Kx @ Kx
+
+
+def so3_log(R: np.ndarray) -> np.ndarray:
+    """Rotation matrix ``[3, 3]`` -> rotation vector ``[3]`` (rad), also near and at a half turn."""
+    R = np.asarray(R, dtype=np.float64)
+    c = float(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
+    th = float(np.arccos(c))
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if th < 1e-9:
+        return 0.5 * w
+    if th < np.pi - 1e-4:
+        return th / (2.0 * np.sin(th)) * w
+    # near pi: the axis is the column of R + I of largest norm (R + I = 2 k k^T at pi), signed by w
+    B = R + np.eye(3)
+    k = B[:, int(np.argmax(np.linalg.norm(B, axis=0)))]
+    k = k / np.linalg.norm(k)
+    if float(np.dot(k, w)) < 0:
+        k = -k
+    return th * k
+
+
+def so3_angle_deg(R: np.ndarray) -> float:
+    """The rotation angle of ``R`` in degrees."""
+    R = np.asarray(R, dtype=np.float64)
+    return float(np.degrees(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))))
+
+
+def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector ``a`` to unit vector ``b``."""
+    v = np.cross(a, b)
+    c = float(np.dot(a, b))
+    s = float(np.linalg.norm(v))
+    if s < 1e-12:
+        if c > 0:
+            return np.eye(3)
+        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        return so3_exp(np.pi * axis / np.linalg.norm(axis))
+    return so3_exp(v / s * np.arctan2(s, c))
 
 
 def gyro_rotation(imu: ImuBatch | None, t0_ns: int, t1_ns: int, T_imu_cam: np.ndarray | None = None) -> np.ndarray | None:

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from harness.core.so3 import so3_angle_deg
+
 from harness.errors import HarnessError
 
 FRACTIONS = (0.1, 0.2, 0.3, 0.4, 0.5)
@@ -25,10 +27,6 @@ def _inv(T: np.ndarray) -> np.ndarray:
     out[:3, :3] = R.T
     out[:3, 3] = -R.T @ t
     return out
-
-
-def _angle_deg(R: np.ndarray) -> float:
-    return float(np.degrees(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))))
 
 
 def relative_errors(gt: np.ndarray, est: np.ndarray, fractions: tuple[float, ...] = FRACTIONS) -> dict[str, float]:
@@ -51,7 +49,7 @@ def relative_errors(gt: np.ndarray, est: np.ndarray, fractions: tuple[float, ...
                 break
             E = _inv(_inv(gt[i]) @ gt[j]) @ (_inv(est[i]) @ est[j])
             t_pct.append(100.0 * float(np.linalg.norm(E[:3, 3])) / L)
-            r_per_m.append(_angle_deg(E[:3, :3]) / L)
+            r_per_m.append(so3_angle_deg(E[:3, :3]) / L)
     if not t_pct:
         raise HarnessError("relative error: no sub-trajectory of the requested lengths fits the path")
     return {"rpe_t_rel_pct": float(np.mean(t_pct)), "rpe_r_rel_deg_per_m": float(np.mean(r_per_m)),

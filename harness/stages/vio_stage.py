@@ -63,4 +63,6 @@ class VioStage(OdometryStage):
         if st.update_ms:
             out["backend_ms_per_keyframe"] = float(np.median(st.update_ms))
         out["init_attempts"] = st.init_attempts
+        if st.pixel_sigma:
+            out["pixel_sigma_px"] = float(st.pixel_sigma[-1])
         return out

@@ -4,9 +4,13 @@ Samples arrive in per-frame batches (:class:`~harness.core.sequence.ImuBatch`, o
 as the readers give them). A time offset still left in the data (``t_stamp = t_true + offset``) is
 removed here, once, so everything downstream works on true times.
 
-Integration is zero-order hold backwards, as :func:`harness.core.so3.gyro_rotation`: a sample's
-rate holds over the interval that ends at its stamp. Past the newest sample, the newest rate is
-held (with a positive offset the last ``offset`` seconds before a frame have not arrived yet).
+Integration (``interpolation``): ``linear`` takes each piece between consecutive stamps at
+the midpoint of the samples linearly interpolated (the trapezoid rule on whole sample intervals),
+which is second-order accurate and has no time bias; ``hold`` (default) is zero-order hold backwards, as
+:func:`harness.core.so3.gyro_rotation`: a sample's rate holds over the interval that ends at its
+stamp, which delays the signal by half a sample period (5 ms at 100 Hz). Past the newest sample
+the newest rate is held (with a positive offset the last ``offset`` seconds before a frame have not
+arrived yet).
 """
 
 from __future__ import annotations
@@ -19,9 +23,12 @@ from harness.core.sequence import ImuBatch
 class ImuBuffer:
     """Samples in time order: ``t_ns [N]`` (true time), ``gyro [N, 3]``, ``accel [N, 3]``."""
 
-    def __init__(self, offset_s: float = 0.0, use_accel: bool = True) -> None:
+    def __init__(self, offset_s: float = 0.0, use_accel: bool = True, interpolation: str = "hold") -> None:
+        if interpolation not in ("linear", "hold"):
+            raise ValueError(f"ImuBuffer: unknown interpolation {interpolation!r}; valid: linear, hold")
         self.offset_ns = int(round(float(offset_s) * 1e9))
         self.use_accel = bool(use_accel)
+        self.interpolation = interpolation
         self.t = np.zeros(0, np.int64)
         self.gyro = np.zeros((0, 3))
         self.accel = np.zeros((0, 3))
@@ -63,12 +70,20 @@ class ImuBuffer:
         inside = (self.t > t0_ns) & (self.t < t1_ns)
         ts = self.t[inside]
         edges = np.concatenate([[t0_ns], ts, [t1_ns]]).astype(np.int64)
-        # the rate over (edges[m], edges[m+1]] is the first sample stamped at or after edges[m+1]
-        idx = np.searchsorted(self.t, edges[1:], side="left")
-        idx = np.minimum(idx, len(self.t) - 1)
         dt = np.diff(edges).astype(np.float64) * 1e-9
-        acc = self.accel[idx] if self.use_accel else np.zeros((len(idx), 3))
-        return self.gyro[idx], acc, dt
+        if self.interpolation == "hold":
+            # the rate over (edges[m], edges[m+1]] is the first sample stamped at or after edges[m+1]
+            idx = np.minimum(np.searchsorted(self.t, edges[1:], side="left"), len(self.t) - 1)
+            gyro, acc = self.gyro[idx], self.accel[idx]
+        else:
+            mid = 0.5 * (edges[:-1] + edges[1:]).astype(np.float64)
+            tf = (self.t - self.t[0]).astype(np.float64)
+            mid -= float(self.t[0])
+            gyro = np.column_stack([np.interp(mid, tf, self.gyro[:, k]) for k in range(3)])
+            acc = np.column_stack([np.interp(mid, tf, self.accel[:, k]) for k in range(3)])
+        if not self.use_accel:
+            acc = np.zeros_like(acc)
+        return gyro, acc, dt
 
     def integrate(self, pim, t0_ns: int, t1_ns: int) -> None:
         """Add ``[t0, t1]`` to a gtsam preintegration (``integrateMeasurement(acc, gyro, dt)``)."""

@@ -41,7 +41,6 @@ Poses are ``T_world_cam`` with the world = the first reference camera.
 
 from __future__ import annotations
 
-import math
 from collections import Counter, deque
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -49,7 +48,7 @@ from typing import NamedTuple
 import numpy as np
 
 from harness.core.sequence import CameraModel, ImuBatch, Trajectory
-from harness.core.so3 import gyro_rotation, so3_project
+from harness.core.so3 import gyro_rotation, so3_angle_deg, so3_log, so3_project
 from harness.core.tracks import OUTLIER
 from harness.errors import HarnessError
 from harness.vo.ransac import essential_magsac, pnp_ransac
@@ -133,14 +132,6 @@ class OdometryResult:
         }
 
 
-def _rodrigues(R: np.ndarray) -> np.ndarray:
-    import cv2
-
-    return cv2.Rodrigues(np.asarray(R, dtype=np.float64))[0].reshape(3)
-
-
-def _rot_angle_deg(R: np.ndarray) -> float:
-    return math.degrees(math.acos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)))
 
 
 class _WindowFrame(NamedTuple):
@@ -402,7 +393,7 @@ class MonoOdometry:
         n_in, R, t, mask2 = cv2.recoverPose(E, p0, p1, self.K, mask=mask.copy())
         if n_in < cfg.init_min_points:
             return None
-        if R_gyro is not None and _rot_angle_deg(R @ R_gyro) > cfg.init_gyro_tol_deg:
+        if R_gyro is not None and so3_angle_deg(R @ R_gyro) > cfg.init_gyro_tol_deg:
             return None  # E's R is R_c1_c0; the gyro gives R_c0_c1
         t = t.reshape(3) / max(np.linalg.norm(t), 1e-12)
         inl = mask2.reshape(-1) > 0
@@ -451,7 +442,7 @@ class MonoOdometry:
         img = uv[sel].astype(np.float64)
         prior = None
         if T_prior is not None:
-            prior = (_rodrigues(T_prior[:3, :3]).reshape(3, 1), T_prior[:3, 3].reshape(3, 1).copy())
+            prior = (so3_log(T_prior[:3, :3]).reshape(3, 1), T_prior[:3, 3].reshape(3, 1).copy())
         ok, rvec, tvec, inl = pnp_ransac(obj, img, self.K, seed=self._seed(),
                                          iterations=cfg.pnp_iterations, reproj_px=cfg.pnp_reproj_px, prior=prior)
         if not ok or inl is None or len(inl) < cfg.min_pnp_inliers:

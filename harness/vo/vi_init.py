@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.core.so3 import so3_exp
+from harness.core.so3 import rotation_between, so3_exp, so3_log
 from harness.vo.imu_buffer import ImuBuffer
 
 
@@ -43,29 +43,6 @@ class ViAlignment:
     def world_rotation(self) -> np.ndarray:
         """``R_w_m``: the smallest rotation taking ``gravity_m`` to ``-z`` (a z-up world)."""
         return rotation_between(self.gravity_m / np.linalg.norm(self.gravity_m), np.array([0.0, 0.0, -1.0]))
-
-
-def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotation taking unit vector ``a`` to unit vector ``b``."""
-    v = np.cross(a, b)
-    c = float(np.dot(a, b))
-    s = float(np.linalg.norm(v))
-    if s < 1e-12:
-        if c > 0:
-            return np.eye(3)
-        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
-        return so3_exp(np.pi * axis / np.linalg.norm(axis))
-    return so3_exp(v / s * np.arctan2(s, c))
-
-
-def so3_log(R: np.ndarray) -> np.ndarray:
-    """Rotation matrix -> rotation vector (rad)."""
-    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    th = float(np.arccos(c))
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if th < 1e-9:
-        return 0.5 * w
-    return th / (2.0 * np.sin(th)) * w
 
 
 def _delta_rotation(buf: ImuBuffer, t0: int, t1: int, bg: np.ndarray) -> np.ndarray:

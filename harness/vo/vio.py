@@ -70,7 +70,15 @@ class VioConfig:
     """``batch``: Levenberg-Marquardt iterations per keyframe (warm-started); ``isam2``: extra
     ``update()`` calls per keyframe beyond the first."""
     pixel_sigma: float = 1.0
-    """Projection noise (px)."""
+    """Projection noise (px); with ``pixel_sigma_auto`` the value until an initialisation measures it."""
+    pixel_sigma_auto: bool = False
+    """Measure the projection noise at each initialisation from the initial bundle adjustment's
+    reprojection errors (their median, as a Gaussian's, corrected for the degrees of freedom), so
+    tracks of any camera and denoiser are weighed by their own accuracy against the IMU
+    (bench/README.md, "The VIO on a rig matrix", for what it moves)."""
+    pixel_sigma_min: float = 0.15
+    pixel_sigma_max: float = 2.0
+    """Bounds of the measured projection noise (px)."""
     huber_k: float = 1.5
     """Huber threshold in units of ``pixel_sigma``."""
     gate_px: float = 10.0
@@ -89,6 +97,11 @@ class VioConfig:
     """A keyframe speed above this (m/s) is a divergence: re-initialise."""
     init_window_s: float = 1.5
     """The monocular segment needed before the visual-inertial alignment (s)."""
+    output: str = "online"
+    """The trajectory :meth:`Vio.result` reports: ``online``, each frame's pose when it was estimated
+    (what a robot reads in real time); ``smoothed``, each keyframe at its last estimate before it
+    left the window (or at the end), the frames between keyframes moved with theirs (the fixed-lag
+    smoother's own output, ``window`` keyframes late)."""
     init_min_keyframes: int = 6
     init_keyframe_interval_s: float = 0.1
     """Time between the keyframes of the initial window (s)."""
@@ -107,6 +120,9 @@ class VioConfig:
     time_offset_s: float = 0.0
     """Camera-IMU time offset still in the data, ``t_imu_stamp = t_true + offset`` (s); the readers
     remove the calibrated one already."""
+    imu_interpolation: str = "hold"
+    """How the IMU is integrated between samples (:class:`~harness.vo.imu_buffer.ImuBuffer`):
+    ``linear`` (midpoint of the linearly interpolated samples) or ``hold`` (zero-order hold)."""
     integration_sigma: float = 1e-4
     bias_prior_gyro: float = 0.01
     """Prior std of the gyro bias at initialisation (rad/s)."""
@@ -123,6 +139,8 @@ class VioStats:
     landmarks_per_kf: list[int] = field(default_factory=list)
     init_attempts: int = 0
     init_failures: Counter = field(default_factory=Counter)
+    pixel_sigma: list[float] = field(default_factory=list)
+    """The projection noise measured at each initialisation (px)."""
 
 
 class _State:
@@ -153,16 +171,16 @@ class Vio:
         self.cal = gtsam.Cal3_S2(camera.fx, camera.fy, 0.0, camera.cx, camera.cy)
         self.noise = imu_noise or ImuNoise()
         self.front_cfg = front_end or OdometryConfig()
-        self.buf = ImuBuffer(cfg.time_offset_s, cfg.use_accel)
+        self.buf = ImuBuffer(cfg.time_offset_s, cfg.use_accel, cfg.imu_interpolation)
         self._pim_params = self._make_params()
-        self._px_noise = gtsam.noiseModel.Robust.Create(
-            gtsam.noiseModel.mEstimator.Huber.Create(cfg.huber_k),
-            gtsam.noiseModel.Isotropic.Sigma(2, cfg.pixel_sigma))
+        self._set_pixel_sigma(cfg.pixel_sigma)
         self.stats = VioStats()
         self.warnings: Counter = Counter()
         self._frame = -1
         self._state = "initialising"
         self._poses: dict[int, tuple[int, np.ndarray]] = {}
+        self._smoothed: dict[int, np.ndarray] = {}  # keyframe's frame -> its latest T_world_cam in the window
+        self._anchor_of: dict[int, int] = {}  # frame -> the frame of the keyframe its pose was predicted from
         self._lost: list[int] = []
         self._init_frame: int | None = None
         self._reinit = 0
@@ -191,6 +209,7 @@ class Vio:
         self._smoother = None
         self._kf: list[tuple[int, int]] = []  # (keyframe index, t_ns) in the window, oldest first
         self._kf_obs: dict[int, dict[int, np.ndarray]] = {}  # keyframe index -> {track id: uv}
+        self._kf_frame: dict[int, int] = {}  # keyframe index -> frame index
         self._landmarks: set[int] = set()
         self._last: _State | None = None
         self._last_kf_uv: tuple[np.ndarray, np.ndarray] | None = None
@@ -215,6 +234,8 @@ class Vio:
             T_wc = self._track(t, ids, uv)
         if T_wc is not None:
             self._poses[self._frame] = (t, T_wc)
+            if self._state == "tracking" and self._frame not in self._anchor_of and self._k in self._kf_frame:
+                self._anchor_of[self._frame] = self._kf_frame[self._k]
         elif self._init_frame is not None:
             self._lost.append(self._frame)
         return T_wc
@@ -225,10 +246,21 @@ class Vio:
 
     def result(self) -> OdometryResult:
         lost = sorted(set(self._lost) - set(self._poses))
-        return OdometryResult(trajectory=trajectory_of(self._poses), init_frame=self._init_frame, lost_frames=lost,
+        poses = self._poses if self.config.output == "online" else self._smoothed_poses()
+        return OdometryResult(trajectory=trajectory_of(poses), init_frame=self._init_frame, lost_frames=lost,
                               reinitialisations=self._reinit, status=self._state, frames=self._frame + 1,
                               keyframes=self.stats.keyframes, map_points=len(self._landmarks),
                               segments=list(self._segments), warnings=dict(self.warnings))
+
+    def _smoothed_poses(self) -> dict[int, tuple[int, np.ndarray]]:
+        """Every posed frame moved with its keyframe from that keyframe's online to its smoothed pose."""
+        out = {}
+        for f, (t, T) in self._poses.items():
+            a = self._anchor_of.get(f)
+            if a is not None and a in self._smoothed and a in self._poses:
+                T = self._smoothed[a] @ np.linalg.inv(self._poses[a][1]) @ T
+            out[f] = (t, T)
+        return out
 
     # ---------------------------------------------------------------- initialisation
     def _initialise(self, tf, imu, t: int, ids: np.ndarray, uv: np.ndarray) -> np.ndarray | None:
@@ -330,6 +362,7 @@ class Vio:
             values.insert(V(k), R_wm @ al.velocities_m[j])
             values.insert(B(k), bias0)
             self._kf.append((k, poses[f][0]))
+            self._kf_frame[k] = f
             ids, uv = obs_by_frame[f]
             self._kf_obs[k] = {int(i): u for i, u in zip(ids, uv)}
             if j == 0:
@@ -349,6 +382,7 @@ class Vio:
                            B(k): self._stamp(k, poses[f][0])})
         # the front-end's map points, scaled into the world, observed in two or more keyframes
         self._landmarks = set()
+        obs_init: list[tuple[np.ndarray, int, int]] = []  # (uv, keyframe, track id)
         cams = {k: to_world_cam(poses[f][1]) for k, f in enumerate(kfs)}
         for i, x_m in self._mono.map_points().items():
             xw = R_wm @ (s * x_m) + t_wm
@@ -358,16 +392,23 @@ class Vio:
                 continue
             values.insert(L(i), xw)
             graph.add(self._landmark_prior(L(i), xw))
-            for k, u in seen:
-                graph.add(self._proj(u, X(k), L(i)))
+            obs_init.extend((u, k, i) for k, u in seen)
             stamps[L(i)] = self._stamp(seen[-1][0], self._kf[seen[-1][0]][1])
             self._landmarks.add(i)
         self._k = len(kfs) - 1
         # a visual-inertial bundle adjustment of the window (the alignment's scale from noisy
-        # visual poses is biased low), then the smoother takes the refined values
+        # visual poses is biased low), then the smoother takes the refined values; with
+        # pixel_sigma_auto the tracks' own noise, read off its residuals, weighs them
         lm = g.LevenbergMarquardtParams()
         lm.setMaxIterations(int(cfg.init_iterations))
-        values = g.LevenbergMarquardtOptimizer(graph, values, lm).optimize()
+        values = g.LevenbergMarquardtOptimizer(self._with_projections(graph, obs_init), values, lm).optimize()
+        if cfg.pixel_sigma_auto and obs_init:
+            sigma = self._pixel_sigma_from(values, obs_init)
+            self.stats.pixel_sigma.append(sigma)
+            if abs(sigma - self.pixel_sigma) > 0.2 * self.pixel_sigma:
+                self._set_pixel_sigma(sigma)
+                values = g.LevenbergMarquardtOptimizer(self._with_projections(graph, obs_init), values, lm).optimize()
+        graph = self._with_projections(graph, obs_init)
         self._read_back(self._update(graph, values, stamps, extra=0), len(self._landmarks))
         # the segment's frames: keyframes from the bundle adjustment, each other frame at its
         # front-end motion (scaled) from the keyframe before it
@@ -380,8 +421,39 @@ class Vio:
             rel = np.linalg.inv(poses[a][1]) @ T_m_c
             rel[:3, 3] *= s
             self._poses[f] = (tf_ns, opt[a] @ rel)
+            self._anchor_of[f] = a
         self._last_kf_uv = (obs_by_frame[kfs[-1]][0].copy(), obs_by_frame[kfs[-1]][1].copy())
         self._init_obs.clear()
+
+    def _with_projections(self, graph, obs: list[tuple[np.ndarray, int, int]]):
+        """A copy of ``graph`` plus a projection factor per observation ``(uv, keyframe, track id)``."""
+        g = self.gtsam
+        out = g.NonlinearFactorGraph()
+        out.push_back(graph)
+        for u, k, i in obs:
+            out.add(self._proj(u, g.symbol_shorthand.X(k), g.symbol_shorthand.L(i)))
+        return out
+
+    def _pixel_sigma_from(self, values, obs: list[tuple[np.ndarray, int, int]]) -> float:
+        """The tracks' pixel noise from the reprojection errors at the adjusted ``values``: for a 2-D
+        Gaussian the median error is ``sigma sqrt(2 ln 2)`` (robust to the outliers the Huber kernel
+        takes), corrected for the degrees of freedom the adjustment used, clipped to
+        ``[pixel_sigma_min, pixel_sigma_max]``."""
+        g, cfg = self.gtsam, self.config
+        err = [_reproj(self.camera.K, values.atPose3(g.symbol_shorthand.X(k)).matrix() @ self.T_imu_cam,
+                       values.atPoint3(g.symbol_shorthand.L(i)), u) for u, k, i in obs]
+        # the adjustment fitted 3 coordinates a landmark and 6 a keyframe to these errors: scale the
+        # median up by the residual's degrees of freedom
+        n = 2 * len(obs)
+        dof = n - 3 * len({i for _u, _k, i in obs}) - 6 * len({k for _u, k, _i in obs})
+        sigma = float(np.median(err)) / math.sqrt(2.0 * math.log(2.0)) * math.sqrt(n / max(dof, 0.25 * n))
+        return float(np.clip(sigma, cfg.pixel_sigma_min, cfg.pixel_sigma_max))
+
+    def _set_pixel_sigma(self, sigma: float) -> None:
+        g, cfg = self.gtsam, self.config
+        self.pixel_sigma = float(sigma)
+        self._px_noise = g.noiseModel.Robust.Create(g.noiseModel.mEstimator.Huber.Create(cfg.huber_k),
+                                                    g.noiseModel.Isotropic.Sigma(2, self.pixel_sigma))
 
     def _lag(self) -> float:
         cfg = self.config
@@ -433,6 +505,9 @@ class Vio:
         self._kf = [(kk, tt) for kk, tt in self._kf if int(g.symbol_shorthand.X(kk)) in alive]
         for kk in set(self._kf_obs) - {kk for kk, _ in self._kf}:
             del self._kf_obs[kk]
+        for kk, _tt in self._kf:
+            if kk in self._kf_frame:
+                self._smoothed[self._kf_frame[kk]] = est.atPose3(g.symbol_shorthand.X(kk)).matrix() @ self.T_imu_cam
         self._est = est
         self.stats.keyframes += 1
         self.stats.update_ms.append(1e3 * dt_s)
@@ -530,6 +605,7 @@ class Vio:
                 n_obs += 1
         self._kf.append((k, t))
         self._kf_obs[k] = obs
+        self._kf_frame[k] = self._frame
         self._k = k
         self._last_kf_uv = (ids.copy(), uv.copy())
         self._read_back(self._update(graph, values, stamps), n_obs)
