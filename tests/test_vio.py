@@ -198,3 +198,32 @@ def test_so3_log_inverts_exp_up_to_a_half_turn():
         assert so3_angle_deg(so3_exp(th * k)) == pytest.approx(math.degrees(th), abs=1e-4)
     w = so3_log(so3_exp(math.pi * np.array([0.0, 0.6, 0.8])))
     assert abs(abs(float(w @ [0.0, 0.6, 0.8])) - math.pi) < 1e-9
+
+
+@pytest.mark.slow
+def test_reset_starts_over_and_a_failed_alignment_is_counted_once(corridor):
+    """``reset()`` forgets the sequence: the same frames again give the same trajectory to the last
+    digit. With the accelerometer's sign flipped every attempt fails in the alignment, each counted
+    once under its reason (init_failures) and never as a lost window."""
+    from harness.vo.vi_init import VioFailure
+
+    seq, frames = corridor
+    est = Vio(VioConfig(), seq.camera, seq.T_imu_cam)
+    first = []
+    for run in range(2):
+        for tf, imu in frames[:120]:
+            est.step(tf, imu)
+        first.append(est.result())
+        est.reset()
+    a, b = first
+    assert a.init_frame == b.init_frame and len(a.trajectory) == len(b.trajectory) > 60
+    np.testing.assert_array_equal(a.trajectory.positions, b.trajectory.positions)
+
+    est.reset()
+    for tf, imu in frames[:120]:
+        est.step(tf, None if imu is None else ImuBatch(imu.t_ns, imu.gyro, -imu.accel))
+    st = est.stats
+    assert st.init_attempts > 0 and sum(st.init_failures.values()) == st.init_attempts, st
+    assert set(st.init_failures) <= {VioFailure.SCALE.value, VioFailure.GRAVITY.value,
+                                     VioFailure.SCALE_INCONSISTENT.value}, st.init_failures
+    assert not st.lost and not est.warnings and est.result().init_frame is None

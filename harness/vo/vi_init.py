@@ -15,19 +15,51 @@ monocular front-end's, unknown scale) and the IMU preintegrated between consecut
 3. **Gravity refinement**: ``|g|`` is known: ``g = G (g_hat + B w)`` normalised, ``B`` a tangent basis,
    re-solved for ``(v, w, s)`` a few times.
 
-It fails (with the reason) when the scale is not positive or the free ``|g|`` is more than
+It fails (a :class:`Failure` with its :class:`VioFailure`) when the scale is not positive or the free ``|g|`` is more than
 ``gravity_tol`` from the known one: too little acceleration to observe scale, or a wrong extrinsic,
 gravity sign or time offset.
 """
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 import numpy as np
 
 from harness.core.so3 import rotation_between, so3_exp, so3_log
 from harness.vo.imu_buffer import ImuBuffer
+
+
+class VioFailure(str, enum.Enum):
+    """Why a visual-inertial estimator did not initialise or dropped its window: one reason an
+    event, shared by the alignment (:func:`align`) and the window (:class:`harness.vo.vio.Vio`)."""
+
+    FEW_KEYFRAMES = "few_keyframes"
+    """Fewer than three keyframes to align."""
+    SCALE = "scale"
+    """The alignment's metric scale is not positive (too little acceleration, a wrong sign)."""
+    GRAVITY = "gravity"
+    """The free solve's ``|g|`` is far from the known one (a wrong extrinsic, time offset or unit)."""
+    SCALE_INCONSISTENT = "scale_inconsistent"
+    """The window's halves disagree on the scale (a visual scale that drifts inside the window)."""
+    OPTIMISATION = "optimisation"
+    """The solver found the system indeterminate."""
+    LANDMARKS = "landmarks"
+    """Too few landmarks observed for ``max_lost_keyframes`` keyframes in a row."""
+    DIVERGED = "diverged"
+    """A non-finite or implausible state (speed above ``max_speed``)."""
+
+
+@dataclass(frozen=True)
+class Failure:
+    """A :class:`VioFailure` and the numbers behind it, for the log."""
+
+    reason: VioFailure
+    detail: str = ""
+
+    def __str__(self) -> str:
+        return f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value
 
 
 @dataclass
@@ -90,8 +122,8 @@ def align(
     gravity: float = 9.81,
     gravity_tol: float = 0.1,
     scale_tol: float = 0.0,
-) -> ViAlignment | str:
-    """The alignment of keyframes ``T_m_c [n + 1]`` (``T_m_cam``) at ``t_ns``; a reason string on failure.
+) -> ViAlignment | Failure:
+    """The alignment of keyframes ``T_m_c [n + 1]`` (``T_m_cam``) at ``t_ns``; a :class:`Failure` otherwise.
 
     ``make_pim(gyro_bias)`` returns an empty gtsam preintegration with that gyro bias (and zero
     accelerometer bias), which :meth:`ImuBuffer.integrate` fills. With ``scale_tol > 0`` the two
@@ -102,22 +134,23 @@ def align(
     """
     got = _align(T_m_c, t_ns, buf, T_imu_cam, make_pim, gravity, gravity_tol)
     n = len(T_m_c)
-    if isinstance(got, str) or scale_tol <= 0 or n < 8:
+    if isinstance(got, Failure) or scale_tol <= 0 or n < 8:
         return got
     h = n // 2
     for part in (slice(0, h + 1), slice(h, n)):
         sub = _align(T_m_c[part], t_ns[part], buf, T_imu_cam, make_pim, gravity, gravity_tol=np.inf)
-        if isinstance(sub, str):
-            return f"scale of a half window: {sub}"
+        if isinstance(sub, Failure):
+            return Failure(VioFailure.SCALE_INCONSISTENT, f"a half window: {sub}")
         if abs(sub.scale - got.scale) > scale_tol * got.scale:
-            return f"scale inconsistent: {sub.scale:.3g} on a half window against {got.scale:.3g} on the whole"
+            return Failure(VioFailure.SCALE_INCONSISTENT,
+                           f"{sub.scale:.3g} on a half window against {got.scale:.3g} on the whole")
     return got
 
 
-def _align(T_m_c, t_ns, buf, T_imu_cam, make_pim, gravity, gravity_tol) -> ViAlignment | str:
+def _align(T_m_c, t_ns, buf, T_imu_cam, make_pim, gravity, gravity_tol) -> ViAlignment | Failure:
     n = len(T_m_c)
     if n < 3:
-        return f"{n} keyframes (< 3)"
+        return Failure(VioFailure.FEW_KEYFRAMES, f"{n} keyframes (< 3)")
     R_ic, t_ic = T_imu_cam[:3, :3], T_imu_cam[:3, 3]
     R_ci = R_ic.T
     t_ci = -R_ci @ t_ic  # IMU origin in the camera frame
@@ -166,9 +199,9 @@ def _align(T_m_c, t_ns, buf, T_imu_cam, make_pim, gravity, gravity_tol) -> ViAli
     v, g, s = solve(None, None)
     g_norm = float(np.linalg.norm(g))
     if not np.isfinite(s) or s <= 0:
-        return f"scale {s:.3g} not positive"
+        return Failure(VioFailure.SCALE, f"{s:.3g} not positive")
     if not abs(g_norm - gravity) <= gravity_tol * gravity:
-        return f"|g| {g_norm:.2f} m/s^2, not within {100 * gravity_tol:.0f} % of {gravity:.2f}"
+        return Failure(VioFailure.GRAVITY, f"|g| {g_norm:.2f} m/s^2, not within {100 * gravity_tol:.0f} % of {gravity:.2f}")
     g_hat = g / g_norm
     for _ in range(4):
         B = _tangent_basis(g_hat)
@@ -176,5 +209,5 @@ def _align(T_m_c, t_ns, buf, T_imu_cam, make_pim, gravity, gravity_tol) -> ViAli
         g_new = gravity * g_hat + gravity * B @ w
         g_hat = g_new / np.linalg.norm(g_new)
     if not np.isfinite(s) or s <= 0:
-        return f"scale {s:.3g} not positive after the gravity refinement"
+        return Failure(VioFailure.SCALE, f"{s:.3g} not positive after the gravity refinement")
     return ViAlignment(scale=s, gravity_m=gravity * g_hat, gyro_bias=bg, velocities_m=v, gravity_free_norm=g_norm)

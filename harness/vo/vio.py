@@ -24,9 +24,12 @@ States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again)
   (in front of both, within ``tri_max_reproj_px``, ray angle at least ``tri_min_angle_deg``).
 * **Frames between keyframes** get the IMU prediction from the newest keyframe's estimate.
 * **Lost**: fewer than ``min_landmarks`` landmarks observed in ``max_lost_keyframes`` keyframes in a
-  row, an exception from the smoother or a non-finite or implausible state (speed above
+  row, an indeterminate system in the smoother or a non-finite or implausible state (speed above
   ``max_speed``): the window is dropped and initialisation starts again; the frames until it
-  succeeds are lost.
+  succeeds are lost. Every failure, of an initialisation attempt or of the window, passes one step
+  (``_fail``) with one :class:`~harness.vo.vi_init.VioFailure` and is counted once.
+* **State in the open**: :meth:`Vio.reset` starts a new sequence; ``stats`` and ``warnings`` count
+  what happened.
 
 The IMU samples are corrected by ``time_offset_s`` (``t_stamp = t_true + offset``) when they arrive
 (:class:`~harness.vo.imu_buffer.ImuBuffer`). Randomness is the front-end's (seeded); the smoother is
@@ -48,7 +51,7 @@ from harness.errors import HarnessError
 from harness.vo.imu_buffer import ImuBuffer
 from harness.vo.odometry import MonoOdometry, OdometryConfig, OdometryResult, trajectory_of
 from harness.vo.triangulate import triangulate_dlt
-from harness.vo.vi_init import ViAlignment, align
+from harness.vo.vi_init import Failure, ViAlignment, VioFailure, align
 
 
 @dataclass
@@ -139,6 +142,9 @@ class VioStats:
     landmarks_per_kf: list[int] = field(default_factory=list)
     init_attempts: int = 0
     init_failures: Counter = field(default_factory=Counter)
+    """Failed initialisation attempts by :class:`~harness.vo.vi_init.VioFailure` value."""
+    lost: Counter = field(default_factory=Counter)
+    """Windows dropped while tracking, by :class:`~harness.vo.vi_init.VioFailure` value."""
     pixel_sigma: list[float] = field(default_factory=list)
     """The projection noise measured at each initialisation (px)."""
 
@@ -164,29 +170,15 @@ class Vio:
             raise HarnessError("Vio: the camera-IMU extrinsic T_imu_cam is required (a sequence without an IMU "
                                "takes the vision-only pipeline 'vo')")
         self.gtsam = gtsam
-        self.config = cfg = config or VioConfig()
+        self.config = config or VioConfig()
         self.camera = camera
         self.T_imu_cam = np.asarray(T_imu_cam, np.float64)
         self.body_P_cam = gtsam.Pose3(self.T_imu_cam)
         self.cal = gtsam.Cal3_S2(camera.fx, camera.fy, 0.0, camera.cx, camera.cy)
         self.noise = imu_noise or ImuNoise()
         self.front_cfg = front_end or OdometryConfig()
-        self.buf = ImuBuffer(cfg.time_offset_s, cfg.use_accel, cfg.imu_interpolation)
         self._pim_params = self._make_params()
-        self._set_pixel_sigma(cfg.pixel_sigma)
-        self.stats = VioStats()
-        self.warnings: Counter = Counter()
-        self._frame = -1
-        self._state = "initialising"
-        self._poses: dict[int, tuple[int, np.ndarray]] = {}
-        self._smoothed: dict[int, np.ndarray] = {}  # keyframe's frame -> its latest T_world_cam in the window
-        self._anchor_of: dict[int, int] = {}  # frame -> the frame of the keyframe its pose was predicted from
-        self._lost: list[int] = []
-        self._init_frame: int | None = None
-        self._reinit = 0
-        self._segments: list[int] = []
-        self._anchor: tuple[np.ndarray, float] | None = None  # (position, yaw) of the last good body pose
-        self._start_init()
+        self.reset()
 
     # ---------------------------------------------------------------- set-up
     def _make_params(self):
@@ -239,6 +231,20 @@ class Vio:
         elif self._init_frame is not None:
             self._lost.append(self._frame)
         return T_wc
+
+    def reset(self) -> None:
+        """Forget everything: the window, the trajectory so far, the counters and the IMU held; the
+        next :meth:`step` starts a new sequence (the configuration, camera and extrinsic stay)."""
+        self.buf = ImuBuffer(self.config.time_offset_s, self.config.use_accel, self.config.imu_interpolation)
+        self.stats = VioStats()
+        self.warnings = Counter()
+        self._frame = -1
+        self._state = "initialising"
+        self._poses, self._smoothed, self._anchor_of = {}, {}, {}
+        self._lost, self._segments = [], []
+        self._init_frame, self._reinit, self._anchor = None, 0, None
+        self._set_pixel_sigma(self.config.pixel_sigma)
+        self._start_init()
 
     def window(self) -> tuple[int, int]:
         """``(keyframes, landmarks)`` in the smoother's window now."""
@@ -304,15 +310,13 @@ class Vio:
                         cfg.init_scale_tol)
         else:
             got = ViAlignment(1.0, np.array([0.0, 0.0, -cfg.gravity]), np.zeros(3), np.zeros((len(kfs), 3)), math.nan)
-        if isinstance(got, str):
-            self.stats.init_failures[got.split(" ")[0]] += 1
+        if isinstance(got, Failure):
+            self._fail(got, tracking=False)
             return None
         try:
             self._start_window(got, kfs, poses)
         except RuntimeError as exc:  # gtsam: an indeterminate system
-            self.warnings["init_optimisation_failed"] += 1
-            self.stats.init_failures[f"optimisation: {str(exc).splitlines()[0][:60]}"] += 1
-            self._smoother = None
+            self._fail(Failure(VioFailure.OPTIMISATION, str(exc).splitlines()[0][:60]), tracking=False)
             return None
         self._state = "tracking"
         if self._init_frame is None:
@@ -530,14 +534,16 @@ class Vio:
             return T_wb @ self.T_imu_cam
         try:
             T_wb = self._keyframe(t, ids, uv, nav)
-        except RuntimeError as exc:
-            self.warnings["smoother_failed"] += 1
-            self._lose(f"smoother: {str(exc).splitlines()[0][:60]}")
+        except RuntimeError as exc:  # gtsam: an indeterminate system
+            self._fail(Failure(VioFailure.OPTIMISATION, str(exc).splitlines()[0][:60]), tracking=True)
+            return None
+        if isinstance(T_wb, Failure):
+            self._fail(T_wb, tracking=True)
             return None
         if T_wb is None:
             self._lost_kf += 1
             if self._lost_kf >= cfg.max_lost_keyframes:
-                self._lose("landmarks")
+                self._fail(Failure(VioFailure.LANDMARKS, f"{cfg.max_lost_keyframes} keyframes"), tracking=True)
             return None
         self._lost_kf = 0
         return T_wb @ self.T_imu_cam
@@ -552,7 +558,7 @@ class Vio:
             return True
         return float(np.median(np.linalg.norm(uv[ia] - kuv[ib], axis=1))) >= cfg.kf_parallax_px
 
-    def _keyframe(self, t: int, ids: np.ndarray, uv: np.ndarray, nav) -> np.ndarray | None:
+    def _keyframe(self, t: int, ids: np.ndarray, uv: np.ndarray, nav) -> np.ndarray | Failure | None:
         g, cfg = self.gtsam, self.config
         X, V, B, L = g.symbol_shorthand.X, g.symbol_shorthand.V, g.symbol_shorthand.B, g.symbol_shorthand.L
         k = self._k + 1
@@ -612,19 +618,26 @@ class Vio:
         T_new = self._last.pose.matrix()
         speed = float(np.linalg.norm(self._last.vel))
         if not (np.all(np.isfinite(T_new)) and speed <= cfg.max_speed):
-            self.warnings["diverged"] += 1
-            raise RuntimeError(f"diverged (speed {speed:.1f} m/s)")
+            return Failure(VioFailure.DIVERGED, f"speed {speed:.1f} m/s")
         if n_obs < cfg.min_landmarks:
             return None
         return T_new
 
-    def _lose(self, why: str) -> None:
-        """Drop the window; initialise again, anchored at the last good pose."""
+    def _fail(self, failure: Failure, tracking: bool) -> None:
+        """The one failure step: count ``failure`` once (``stats.init_failures`` for an attempt that
+        did not initialise, ``stats.lost`` and ``warnings["lost_<reason>"]`` for a dropped window);
+        a dropped window initialises again, anchored at the last good pose."""
+        key = failure.reason.value
+        if not tracking:
+            self.stats.init_failures[key] += 1
+            self._smoother = None
+            return
+        self.stats.lost[key] += 1
+        self.warnings[f"lost_{key}"] += 1
         last = [f for f in sorted(self._poses) if f < self._frame]
         if last:
             T_wb = self._poses[last[-1]][1] @ np.linalg.inv(self.T_imu_cam)
             self._anchor = (T_wb[:3, 3].copy(), _yaw(T_wb[:3, :3]))
-        self.warnings[f"lost_{why.split(':')[0]}"] += 1
         self._reinit += 1
         self._state = "initialising"
         self._start_init()
