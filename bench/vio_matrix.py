@@ -96,7 +96,9 @@ def track(cell: dict, trial: int, cache: Path | None = None) -> list:
     path = None if cache is None else cache / f"{cell['key']}-tracks{trial}.pkl"
     if path is not None and path.is_file():
         return pickle.loads(path.read_bytes())
-    tr = KLTTracker(KLTConfig(max_features=150, seed=trial), cell["T_imu_cam"])
+    kcfg = KLTConfig(max_features=150, seed=trial)
+    kcfg.min_distance *= cell["camera"].width / 640.0  # as the klt stage scales it
+    tr = KLTTracker(kcfg, cell["T_imu_cam"])
     out = []
     for n, ((t_ns, img), imu) in enumerate(zip(cell["images"], cell["imus"])):
         img = dither_u8(img, 0.01, np.random.default_rng([trial, n]))
@@ -115,9 +117,13 @@ def run_vio(cell: dict, tracks: list, trial: int, vio_overrides: dict | None = N
     from harness.vo.odometry import OdometryConfig
     from harness.vo.vio import Vio, VioConfig
 
+    scale = cell["camera"].width / 640.0  # the stages' pixel thresholds scale with the width
     vcfg = dataclasses.replace(VioConfig(), **(vio_overrides or {}))
-    vcfg.kf_parallax_px *= cell["camera"].width / 640.0
-    est = Vio(vcfg, cell["camera"], cell["T_imu_cam"], cell["imu_noise"], OdometryConfig(seed=trial))
+    vcfg.kf_parallax_px *= scale
+    fe = OdometryConfig(seed=trial)
+    fe.init_parallax_px, fe.init_static_px, fe.kf_parallax_px = (fe.init_parallax_px * scale, fe.init_static_px * scale,
+                                                                 fe.kf_parallax_px * scale)
+    est = Vio(vcfg, cell["camera"], cell["T_imu_cam"], cell["imu_noise"], fe)
     for tf, imu in zip(tracks, cell["imus"]):
         est.step(tf, imu)
     res = est.result()

@@ -227,3 +227,65 @@ def test_reset_starts_over_and_a_failed_alignment_is_counted_once(corridor):
     assert set(st.init_failures) <= {VioFailure.SCALE.value, VioFailure.GRAVITY.value,
                                      VioFailure.SCALE_INCONSISTENT.value}, st.init_failures
     assert not st.lost and not est.warnings and est.result().init_frame is None
+
+
+@pytest.fixture(scope="module")
+def walk_rig():
+    """A rig the back-end was never tuned on (bench/vio_matrix.py's obv_walk at 320x256): 20 fps, a
+    100 Hz IMU, strong barrel distortion, the unrounded Kalibr rotation, IMU stamps carrying -0.0288 s
+    (stated as the calibration), a 0.9 m/s forward walk down the corridor, clean frames."""
+    from harness.datasets import synthetic
+    from harness.vo.klt import KLTConfig, KLTTracker
+    from tidy.tonemap import fixed_range
+
+    seq = synthetic.SyntheticSequence(scene="corridor", trajectory="walk", frames=200, noise="clean", width=320,
+                                      height=256, fps=20.0, imu_rate_hz=100.0, distortion=True, extrinsic="kalibr",
+                                      imu_time_shift_s=-0.0288, speed_mps=0.9)
+    tr = KLTTracker(KLTConfig(max_features=150, min_distance=15.0), seq.T_imu_cam)
+    frames, lo, hi = [], None, None
+    for fr in seq.frames():
+        if lo is None:
+            lo, hi = np.percentile(fr.image, [0.5, 99.5])
+            lo, hi = lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)
+        frames.append((tr.track(fixed_range(fr.image, lo, hi), seq.camera, fr.t_ns, fr.imu), fr.imu))
+    return seq, frames
+
+
+def _run_rig(rig, config=None, T_imu_cam=None, mono=False):
+    seq, frames = rig
+    half = OdometryConfig()  # the stages scale the pixel thresholds with the width (320 = half of 640)
+    half.init_parallax_px, half.init_static_px, half.kf_parallax_px = (half.init_parallax_px / 2, half.init_static_px / 2,
+                                                                       half.kf_parallax_px / 2)
+    T = seq.T_imu_cam if T_imu_cam is None else T_imu_cam
+    if mono:
+        est = MonoOdometry(half, seq.camera, T)
+    else:
+        cfg = config or VioConfig()
+        cfg.kf_parallax_px /= 2
+        est = Vio(cfg, seq.camera, T, seq.imu_noise, half)
+    for tf, imu in frames:
+        est.step(tf, imu)
+    gt = seq.ground_truth()
+    gravity = estimate_gravity(gt, seq.T_imu_cam, concat_imu(imu for _, imu in frames))
+    return evaluate_trajectory(gt, est.result().trajectory, align="sim3" if mono else "4dof",
+                               gravity=None if mono else gravity)
+
+
+@pytest.mark.slow
+def test_vio_on_a_rig_it_was_not_tuned_on(walk_rig):
+    """On the held-out walk rig the VIO stays under 0.6 % of the 9.1 m path (0.38-0.47 % over three
+    trials; the target is 0.5 %) with metres of scale observed (unaligned ATE under 0.2 m). Each simplest
+    wrong alternative misses: the vision-only front-end has no scale (unaligned 21 m), the VIO with the
+    lever arm ignored is 1.3-1.8x worse, and told that the stamps still carry the shift (a wrong sign
+    of the calibration) 2.9-3.6x worse."""
+    m = _run_rig(walk_rig)
+    assert not m.failed and m.ate_percent < 0.6 and m.ate_unaligned_rmse < 0.2, m
+    mono = _run_rig(walk_rig, mono=True)
+    assert not mono.failed and mono.ate_unaligned_rmse > 5.0, mono
+    seq, _ = walk_rig
+    no_lever = seq.T_imu_cam.copy()
+    no_lever[:3, 3] = 0.0
+    lever = _run_rig(walk_rig, T_imu_cam=no_lever)
+    assert lever.failed or lever.ate_rmse > 1.15 * m.ate_rmse, (lever, m)
+    shifted = _run_rig(walk_rig, VioConfig(time_offset_s=0.0288))
+    assert shifted.failed or shifted.ate_rmse > 2.0 * m.ate_rmse, (shifted, m)
