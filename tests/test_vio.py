@@ -3,10 +3,10 @@
 One clean synthetic corridor (640x512, 300 frames, the simulated IMU with its noise and bias) is
 tracked once; the estimators then run on the same track frames. "Small" is the same criterion for
 every case: an unaligned ATE (first pose on the ground truth's position and heading, nothing
-fitted) under ``UNALIGNED_OK``. The VIO meets it (0.043 m measured over a 7.2 m path); the
+fitted) under ``UNALIGNED_OK``. The VIO meets it (0.037 m measured over a 7.2 m path); the
 vision-only front-end cannot (its scale is unobservable: 3.59 m), and neither can the VIO without
-the accelerometer (3.62 m), with the accelerometer's sign flipped (never initialises) or with the
-camera-IMU rotation 20 degrees off (0.59 m).
+the accelerometer (3.62 m), with the accelerometer's sign flipped (never initialises), with its gyro
+zeroed or flipped, or with the camera-IMU rotation 20 degrees off (0.58 m).
 """
 
 from __future__ import annotations
@@ -71,9 +71,11 @@ def vio_run(corridor):
 def test_vio_observes_scale_and_gravity_the_front_end_does_not(corridor, vio_run):
     res, m = vio_run
     assert res.reinitialisations == 0 and m.coverage > 0.95, m
-    assert _small(m), m  # measured 0.043 m
-    assert m.ate_alignment == "4dof" and m.ate_percent < 0.6, m  # measured 0.51 % of 7.2 m
-    assert m.rpe_t_rel_pct < 4.0, m  # measured 2.6 % over 10-50 % of the path
+    assert _small(m), m  # measured 0.037 m
+    # the smoother's output (0.42 % of 7.2 m); the online output misses (0.51 %)
+    assert m.ate_alignment == "4dof" and m.ate_percent < 0.47, m
+    assert m.ate_unaligned_rmse > m.ate_rmse, m  # nothing fitted: never below the 4-DoF optimum
+    assert m.rpe_t_rel_pct < 3.0, m  # measured 2.1 % over 10-50 % of the path
     _, mono = _run(corridor, mono=True)
     assert not mono.failed and mono.ate_percent < 0.5, mono  # the front-end is good up to scale (0.10 %)
     assert not _small(mono) and mono.ate_unaligned_rmse > 1.0, mono  # measured 3.59 m
@@ -99,8 +101,7 @@ def test_vio_with_flipped_accelerometer_sign_fails(corridor):
 def test_measured_pixel_noise_weighs_clean_tracks_closer(corridor, vio_run):
     """``pixel_sigma_auto`` reads the tracks' noise off the initial adjustment (clean frames: about
     0.18 px, against the fixed 1 px) and weighs them by it against the IMU: the 4-DoF ATE falls to
-    under 0.3 % of the path, which the fixed 1 px misses (bench/vio_matrix.py: 0.21 % against
-    0.54 % over three trials)."""
+    under 0.3 % of the path (0.20 %), which the fixed 1 px misses (0.42 %)."""
     _, fixed = vio_run
     seq, frames = corridor
     est = Vio(VioConfig(pixel_sigma_auto=True), seq.camera, seq.T_imu_cam)
@@ -134,12 +135,12 @@ def test_vio_with_wrong_extrinsic_rotation_fails(corridor):
     T = seq.T_imu_cam.copy()
     T[:3, :3] = T[:3, :3] @ so3_exp(np.radians([20.0, 0.0, 0.0]))
     _, m = _run(corridor, T_imu_cam=T)
-    assert not _small(m), m  # measured 0.59 m
+    assert not _small(m), m  # measured 0.58 m
 
 
 @pytest.mark.slow
 def test_time_offset_degrades_and_the_stated_offset_restores(corridor, vio_run):
-    """IMU stamps 30 ms early (``t_stamp = t_true - 0.03``): a 2.2x larger ATE when the estimator is
+    """IMU stamps 30 ms early (``t_stamp = t_true - 0.03``): a 2.3x larger ATE when the estimator is
     not told; told ``time_offset_s=-0.03`` it integrates the same samples at the same true times."""
     _, base = vio_run
 
@@ -148,7 +149,7 @@ def test_time_offset_degrades_and_the_stated_offset_restores(corridor, vio_run):
 
     _, off = _run(corridor, imu_map=early)
     _, fixed = _run(corridor, VioConfig(time_offset_s=-0.03), imu_map=early)
-    assert off.ate_rmse > 1.5 * base.ate_rmse, (off, base)  # measured 0.081 m against 0.037 m
+    assert off.ate_rmse > 1.5 * base.ate_rmse, (off, base)  # measured 0.071 m against 0.031 m
     assert math.isclose(fixed.ate_rmse, base.ate_rmse, rel_tol=0.05), (fixed, base)
 
 

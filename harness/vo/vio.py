@@ -23,6 +23,9 @@ States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again)
   that have an observation in an earlier keyframe of the window are triangulated between the two
   (in front of both, within ``tri_max_reproj_px``, ray angle at least ``tri_min_angle_deg``).
 * **Frames between keyframes** get the IMU prediction from the newest keyframe's estimate.
+* **Output** (``output``): by default the smoother's own estimate, each keyframe as it stood when it
+  left the window and the frames between keyframes moved with theirs; ``online`` gives each frame's
+  pose as it was first estimated.
 * **Lost**: fewer than ``min_landmarks`` landmarks observed in ``max_lost_keyframes`` keyframes in a
   row, an indeterminate system in the smoother or a non-finite or implausible state (speed above
   ``max_speed``): the window is dropped and initialisation starts again; the frames until it
@@ -100,11 +103,11 @@ class VioConfig:
     """A keyframe speed above this (m/s) is a divergence: re-initialise."""
     init_window_s: float = 1.5
     """The monocular segment needed before the visual-inertial alignment (s)."""
-    output: str = "online"
-    """The trajectory :meth:`Vio.result` reports: ``online``, each frame's pose when it was estimated
-    (what a robot reads in real time); ``smoothed``, each keyframe at its last estimate before it
-    left the window (or at the end), the frames between keyframes moved with theirs (the fixed-lag
-    smoother's own output, ``window`` keyframes late)."""
+    output: str = "smoothed"
+    """The trajectory :meth:`Vio.result` reports: ``smoothed``, each keyframe at its last estimate
+    before it left the window (or at the end), the frames between keyframes moved with theirs (the
+    fixed-lag smoother's own output, a window late); ``online``, each frame's pose when it was
+    estimated (what a robot's controller reads in real time)."""
     init_min_keyframes: int = 6
     init_keyframe_interval_s: float = 0.1
     """Time between the keyframes of the initial window (s)."""
@@ -171,6 +174,10 @@ class Vio:
                                "takes the vision-only pipeline 'vo')")
         self.gtsam = gtsam
         self.config = config or VioConfig()
+        if self.config.output not in ("smoothed", "online"):
+            raise HarnessError(f"vio: unknown output {self.config.output!r}; valid: smoothed, online")
+        if self.config.imu_interpolation not in ("hold", "linear"):
+            raise HarnessError(f"vio: unknown imu_interpolation {self.config.imu_interpolation!r}; valid: hold, linear")
         self.camera = camera
         self.T_imu_cam = np.asarray(T_imu_cam, np.float64)
         self.body_P_cam = gtsam.Pose3(self.T_imu_cam)
