@@ -290,3 +290,41 @@ def test_vio_on_a_rig_it_was_not_tuned_on(walk_rig):
     assert lever.failed or lever.ate_rmse > 1.15 * m.ate_rmse, (lever, m)
     shifted = _run_rig(walk_rig, VioConfig(time_offset_s=0.0288))
     assert shifted.failed or shifted.ate_rmse > 2.0 * m.ate_rmse, (shifted, m)
+
+
+@pytest.mark.slow
+def test_save_and_load_go_on_in_the_same_world(corridor, tmp_path):
+    """A robot restarting mid-run: the state saved after 150 frames and loaded into a new estimator
+    keeps the trajectory so far and the last good pose; the new one initialises again, anchored there,
+    and the whole trajectory stays in one world (4-DoF ATE within 2x of the uninterrupted run's, and
+    the frames before the restart unchanged). A file that is not a saved state is refused in one line
+    naming it."""
+    from harness.errors import HarnessError
+
+    seq, frames = corridor
+    whole = Vio(VioConfig(), seq.camera, seq.T_imu_cam)
+    first = Vio(VioConfig(), seq.camera, seq.T_imu_cam)
+    for tf, imu in frames[:150]:
+        whole.step(tf, imu)
+        first.step(tf, imu)
+    before = first.result()
+    path = first.save(tmp_path / "vio_state.npz")
+    second = Vio(VioConfig(), seq.camera, seq.T_imu_cam)
+    second.load(path)
+    for tf, imu in frames[150:]:
+        whole.step(tf, imu)
+        second.step(tf, imu)
+    res = second.result()
+    assert res.frames == len(frames) and res.reinitialisations == before.reinitialisations
+    assert len(res.lost_frames) > 0 and res.init_frame == before.init_frame  # it initialised again after frame 150
+    n = len(before.trajectory)
+    np.testing.assert_array_equal(res.trajectory.t_ns[:n], before.trajectory.t_ns)
+    gt = seq.ground_truth()
+    gravity = estimate_gravity(gt, seq.T_imu_cam, concat_imu(imu for _, imu in frames))
+    m_whole = evaluate_trajectory(gt, whole.result().trajectory, align="4dof", gravity=gravity)
+    m_res = evaluate_trajectory(gt, res.trajectory, align="4dof", gravity=gravity)
+    assert not m_res.failed and m_res.ate_rmse < 2.0 * m_whole.ate_rmse, (m_res, m_whole)
+    bad = tmp_path / "not_a_state.npz"
+    bad.write_bytes(b"garbage")
+    with pytest.raises(HarnessError, match="not_a_state.npz: not a saved VIO state"):
+        second.load(bad)

@@ -31,8 +31,13 @@ States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again)
   ``max_speed``): the window is dropped and initialisation starts again; the frames until it
   succeeds are lost. Every failure, of an initialisation attempt or of the window, passes one step
   (``_fail``) with one :class:`~harness.vo.vi_init.VioFailure` and is counted once.
-* **State in the open**: :meth:`Vio.reset` starts a new sequence; ``stats`` and ``warnings`` count
-  what happened.
+* **State in the open**: :meth:`Vio.reset` starts a new sequence; :meth:`Vio.save` /
+  :meth:`Vio.load` (``state_dict``) keep the trajectory, the counters and the last good pose across a
+  restart, which then initialises again in the same world; ``stats`` and ``warnings`` count what
+  happened.
+* **Parts**: the smoother and its lag are :class:`~harness.vo.vio_window.SmootherWindow`, the
+  keyframes' observations and the landmarks :class:`~harness.vo.vio_features.FeatureManager`, the
+  initial alignment :mod:`harness.vo.vi_init`; this module builds the graph and decides.
 
 The IMU samples are corrected by ``time_offset_s`` (``t_stamp = t_true + offset``) when they arrive
 (:class:`~harness.vo.imu_buffer.ImuBuffer`). Randomness is the front-end's (seeded); the smoother is
@@ -42,9 +47,9 @@ deterministic.
 from __future__ import annotations
 
 import math
-import time
 from collections import Counter, deque
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -55,6 +60,8 @@ from harness.vo.imu_buffer import ImuBuffer
 from harness.vo.odometry import MonoOdometry, OdometryConfig, OdometryResult, trajectory_of
 from harness.vo.triangulate import triangulate_dlt
 from harness.vo.vi_init import Failure, ViAlignment, VioFailure, align
+from harness.vo.vio_features import FeatureManager
+from harness.vo.vio_window import SmootherWindow
 
 
 @dataclass
@@ -205,11 +212,8 @@ class Vio:
     def _start_init(self) -> None:
         self._mono = MonoOdometry(self.front_cfg, self.camera, self.T_imu_cam)
         self._init_obs: deque = deque()  # (frame, t_ns, ids, uv) since the front-end started
-        self._smoother = None
-        self._kf: list[tuple[int, int]] = []  # (keyframe index, t_ns) in the window, oldest first
-        self._kf_obs: dict[int, dict[int, np.ndarray]] = {}  # keyframe index -> {track id: uv}
-        self._kf_frame: dict[int, int] = {}  # keyframe index -> frame index
-        self._landmarks: set[int] = set()
+        self._window: SmootherWindow | None = None
+        self._fm = FeatureManager()
         self._last: _State | None = None
         self._last_kf_uv: tuple[np.ndarray, np.ndarray] | None = None
         self._lost_kf = 0
@@ -233,8 +237,8 @@ class Vio:
             T_wc = self._track(t, ids, uv)
         if T_wc is not None:
             self._poses[self._frame] = (t, T_wc)
-            if self._state == "tracking" and self._frame not in self._anchor_of and self._k in self._kf_frame:
-                self._anchor_of[self._frame] = self._kf_frame[self._k]
+            if self._state == "tracking" and self._frame not in self._anchor_of and self._k in self._fm.frame_of:
+                self._anchor_of[self._frame] = self._fm.frame_of[self._k]
         elif self._init_frame is not None:
             self._lost.append(self._frame)
         return T_wc
@@ -253,16 +257,82 @@ class Vio:
         self._set_pixel_sigma(self.config.pixel_sigma)
         self._start_init()
 
+    def state_dict(self) -> dict:
+        """What a restart needs to go on in the same world: the trajectory so far (as :meth:`result`
+        reports it), the frames lost, the counters and the last good pose. The window itself (the smoother, its marginals and
+        landmarks) is not kept: after :meth:`load_state_dict` the estimator initialises again,
+        anchored at that pose, as after a lost window."""
+        poses = self._poses if self.config.output == "online" else self._smoothed_poses()
+        frames = sorted(poses)
+        anchor = self._last_good_anchor()
+        return {
+            "format": "tidy-harness-vio-state-v1",
+            "frame": int(self._frame), "init_frame": self._init_frame, "reinit": int(self._reinit),
+            "segments": [int(f) for f in self._segments], "lost": [int(f) for f in self._lost],
+            "pixel_sigma": float(self.pixel_sigma),
+            "pose_frames": np.asarray(frames, np.int64),
+            "pose_t_ns": np.asarray([poses[f][0] for f in frames], np.int64),
+            "pose_T": np.asarray([poses[f][1] for f in frames], np.float64).reshape(-1, 4, 4),
+            "anchor": None if anchor is None else [*map(float, anchor[0]), float(anchor[1])],
+        }
+
+    def load_state_dict(self, d: dict) -> None:
+        """Go on from :meth:`state_dict`'s ``d``: the next :meth:`step` is frame ``d["frame"] + 1``."""
+        if d.get("format") != "tidy-harness-vio-state-v1":
+            raise HarnessError(f"vio: not a saved VIO state (format {d.get('format')!r})")
+        self.reset()
+        self._frame = int(d["frame"])
+        self._init_frame = None if d["init_frame"] is None else int(d["init_frame"])
+        self._reinit, self._segments, self._lost = int(d["reinit"]), list(d["segments"]), list(d["lost"])
+        self._poses = {int(f): (int(t), np.asarray(T, np.float64))
+                       for f, t, T in zip(d["pose_frames"], d["pose_t_ns"], d["pose_T"])}
+        a = d.get("anchor")
+        self._anchor = None if a is None else (np.asarray(a[:3], np.float64), float(a[3]))
+        self._set_pixel_sigma(float(d["pixel_sigma"]))
+
+    def save(self, path) -> Path:
+        """Write :meth:`state_dict` to ``path`` (.npz), atomically (temporary name, then rename)."""
+        import json
+
+        from tidy.fileio import atomic_write
+
+        d = self.state_dict()
+        arrays = {k: v for k, v in d.items() if isinstance(v, np.ndarray)}
+        meta = {k: v for k, v in d.items() if not isinstance(v, np.ndarray)}
+
+        def write(tmp: Path) -> None:
+            with open(tmp, "wb") as f:  # a file object: np.savez adds no ".npz" to it
+                np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
+
+        return atomic_write(Path(path), write)
+
+    def load(self, path) -> None:
+        """Go on from a state written by :meth:`save`."""
+        import json
+
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                d = json.loads(str(z["meta"]))
+                for k in ("pose_frames", "pose_t_ns", "pose_T"):
+                    d[k] = z[k]
+        except (OSError, KeyError, ValueError) as exc:
+            raise HarnessError(f"{path}: not a saved VIO state ({exc})") from None
+        try:
+            self.load_state_dict(d)
+        except HarnessError as exc:
+            raise HarnessError(f"{path}: {exc}") from None
+
     def window(self) -> tuple[int, int]:
         """``(keyframes, landmarks)`` in the smoother's window now."""
-        return len(self._kf), len(self._landmarks)
+        return len(self._fm.keyframes), len(self._fm.landmarks)
 
     def result(self) -> OdometryResult:
         lost = sorted(set(self._lost) - set(self._poses))
         poses = self._poses if self.config.output == "online" else self._smoothed_poses()
         return OdometryResult(trajectory=trajectory_of(poses), init_frame=self._init_frame, lost_frames=lost,
                               reinitialisations=self._reinit, status=self._state, frames=self._frame + 1,
-                              keyframes=self.stats.keyframes, map_points=len(self._landmarks),
+                              keyframes=self.stats.keyframes, map_points=len(self._fm.landmarks),
                               segments=list(self._segments), warnings=dict(self.warnings))
 
     def _smoothed_poses(self) -> dict[int, tuple[int, np.ndarray]]:
@@ -361,21 +431,20 @@ class Vio:
             T[:3, 3] = R_wm @ (s * T_m_c[:3, 3]) + t_wm
             return T
 
-        self._smoother = self._make_smoother()
+        self._window = win = SmootherWindow(g, cfg)
+        fm = self._fm
+        fm.reset()
         graph, values, stamps = g.NonlinearFactorGraph(), g.Values(), {}
         bias0 = g.imuBias.ConstantBias(np.zeros(3), al.gyro_bias)
         obs_by_frame = {f: (ids, uv) for f, _t, ids, uv in self._init_obs}
-        self._kf, self._kf_obs = [], {}
         for j, f in enumerate(kfs):
             k = j
             T_wb = to_world_cam(poses[f][1]) @ T_ci
             values.insert(X(k), g.Pose3(T_wb))
             values.insert(V(k), R_wm @ al.velocities_m[j])
             values.insert(B(k), bias0)
-            self._kf.append((k, poses[f][0]))
-            self._kf_frame[k] = f
             ids, uv = obs_by_frame[f]
-            self._kf_obs[k] = {int(i): u for i, u in zip(ids, uv)}
+            fm.add_keyframe(k, poses[f][0], f, {int(i): u for i, u in zip(ids, uv)})
             if j == 0:
                 graph.add(g.PriorFactorPose3(X(k), g.Pose3(T_wb), g.noiseModel.Diagonal.Sigmas(
                     np.array([0.01, 0.01, 0.01, 1e-3, 1e-3, 1e-3]))))
@@ -389,23 +458,21 @@ class Vio:
                 pim = self._pim(bias0)
                 self.buf.integrate(pim, poses[kfs[j - 1]][0], poses[f][0])
                 graph.add(g.CombinedImuFactor(X(k - 1), V(k - 1), X(k), V(k), B(k - 1), B(k), pim))
-            stamps.update({X(k): self._stamp(k, poses[f][0]), V(k): self._stamp(k, poses[f][0]),
-                           B(k): self._stamp(k, poses[f][0])})
+            st = win.stamp(k, poses[f][0])
+            stamps.update({X(k): st, V(k): st, B(k): st})
         # the front-end's map points, scaled into the world, observed in two or more keyframes
-        self._landmarks = set()
         obs_init: list[tuple[np.ndarray, int, int]] = []  # (uv, keyframe, track id)
         cams = {k: to_world_cam(poses[f][1]) for k, f in enumerate(kfs)}
         for i, x_m in self._mono.map_points().items():
             xw = R_wm @ (s * x_m) + t_wm
-            seen = [(k, self._kf_obs[k][i]) for k in self._kf_obs if i in self._kf_obs[k]]
-            seen = [(k, u) for k, u in seen if _reproj(self.camera.K, cams[k], xw, u) < 3.0 * cfg.tri_max_reproj_px]
+            seen = [(k, u) for k, u in fm.seen_by(i) if _reproj(self.camera.K, cams[k], xw, u) < 3.0 * cfg.tri_max_reproj_px]
             if len(seen) < 2:
                 continue
             values.insert(L(i), xw)
             graph.add(self._landmark_prior(L(i), xw))
             obs_init.extend((u, k, i) for k, u in seen)
-            stamps[L(i)] = self._stamp(seen[-1][0], self._kf[seen[-1][0]][1])
-            self._landmarks.add(i)
+            stamps[L(i)] = win.stamp(seen[-1][0], fm.keyframes[seen[-1][0]][1])
+            fm.landmarks.add(i)
         self._k = len(kfs) - 1
         # a visual-inertial bundle adjustment of the window (the alignment's scale from noisy
         # visual poses is biased low), then the smoother takes the refined values; with
@@ -420,7 +487,7 @@ class Vio:
                 self._set_pixel_sigma(sigma)
                 values = g.LevenbergMarquardtOptimizer(self._with_projections(graph, obs_init), values, lm).optimize()
         graph = self._with_projections(graph, obs_init)
-        self._read_back(self._update(graph, values, stamps, extra=0), len(self._landmarks))
+        self._read_back(win.update(graph, values, stamps, extra=0), len(fm.landmarks))
         # the segment's frames: keyframes from the bundle adjustment, each other frame at its
         # front-end motion (scaled) from the keyframe before it
         opt = {f: values.atPose3(X(k)).matrix() @ self.T_imu_cam for k, f in enumerate(kfs)}
@@ -466,35 +533,6 @@ class Vio:
         self._px_noise = g.noiseModel.Robust.Create(g.noiseModel.mEstimator.Huber.Create(cfg.huber_k),
                                                     g.noiseModel.Isotropic.Sigma(2, self.pixel_sigma))
 
-    def _lag(self) -> float:
-        cfg = self.config
-        return float(cfg.window_s) if cfg.window_s > 0 else float(cfg.window_keyframes) - 0.5
-
-    def _stamp(self, k: int, t_ns: int) -> float:
-        return float(t_ns) * 1e-9 if self.config.window_s > 0 else float(k)
-
-    def _make_smoother(self):
-        g, cfg = self.gtsam, self.config
-        if cfg.smoother == "batch":
-            p = g.LevenbergMarquardtParams()
-            p.setMaxIterations(int(cfg.lm_iterations))
-            return g.BatchFixedLagSmoother(self._lag(), p)
-        if cfg.smoother == "isam2":
-            p = g.ISAM2Params()
-            p.setRelinearizeThreshold(0.01)
-            p.relinearizeSkip = 1
-            return g.IncrementalFixedLagSmoother(self._lag(), p)
-        raise HarnessError(f"vio: unknown smoother {cfg.smoother!r}; valid: isam2, batch")
-
-    def _update(self, graph, values, stamps, extra: int | None = None) -> float:
-        """One smoother update (and ``extra`` more ISAM2 iterations, default ``lm_iterations``); seconds taken."""
-        t0 = time.perf_counter()
-        self._smoother.update(graph, values, stamps)
-        if self.config.smoother == "isam2":
-            for _ in range(int(self.config.lm_iterations if extra is None else extra)):
-                self._smoother.update()
-        return time.perf_counter() - t0
-
     def _proj(self, uv: np.ndarray, xk: int, lk: int):
         return self.gtsam.GenericProjectionFactorCal3_S2(np.asarray(uv, np.float64).reshape(2, 1), self._px_noise,
                                                          xk, lk, self.cal, False, False, self.body_P_cam)
@@ -505,20 +543,16 @@ class Vio:
 
     def _read_back(self, dt_s: float, n_obs: int) -> None:
         g = self.gtsam
-        est = self._smoother.calculateEstimate()
+        est = self._window.estimate()
         k = self._k
         self._last = _State(est.atPose3(g.symbol_shorthand.X(k)), est.atVector(g.symbol_shorthand.V(k)),
                             est.atConstantBias(g.symbol_shorthand.B(k)))
         self._pim_run = self._pim(self._last.bias)
-        self._pim_t = self._kf[-1][1]
-        alive = {int(key) for key in self._smoother.timestamps().keys()}
-        self._landmarks = {i for i in self._landmarks if int(g.symbol_shorthand.L(i)) in alive}
-        self._kf = [(kk, tt) for kk, tt in self._kf if int(g.symbol_shorthand.X(kk)) in alive]
-        for kk in set(self._kf_obs) - {kk for kk, _ in self._kf}:
-            del self._kf_obs[kk]
-        for kk, _tt in self._kf:
-            if kk in self._kf_frame:
-                self._smoothed[self._kf_frame[kk]] = est.atPose3(g.symbol_shorthand.X(kk)).matrix() @ self.T_imu_cam
+        fm = self._fm
+        self._pim_t = fm.keyframes[-1][1]
+        fm.prune(self._window.alive(), g.symbol_shorthand.X, g.symbol_shorthand.L)
+        for kk, _tt in fm.keyframes:
+            self._smoothed[fm.frame_of[kk]] = est.atPose3(g.symbol_shorthand.X(kk)).matrix() @ self.T_imu_cam
         self._est = est
         self.stats.keyframes += 1
         self.stats.update_ms.append(1e3 * dt_s)
@@ -557,7 +591,7 @@ class Vio:
 
     def _is_keyframe(self, t: int, ids: np.ndarray, uv: np.ndarray) -> bool:
         cfg = self.config
-        if (t - self._kf[-1][1]) * 1e-9 >= cfg.keyframe_interval_s - 1e-6:
+        if (t - self._fm.keyframes[-1][1]) * 1e-9 >= cfg.keyframe_interval_s - 1e-6:
             return True
         kids, kuv = self._last_kf_uv
         _, ia, ib = np.intersect1d(ids, kids, return_indices=True)
@@ -576,29 +610,25 @@ class Vio:
         values.insert(V(k), nav.velocity())
         values.insert(B(k), self._last.bias)
         graph.add(g.CombinedImuFactor(X(k - 1), V(k - 1), X(k), V(k), B(k - 1), B(k), self._pim_run))
-        st = self._stamp(k, t)
+        fm = self._fm
+        st = self._window.stamp(k, t)
         stamps.update({X(k): st, V(k): st, B(k): st})
         obs = {int(i): u for i, u in zip(ids, uv)}
         est = self._est
         n_obs = 0
         for i, u in obs.items():
-            if i in self._landmarks:
+            if i in fm.landmarks:
                 if _reproj(self.camera.K, T_wc, est.atPoint3(L(i)), u) <= cfg.gate_px:
                     graph.add(self._proj(u, X(k), L(i)))
                     stamps[L(i)] = st
                     n_obs += 1
         # new landmarks: tracks seen in an earlier keyframe of the window, triangulated against it
         T_cw = np.linalg.inv(T_wc)
-        cand = [i for i in obs if i not in self._landmarks]
-        first = {}
-        for kk, _tt in self._kf:
-            for i in cand:
-                if i not in first and i in self._kf_obs.get(kk, {}):
-                    first[i] = kk
+        first = fm.first_seen([i for i in obs if i not in fm.landmarks])
         poses_c = {kk: np.linalg.inv(est.atPose3(X(kk)).matrix() @ self.T_imu_cam) for kk in set(first.values())}
         if first:
             cid = list(first)
-            uv0 = np.array([self._kf_obs[first[i]][i] for i in cid])
+            uv0 = np.array([fm.obs[first[i]][i] for i in cid])
             uv1 = np.array([obs[i] for i in cid])
             T0 = np.array([poses_c[first[i]] for i in cid])
             Xw, good = triangulate_dlt(self.camera.K, uv0, uv1, T0, T_cw, cfg.tri_max_reproj_px, cfg.tri_min_angle_deg,
@@ -608,20 +638,16 @@ class Vio:
                     continue
                 values.insert(L(i), x)
                 graph.add(self._landmark_prior(L(i), x))
-                for kk, _tt in self._kf:
-                    u0 = self._kf_obs.get(kk, {}).get(i)
-                    if u0 is not None:
-                        graph.add(self._proj(u0, X(kk), L(i)))
+                for kk, u0 in fm.seen_by(i):
+                    graph.add(self._proj(u0, X(kk), L(i)))
                 graph.add(self._proj(obs[i], X(k), L(i)))
                 stamps[L(i)] = st
-                self._landmarks.add(i)
+                fm.landmarks.add(i)
                 n_obs += 1
-        self._kf.append((k, t))
-        self._kf_obs[k] = obs
-        self._kf_frame[k] = self._frame
+        fm.add_keyframe(k, t, self._frame, obs)
         self._k = k
         self._last_kf_uv = (ids.copy(), uv.copy())
-        self._read_back(self._update(graph, values, stamps), n_obs)
+        self._read_back(self._window.update(graph, values, stamps), n_obs)
         T_new = self._last.pose.matrix()
         speed = float(np.linalg.norm(self._last.vel))
         if not (np.all(np.isfinite(T_new)) and speed <= cfg.max_speed):
@@ -630,6 +656,14 @@ class Vio:
             return None
         return T_new
 
+    def _last_good_anchor(self, before: int | None = None) -> tuple[np.ndarray, float] | None:
+        """``(position, yaw)`` of the body at the newest posed frame (before frame ``before``)."""
+        last = [f for f in sorted(self._poses) if before is None or f < before]
+        if not last:
+            return None
+        T_wb = self._poses[last[-1]][1] @ np.linalg.inv(self.T_imu_cam)
+        return T_wb[:3, 3].copy(), _yaw(T_wb[:3, :3])
+
     def _fail(self, failure: Failure, tracking: bool) -> None:
         """The one failure step: count ``failure`` once (``stats.init_failures`` for an attempt that
         did not initialise, ``stats.lost`` and ``warnings["lost_<reason>"]`` for a dropped window);
@@ -637,14 +671,11 @@ class Vio:
         key = failure.reason.value
         if not tracking:
             self.stats.init_failures[key] += 1
-            self._smoother = None
+            self._window = None
             return
         self.stats.lost[key] += 1
         self.warnings[f"lost_{key}"] += 1
-        last = [f for f in sorted(self._poses) if f < self._frame]
-        if last:
-            T_wb = self._poses[last[-1]][1] @ np.linalg.inv(self.T_imu_cam)
-            self._anchor = (T_wb[:3, 3].copy(), _yaw(T_wb[:3, :3]))
+        self._anchor = self._last_good_anchor(before=self._frame) or self._anchor
         self._reinit += 1
         self._state = "initialising"
         self._start_init()
