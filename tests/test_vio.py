@@ -33,17 +33,22 @@ UNALIGNED_OK = 0.1  # m
 def corridor():
     from harness.datasets import synthetic
     from harness.vo.klt import KLTConfig, KLTTracker
-    from tidy.tonemap import fixed_range
 
     seq = synthetic.SyntheticSequence(scene="corridor", trajectory="circle", frames=300, noise="clean", seed=0)
-    tr = KLTTracker(KLTConfig(max_features=150), seq.T_imu_cam)
+    return seq, _tracked(seq, KLTTracker(KLTConfig(max_features=150), seq.T_imu_cam))
+
+
+def _tracked(seq, tracker) -> list:
+    """``(track frame, IMU batch)`` of every frame, tone-mapped as the tio pipeline does (first frame's range)."""
+    from tidy.tonemap import fixed_range
+
     frames, lo, hi = [], None, None
     for fr in seq.frames():
         if lo is None:
             lo, hi = np.percentile(fr.image, [0.5, 99.5])
             lo, hi = lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)
-        frames.append((tr.track(fixed_range(fr.image, lo, hi), seq.camera, fr.t_ns, fr.imu), fr.imu))
-    return seq, frames
+        frames.append((tracker.track(fixed_range(fr.image, lo, hi), seq.camera, fr.t_ns, fr.imu), fr.imu))
+    return frames
 
 
 def _run(corridor, config=None, T_imu_cam=None, imu_map=None, mono=False):
@@ -237,19 +242,11 @@ def walk_rig():
     (stated as the calibration), a 0.9 m/s forward walk down the corridor, clean frames."""
     from harness.datasets import synthetic
     from harness.vo.klt import KLTConfig, KLTTracker
-    from tidy.tonemap import fixed_range
 
     seq = synthetic.SyntheticSequence(scene="corridor", trajectory="walk", frames=200, noise="clean", width=320,
                                       height=256, fps=20.0, imu_rate_hz=100.0, distortion=True, extrinsic="kalibr",
                                       imu_time_shift_s=-0.0288, speed_mps=0.9)
-    tr = KLTTracker(KLTConfig(max_features=150, min_distance=15.0), seq.T_imu_cam)
-    frames, lo, hi = [], None, None
-    for fr in seq.frames():
-        if lo is None:
-            lo, hi = np.percentile(fr.image, [0.5, 99.5])
-            lo, hi = lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)
-        frames.append((tr.track(fixed_range(fr.image, lo, hi), seq.camera, fr.t_ns, fr.imu), fr.imu))
-    return seq, frames
+    return seq, _tracked(seq, KLTTracker(KLTConfig(max_features=150, min_distance=15.0), seq.T_imu_cam))
 
 
 def _run_rig(rig, config=None, T_imu_cam=None, mono=False):

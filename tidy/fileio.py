@@ -38,6 +38,23 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             tmp.unlink()
 
 
+def save_state_npz(path: str | Path, state: dict) -> Path:
+    """Write a state dict atomically as .npz: its numpy arrays as arrays, everything else as one
+    JSON string ``meta`` (so it loads with ``allow_pickle=False``)."""
+    import json
+
+    import numpy as np
+
+    arrays = {k: v for k, v in state.items() if isinstance(v, np.ndarray)}
+    meta = {k: v for k, v in state.items() if not isinstance(v, np.ndarray)}
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:  # a file object: np.savez adds no ".npz" to it
+            np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
+
+    return atomic_write(path, write)
+
+
 def atomic_write(path: str | Path, content: str | bytes | Callable[[Path], None]) -> Path:
     """Write ``content`` to ``path`` atomically and return ``path``.
 

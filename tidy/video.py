@@ -350,19 +350,9 @@ class FpnEstimator:
 
     def save(self, path: str | Path) -> Path:
         """Write the state to ``path`` (.npz), atomically (temporary name, then rename)."""
-        path = Path(path)
-        d = self.state_dict()
-        arrays = {k: v for k, v in d.items() if isinstance(v, np.ndarray)}
-        meta = {k: v for k, v in d.items() if not isinstance(v, np.ndarray)}
-        import json
+        from tidy.fileio import save_state_npz
 
-        from tidy.fileio import atomic_write
-
-        def write(tmp: Path) -> None:
-            with open(tmp, "wb") as f:  # a file object: np.savez adds no ".npz" to it
-                np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
-
-        return atomic_write(path, write)
+        return save_state_npz(Path(path), self.state_dict())
 
     def load(self, path: str | Path) -> None:
         """Restore a state written by :meth:`save`."""

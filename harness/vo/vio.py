@@ -292,19 +292,9 @@ class Vio:
 
     def save(self, path) -> Path:
         """Write :meth:`state_dict` to ``path`` (.npz), atomically (temporary name, then rename)."""
-        import json
+        from tidy.fileio import save_state_npz
 
-        from tidy.fileio import atomic_write
-
-        d = self.state_dict()
-        arrays = {k: v for k, v in d.items() if isinstance(v, np.ndarray)}
-        meta = {k: v for k, v in d.items() if not isinstance(v, np.ndarray)}
-
-        def write(tmp: Path) -> None:
-            with open(tmp, "wb") as f:  # a file object: np.savez adds no ".npz" to it
-                np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
-
-        return atomic_write(Path(path), write)
+        return save_state_npz(Path(path), self.state_dict())
 
     def load(self, path) -> None:
         """Go on from a state written by :meth:`save`."""
