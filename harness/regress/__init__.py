@@ -13,25 +13,34 @@ the **baseline** (``<suite>.json`` beside the suite file: ``harness/suites/defau
 default suite), written by :func:`write_baseline` / ``--update`` with each run's
 ``baseline_trials``, every trial's value of every metric kept:
 
-* a metric measured in several trials on both sides (the tio rows) is judged by the **band rule**
-  (:func:`~harness.regress.compare.band_verdict`): it regresses when the new trials' median lies
-  beyond the baseline trials' min-max band, widened on each side by ``band_widen`` (the suite's,
-  0.25) times its width plus ``max(abs, rel * |baseline median|) * tolerance_scale``, on its worse
-  side (``better: lower`` for errors such as ATE, ``higher`` for features per frame or delta < 1.25,
-  ``both`` either way); beyond the better side it is an improvement, not a failure;
+* a metric measured in several trials on both sides (every vo and tio row) is judged by a
+  **one-sided rank test with a practical margin** (:func:`~harness.regress.compare.trial_verdict`):
+  it regresses only when the Hodges-Lehmann effect of the new trials against the baseline's (the
+  ratio new / baseline for ATE and RPE, a shift for the rest) lies beyond the metric's
+  :class:`~harness.regress.suite.Tolerance` ``max(abs, rel * |baseline median|) * tolerance_scale``
+  on its worse side (``better: lower`` for errors such as ATE, ``higher`` for features per frame or
+  delta < 1.25, ``both`` either way) **and** Mann-Whitney's exact test of the new trials against the
+  baseline's, worse side only, is significant at the suite's ``level`` (a failed trial ranks
+  worst); the same on the better side is reported as an improvement and never fails. A tiny but
+  significant shift passes, so does a large one the trials cannot tell from chance;
+* the **share of working trials** is judged in every row, failures in the baseline or not
+  (:func:`~harness.regress.compare.share_verdict`): a drop by more than ``success_margin`` that
+  Fisher's exact test, one-sided, finds significant at ``success_level`` is a regression; the noise-free
+  oracle must never be ``Fail``;
 * a metric without trials (the deterministic depth rows, or a v1 baseline) keeps the tolerance
-  rule: a move beyond ``max(abs, rel * |baseline|) * tolerance_scale`` in its worse direction;
-* ``failed`` (the odometry's ``Fail``, most trials failed): with per-trial successes the band rule
-  judges the share of working trials, so a row that worked in every baseline trial must work in
-  most trials now, and one that failed in some baseline trials may fail now; a row that was Fail
-  and now works is an improvement; Fail == Fail compares nothing else (its numbers are NaN); the
-  noise-free oracle must never fail;
+  rule: a move beyond ``max(abs, rel * |baseline|) * tolerance_scale`` in its worse direction, and
+  without per-trial successes a row that was not ``Fail`` must stay so;
+* the level is chosen so that a whole default-suite run raises a false alarm in at most about 1 %
+  of runs, measured (not assumed) by resampling the baseline's own trials
+  (:mod:`harness.regress.calibration`, which also measures the power for a 1.5x ATE regression);
 * a baseline row that the run did not produce is a regression (``missing``), unless the suite
   skipped it on purpose (e.g. the ``tidy`` variant without shipped weights: ``skipped`` with the
   reason); a row without a baseline is ``new`` (run ``--update`` to record it).
 
 Determinism and other machines: every trial is seeded by the suite, so the same suite on the same
-machine gives the same numbers (a test runs a suite twice). Another CPU runs other SIMD code in
+machine gives the same numbers (a test runs a suite twice); a check's trials run at other seeds
+than the baseline's (:data:`~harness.regress.suite.CHECK_SEED_OFFSET` added), so a check is a fresh
+draw, never a replay of the baseline's first trials. Another CPU runs other SIMD code in
 OpenCV, which the odometry amplifies into another trajectory; the trials perturb the front-end as
 much (their own seeds and input dither), so another machine's run is one more draw of the baseline's
 distribution, and ``make test`` checks that with ``OPENCV_CPU_DISABLE=AVX2,FMA3``.
@@ -58,6 +67,10 @@ from harness.errors import HarnessError
 # The private names are re-exported too: tests and code from before the split import them from here.
 from harness.regress.suite import (
     BETTER,
+    CHECK_SEED_OFFSET,
+    DEFAULT_LEVEL,
+    DEFAULT_SUCCESS_LEVEL,
+    DEFAULT_SUCCESS_MARGIN,
     DEFAULT_TOLERANCES,
     FAIL_KEY,
     SUITE_DIR,
@@ -76,17 +89,20 @@ from harness.regress.suite import (
     with_params,
     worsen,
 )
-from harness.regress.execute import SuiteResult, _clean_number, _resolve_pipeline, _row_metrics, _skip_reason, run_suite
+from harness.regress.execute import (SuiteResult, _clean_number, _resolve_pipeline, _row_metrics, _skip_reason, run_suite,
+                                     trial_seeds)
 from harness.regress.baseline import BASELINE_FORMAT, load_baseline, write_baseline
-from harness.regress.compare import (MetricDiff, RegressReport, RowReport, _fmt, _num, band_verdict, compare,
-                                     compare_row)
+from harness.regress.compare import (MetricDiff, RegressReport, RowReport, ShareVerdict, TrialVerdict, _fmt, _num,
+                                     compare, compare_row, share_verdict, trial_verdict)
 
 __all__ = [
-    "BASELINE_FORMAT", "BETTER", "DEFAULT_TOLERANCES", "FAIL_KEY", "SUITE_DIR",
-    "MetricDiff", "RegressReport", "RowReport", "RunSpec", "SequenceSpec", "SuiteConfig", "SuiteResult",
-    "Tolerance", "VariantOverride",
-    "available_suites", "band_verdict", "compare", "compare_row", "load_baseline", "load_suite", "parse_suite", "regress",
-    "run_suite", "worsen", "impersonate", "with_params", "write_baseline",
+    "BASELINE_FORMAT", "BETTER", "CHECK_SEED_OFFSET", "DEFAULT_LEVEL", "DEFAULT_SUCCESS_LEVEL", "DEFAULT_SUCCESS_MARGIN", "DEFAULT_TOLERANCES",
+    "FAIL_KEY", "SUITE_DIR",
+    "MetricDiff", "RegressReport", "RowReport", "RunSpec", "SequenceSpec", "ShareVerdict", "SuiteConfig", "SuiteResult",
+    "Tolerance", "TrialVerdict", "VariantOverride",
+    "available_suites", "compare", "compare_row", "load_baseline", "load_suite", "parse_suite", "regress",
+    "run_suite", "share_verdict", "trial_seeds", "trial_verdict", "worsen", "impersonate", "with_params",
+    "write_baseline",
 ]
 
 
@@ -113,4 +129,5 @@ def regress(suite: SuiteConfig | str | Path = "default", baseline: str | Path | 
     if update:
         write_baseline(result, path, keep=old)
         return None, result
-    return compare(result, old, cfg.all_tolerances(), tolerance_scale, path, widen=cfg.band_widen), result
+    return compare(result, old, cfg.all_tolerances(), tolerance_scale, path, level=cfg.level,
+                   success_margin=cfg.success_margin, success_level=cfg.success_level), result

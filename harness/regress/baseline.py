@@ -1,26 +1,31 @@
 """Baseline files of ``harness regress``: reading them and (``--update``) writing them.
 
-A baseline is JSON: ``{"format", "suite", "created", "git_revision", "machine",
-"kept_from_previous", "rows": {row key: {metric: value}}}``; by default it lives beside its suite
-file as ``<suite>.json`` (:meth:`~harness.regress.suite.SuiteConfig.baseline_path`).
+A baseline is JSON: ``{"format", "suite", "created", "git_revision", "machine", "cpu",
+"opencv_cpu", "opencv_cpu_disable", "seeds", "check_seed_offset", "kept_from_previous",
+"rows": {row key: {metric: value}}}``; by default it lives beside its suite file as
+``<suite>.json`` (:meth:`~harness.regress.suite.SuiteConfig.baseline_path`). ``seeds`` says, per
+``<pipeline>/<sequence>``, the base seed and every trial's seed the baseline ran with; a check runs
+``check_seed_offset`` above them.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
 import json
+import os
 import platform
 from pathlib import Path
 from typing import Any
 
 from harness.errors import HarnessError
 from harness.regress.execute import SuiteResult
+from harness.regress.suite import CHECK_SEED_OFFSET
 from tidy.fileio import atomic_write, git_revision
 
 BASELINE_FORMAT = "tidy-harness-regress-baseline-v2"
 READABLE_FORMATS = ("tidy-harness-regress-baseline-v1", BASELINE_FORMAT)
-"""v2 rows add ``trials`` (per-trial values, judged by the band rule); v1 rows are judged by the
-tolerances alone."""
+"""v2 rows add ``trials`` (per-trial values, judged by the one-sided rank test); v1 rows are judged
+by the tolerances alone."""
 
 
 def load_baseline(path: str | Path) -> dict[str, Any]:
@@ -72,15 +77,31 @@ def _opencv_cpu() -> str:
         return "unknown"
 
 
+def _cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo`` on Linux, else what :mod:`platform` says)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
 def _baseline_doc(result: SuiteResult, rows: dict[str, Any], kept: list[str]) -> dict[str, Any]:
-    """The baseline document, with where and when it was recorded."""
+    """The baseline document, with where, when, on which code and with which seeds it was recorded."""
     return {
         "format": BASELINE_FORMAT,
         "suite": result.suite,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "git_revision": git_revision(short=True),
         "machine": f"{platform.machine()} {platform.system()} python {platform.python_version()}",
+        "cpu": _cpu_model(),
         "opencv_cpu": _opencv_cpu(),
+        "opencv_cpu_disable": os.environ.get("OPENCV_CPU_DISABLE") or None,
+        "seeds": dict(sorted(result.seeds.items())),
+        "check_seed_offset": CHECK_SEED_OFFSET,
+        "wall_s": round(float(result.wall_s), 1),
         "kept_from_previous": sorted(kept),
         "rows": dict(sorted(rows.items())),
     }

@@ -1,10 +1,12 @@
 """Comparing a suite run with its baseline, and formatting the verdict.
 
 :func:`compare_row` judges one row metric by metric (the rules are in the :mod:`harness.regress`
-docstring): a metric that both sides measured in several trials is judged by the baseline trials'
-band (:func:`band_verdict`), one without trials by its :class:`~harness.regress.suite.Tolerance`;
-:func:`compare` does every row of a run and returns a :class:`RegressReport`, whose
-:meth:`~RegressReport.table` prints baseline, band, now and delta per metric.
+docstring): a metric that both sides measured in several trials by a one-sided rank test with the
+metric's :class:`~harness.regress.suite.Tolerance` as the practical margin (:func:`trial_verdict`),
+the share of working trials by Fisher's one-sided test with a margin (:func:`share_verdict`), a
+metric without trials by its tolerance alone; :func:`compare` does every row of a run and returns a
+:class:`RegressReport`, whose :meth:`~RegressReport.table` prints baseline, now, effect, margin and p
+per metric.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from typing import Any
 
 from harness.errors import HarnessError
 from harness.regress.execute import SuiteResult
-from harness.regress.suite import FAIL_KEY, SUCCESS_KEY, TRIALS_KEY, Tolerance
+from harness.regress.suite import (DEFAULT_LEVEL, DEFAULT_SUCCESS_LEVEL, DEFAULT_SUCCESS_MARGIN, FAIL_KEY, SUCCESS_KEY, TRIALS_KEY,
+                                   Tolerance)
 
 
 @dataclass
@@ -31,9 +34,12 @@ class MetricDiff:
     allowed: float | None = None
     status: str = "ok"  # ok | regressed | improved | new | missing
     note: str = ""
-    band: tuple[float, float] | None = None
-    """The baseline trials' min-max when the verdict came from the band rule (``allowed`` is then the
-    slack added on each side of it)."""
+    p: float | None = None
+    """The one-sided test's p when the trials were tested (the effect beyond the margin)."""
+    effect: float | None = None
+    """With trials: the Hodges-Lehmann effect, a ratio new / baseline (``ratio``) or a shift; for
+    ``failed``, the change in the share of working trials."""
+    ratio: bool = False
 
     @property
     def delta(self) -> float | None:
@@ -52,8 +58,8 @@ class RowReport:
     note: str = ""
 
 
-# The metric..allowed columns of a table line that has no metric to show.
-_BLANK = f"{'-':<19} {'':>10} {'':>17} {'':>10} {'':>10} {'':>9}"
+# The metric..p columns of a table line that has no metric to show.
+_BLANK = f"{'-':<19} {'':>10} {'':>10} {'':>10} {'':>9} {'':>9} {'':>8}"
 
 
 @dataclass
@@ -66,7 +72,9 @@ class RegressReport:
     tolerance_scale: float = 1.0
     notes: list[str] = field(default_factory=list)
     wall_s: float = 0.0
-    band_widen: float = 0.0
+    level: float = DEFAULT_LEVEL
+    success_margin: float = DEFAULT_SUCCESS_MARGIN
+    success_level: float = DEFAULT_SUCCESS_LEVEL
 
     @property
     def regressions(self) -> list[RowReport]:
@@ -95,8 +103,9 @@ class RegressReport:
     def _summary_line(self) -> str:
         c = self.counts()
         return (f"suite {self.suite}: {len(self.rows)} rows: " + ", ".join(f"{v} {k}" for k, v in sorted(c.items()))
-                + f" (band widening {self.band_widen:g}, tolerance scale {self.tolerance_scale:g}; "
-                  f"baseline {self.baseline_path})")
+                + f" (one-sided rank test at {self.level:g} per metric, the tolerance as margin; share of "
+                  f"working trials: Fisher at {self.success_level:g}, margin {self.success_margin:g}; tolerance scale "
+                  f"{self.tolerance_scale:g}; baseline {self.baseline_path})")
 
     def regression_lines(self) -> list[str]:
         """One line per offending row: what moved, from what to what."""
@@ -111,8 +120,8 @@ class RegressReport:
 
 def _table_header(kw: int) -> list[str]:
     """The column titles and a rule under them; ``kw`` is the width of the row column."""
-    head = (f"{'row':<{kw}} {'metric':<19} {'baseline':>10} {'baseline band':>17} {'now':>10} {'delta':>10} "
-            f"{'allowed':>9}  verdict")
+    head = (f"{'row':<{kw}} {'metric':<19} {'baseline':>10} {'now':>10} {'delta':>10} {'effect':>9} "
+            f"{'margin':>9} {'p':>8}  verdict")
     return [head, "-" * len(head)]
 
 
@@ -133,9 +142,15 @@ def _diff_line(key: str, d: MetricDiff, kw: int) -> str:
     verdict = d.status.upper() if d.status == "regressed" else d.status
     if d.note:
         verdict += f" ({d.note})"
-    band = "-" if d.band is None else f"{_fmt(d.band[0])}-{_fmt(d.band[1])}"
-    return (f"{key:<{kw}} {d.metric:<19} {_fmt(d.old):>10} {band:>17} {_fmt(d.new):>10} "
-            f"{_fmt(d.delta, True):>10} {_fmt(d.allowed):>9}  {verdict}")
+    if d.effect is None:
+        effect = "-"
+    elif d.ratio:
+        effect = f"x{d.effect:.3g}"
+    else:
+        effect = _fmt(d.effect, True)
+    p = "-" if d.p is None else f"{d.p:.2g}"
+    return (f"{key:<{kw}} {d.metric:<19} {_fmt(d.old):>10} {_fmt(d.new):>10} {_fmt(d.delta, True):>10} "
+            f"{effect:>9} {_fmt(d.allowed):>9} {p:>8}  {verdict}")
 
 
 def _fmt(x: Any, signed: bool = False) -> str:
@@ -165,41 +180,136 @@ def _num(x: Any) -> float | None:
 
 def _trial_values(row: dict[str, Any], metric: str) -> list[float]:
     """The finite per-trial values of ``metric`` in a row (``[]`` when it has none)."""
-    vals = (row.get(TRIALS_KEY) or {}).get(metric) or []
-    return [f for f in (_num(v) for v in vals) if f is not None]
+    return [v for v in _trial_list(row, metric) if v is not None]
 
 
-def band_verdict(old_trials: list[float], new_median: float, tol: Tolerance, scale: float = 1.0,
-                 widen: float = 0.25) -> tuple[str, float, tuple[float, float]]:
-    """The band rule: ``(status, slack, (lo, hi))``.
+def _trial_list(row: dict[str, Any], metric: str) -> list[float | None] | None:
+    """Every trial's value of ``metric`` in a row, ``None`` where a trial has none (a failed trial's
+    ATE); None when the row keeps no trials of it."""
+    vals = (row.get(TRIALS_KEY) or {}).get(metric)
+    if not isinstance(vals, list):
+        return None
+    return [_num(v) for v in vals]
 
-    ``lo``..``hi`` is the min-max of the baseline's trials; the slack on each side is
-    ``widen * (hi - lo) + max(abs, rel * |baseline median|) * scale``. The new trials' median beyond
-    ``hi + slack`` (for ``better: lower``; below ``lo - slack`` for ``higher``; either for ``both``)
-    is ``regressed``, beyond the other side ``improved``, else ``ok``.
+
+@dataclass(frozen=True)
+class TrialVerdict:
+    """:func:`trial_verdict`'s outcome for one metric of one row."""
+
+    status: str
+    """``regressed``, ``improved`` or ``ok``."""
+    p: float | None
+    """The one-sided rank test's p on the side the effect lies (None when the effect is inside the
+    margin, so no test was needed)."""
+    effect: float | None
+    """Hodges-Lehmann effect of the new trials against the baseline's over the working trials: the
+    ratio new / baseline (``ratio``) or the shift new - baseline; None when one side has none."""
+    ratio: bool
+    worse_by: float
+    """The effect as a move towards the worse side, in the metric's units (``inf``: every new trial
+    failed where the baseline's worked; negative: towards the better side)."""
+    allowed: float
+    """The practical margin, ``max(abs, rel * |baseline median|) * scale``."""
+
+
+def _signed(vals: list[float | None], better: str) -> list[float | None]:
+    """Values as lower-is-better for the rank test (a higher-is-better metric negated; ``None``, a
+    failed trial, stays the worst)."""
+    return [None if v is None else (-v if better == "higher" else v) for v in vals]
+
+
+def trial_verdict(old: list[float | None], new: list[float | None], tol: Tolerance, scale: float = 1.0,
+                  level: float = DEFAULT_LEVEL) -> TrialVerdict:
+    """The rule for a metric with trials on both sides (``None`` = a failed trial, ranked worst).
+
+    The effect is the Hodges-Lehmann estimate over the working trials (:func:`harness.eval.compare.
+    hodges_lehmann`: a ratio for a ``ratio`` tolerance with positive values, else a shift), read as a
+    move towards the metric's worse side. The metric **regresses** when that move exceeds the margin
+    ``tol.allowed(baseline median, scale)`` **and** the one-sided rank test of the new trials against
+    the baseline's (:func:`harness.eval.compare.rank_test`, worse side only; ``better: both``:
+    two-sided) is significant at ``level``. The same on the better side is ``improved``, never a
+    failure. A significant but small shift, or a large but insignificant one, is ``ok``.
     """
-    lo, hi = min(old_trials), max(old_trials)
-    med = float(statistics.median(old_trials))
-    slack = widen * (hi - lo) + tol.allowed(med, scale)
-    eps = 1e-12 * max(1.0, abs(med))
-    above, below = new_median > hi + slack + eps, new_median < lo - slack - eps
-    if tol.better == "lower":
-        status = "regressed" if above else "improved" if below else "ok"
-    elif tol.better == "higher":
-        status = "regressed" if below else "improved" if above else "ok"
+    from harness.eval.compare import hodges_lehmann, rank_test
+
+    ow = [v for v in old if v is not None]
+    nw = [v for v in new if v is not None]
+    med = float(statistics.median(ow)) if ow else 0.0
+    allowed = tol.allowed(med, scale)
+    effect, use_ratio = None, False
+    if ow and nw:
+        use_ratio = bool(tol.ratio and min(ow) > 0 and min(nw) > 0)
+        effect = hodges_lehmann(nw, ow, log=use_ratio).estimate
+        shift = (effect - 1.0) * abs(med) if use_ratio else effect
+        worse_by = -shift if tol.better == "higher" else abs(shift) if tol.better == "both" else shift
+    elif ow:  # every new trial failed
+        worse_by = math.inf
+    elif nw:  # every baseline trial failed, some new ones work
+        worse_by = -math.inf if tol.better != "both" else math.inf
     else:
-        status = "regressed" if (above or below) else "ok"
-    return status, slack, (lo, hi)
+        return TrialVerdict("ok", None, None, False, 0.0, allowed)
+    eps = 1e-12 * max(1.0, abs(med))
+    a, b = _signed(new, tol.better), _signed(old, tol.better)
+    if worse_by > allowed + eps:
+        p = rank_test(a, b, "two-sided" if tol.better == "both" else "greater").p
+        return TrialVerdict("regressed" if p < level else "ok", p, effect, use_ratio, worse_by, allowed)
+    if tol.better != "both" and -worse_by > allowed + eps:
+        p = rank_test(a, b, "less").p
+        return TrialVerdict("improved" if p < level else "ok", p, effect, use_ratio, worse_by, allowed)
+    return TrialVerdict("ok", None, effect, use_ratio, worse_by, allowed)
 
 
-SUCCESS_TOL = Tolerance(abs=0.0, better="higher")
-"""The per-trial success (1 = the trial was evaluated and did not fail) under the band rule: a row
-whose baseline trials all worked must keep a majority of working trials; one whose baseline failed
-in some trials may fail now."""
+@dataclass(frozen=True)
+class ShareVerdict:
+    """:func:`share_verdict`'s outcome: the share of working trials, baseline against now."""
+
+    status: str
+    p: float | None
+    """Fisher's exact one-sided p on the side the share moved (None inside the margin)."""
+    ok_old: int
+    n_old: int
+    ok_new: int
+    n_new: int
+
+    @property
+    def drop(self) -> float:
+        return self.ok_old / self.n_old - self.ok_new / self.n_new
+
+    def text(self) -> str:
+        p = "" if self.p is None else f", Fisher p {self.p:.2g}"
+        return f"works {self.ok_new}/{self.n_new} now, {self.ok_old}/{self.n_old} in the baseline{p}"
+
+
+def share_verdict(old: list[float | None], new: list[float | None], margin: float = DEFAULT_SUCCESS_MARGIN,
+                  level: float = DEFAULT_SUCCESS_LEVEL) -> ShareVerdict:
+    """The rule for the share of working trials (per-trial successes, 1/0), in every row.
+
+    **Regressed** when the share dropped by more than ``margin`` and Fisher's exact test, one-sided
+    (the new trials work less often), is significant at ``level``; the same the other way is
+    ``improved``. So 7 of 7 working dropping to 4 of 7 against 21 of 21 is judged like any other
+    drop, and a row whose baseline failed in some trials may still regress.
+    """
+    from scipy.stats import fisher_exact
+
+    o = [v for v in old if v is not None]
+    n = [v for v in new if v is not None]
+    ko, kn = sum(v >= 0.5 for v in o), sum(v >= 0.5 for v in n)
+    if not o or not n:
+        return ShareVerdict("ok", None, ko, len(o), kn, len(n))
+    drop = ko / len(o) - kn / len(n)
+    table = [[kn, len(n) - kn], [ko, len(o) - ko]]
+    if drop > margin + 1e-12:
+        p = float(fisher_exact(table, alternative="less").pvalue)
+        return ShareVerdict("regressed" if p < level else "ok", p, ko, len(o), kn, len(n))
+    if -drop > margin + 1e-12:
+        p = float(fisher_exact(table, alternative="greater").pvalue)
+        return ShareVerdict("improved" if p < level else "ok", p, ko, len(o), kn, len(n))
+    return ShareVerdict("ok", None, ko, len(o), kn, len(n))
 
 
 def compare_row(key: str, old: dict[str, Any], new: dict[str, Any], tolerances: dict[str, Tolerance],
-                scale: float = 1.0, widen: float = 0.25) -> RowReport:
+                scale: float = 1.0, level: float = DEFAULT_LEVEL, success_margin: float = DEFAULT_SUCCESS_MARGIN,
+                success_level: float = DEFAULT_SUCCESS_LEVEL) -> RowReport:
     """Verdict for one row (see the :mod:`harness.regress` docstring for the rules)."""
     old_fail = bool(old.get(FAIL_KEY, False))
     if new.get("oracle") and new.get(FAIL_KEY):
@@ -207,15 +317,23 @@ def compare_row(key: str, old: dict[str, Any], new: dict[str, Any], tolerances: 
         # front-end or the renderer, never a baseline to keep (not even Fail -> Fail).
         return RowReport(key, "regressed", [MetricDiff(key, FAIL_KEY, old_fail, True, status="regressed",
                                                        note="the noise-free oracle failed")])
-    fail = _fail_diff(key, old, new, widen)
-    diffs: list[MetricDiff] = [] if fail is None else [fail]
-    if fail is not None and fail.status == "regressed":
-        return RowReport(key, "regressed", diffs)
-    if fail is not None and fail.new:
-        # Fail now (in both, or allowed by the baseline's own failed trials): a Fail's numbers are NaN
-        return RowReport(key, "ok", diffs, note=fail.note or "Fail in both")
+    old_s, new_s = _trial_list(old, SUCCESS_KEY), _trial_list(new, SUCCESS_KEY)
+    with_trials = bool(old_s) and bool(new_s)
+    diffs: list[MetricDiff] = []
+    if with_trials:
+        sv = share_verdict(old_s, new_s, success_margin, success_level)
+        diffs.append(MetricDiff(key, FAIL_KEY, old_fail, bool(new.get(FAIL_KEY, False)), allowed=success_margin,
+                                status=sv.status, note=sv.text(), p=sv.p, effect=-sv.drop))
+    else:
+        fail = _fail_diff(key, old, new)
+        if fail is not None:
+            diffs.append(fail)
+            if fail.status == "regressed":
+                return RowReport(key, "regressed", diffs)
+            if fail.new:  # Fail now and in the baseline: a Fail's numbers are NaN
+                return RowReport(key, "ok", diffs, note=fail.note or "Fail in both")
     for metric, tol in tolerances.items():
-        d = _metric_diff(key, metric, tol, old, new, old_fail, scale, widen)
+        d = _metric_diff(key, metric, tol, old, new, old_fail, scale, level)
         if d is not None:
             diffs.append(d)
     statuses = {d.status for d in diffs}
@@ -223,12 +341,9 @@ def compare_row(key: str, old: dict[str, Any], new: dict[str, Any], tolerances: 
     return RowReport(key, row_status, diffs)
 
 
-def _fail_diff(key: str, old: dict[str, Any], new: dict[str, Any], widen: float) -> MetricDiff | None:
-    """The ``failed`` verdict of a row, or None when neither side records it.
-
-    With per-trial successes on both sides the band rule judges the share of working trials;
-    without them a row that was not Fail must stay Fail-free.
-    """
+def _fail_diff(key: str, old: dict[str, Any], new: dict[str, Any]) -> MetricDiff | None:
+    """The ``failed`` verdict of a row without per-trial successes (a v1 baseline), or None when
+    neither side records it: a row that was not Fail must stay Fail-free."""
     if FAIL_KEY not in old and FAIL_KEY not in new:
         return None
     old_fail, new_fail = bool(old.get(FAIL_KEY, False)), bool(new.get(FAIL_KEY, False))
@@ -238,28 +353,25 @@ def _fail_diff(key: str, old: dict[str, Any], new: dict[str, Any], widen: float)
         return MetricDiff(key, FAIL_KEY, old_fail, new_fail, status="ok")
     if old_fail:
         return MetricDiff(key, FAIL_KEY, True, True, status="ok", note="Fail in both")
-    why = f"now Fail: {new.get('reason', '')}".strip()
-    old_s, new_s = _trial_values(old, SUCCESS_KEY), _trial_values(new, SUCCESS_KEY)
-    if old_s and new_s:
-        status, slack, band = band_verdict(old_s, float(statistics.median(new_s)), SUCCESS_TOL, 1.0, widen)
-        n_bad = sum(v < 0.5 for v in old_s)
-        if status != "regressed":
-            return MetricDiff(key, FAIL_KEY, False, True, status="ok", band=band, allowed=slack,
-                              note=f"Fail now; the baseline failed in {n_bad} of {len(old_s)} trials too")
-        return MetricDiff(key, FAIL_KEY, False, True, status="regressed", band=band, allowed=slack,
-                          note=f"{why}; the baseline worked in all {len(old_s)} trials")
-    return MetricDiff(key, FAIL_KEY, False, True, status="regressed", note=why)
+    return MetricDiff(key, FAIL_KEY, False, True, status="regressed", note=f"now Fail: {new.get('reason', '')}".strip())
 
 
 def _metric_diff(key: str, metric: str, tol: Tolerance, old: dict[str, Any], new: dict[str, Any],
-                 old_fail: bool, scale: float, widen: float = 0.25) -> MetricDiff | None:
-    """The verdict on one metric of a row, or None when neither side has it: the band rule when
-    the baseline has two or more trial values of it and the run has some, else the tolerance."""
+                 old_fail: bool, scale: float, level: float = DEFAULT_LEVEL) -> MetricDiff | None:
+    """The verdict on one metric of a row, or None when neither side has it: the rank test with the
+    tolerance as margin (:func:`trial_verdict`) when the baseline keeps two or more trials of it and
+    the run some, else the tolerance rule on the two values."""
     if metric not in old and metric not in new:
         return None
     o, n = _num(old.get(metric)), _num(new.get(metric))
     if metric not in old:
         return MetricDiff(key, metric, None, n, status="new")
+    old_t, new_t = _trial_list(old, metric), _trial_list(new, metric)
+    if old_t is not None and new_t and len(old_t) >= 2 and metric in new:
+        v = trial_verdict(old_t, new_t, tol, scale, level)
+        return MetricDiff(key, metric, o, n, allowed=v.allowed, status=v.status, p=v.p, effect=v.effect,
+                          ratio=v.ratio, note="every trial failed now" if v.worse_by == math.inf and
+                          v.status == "regressed" else "")
     if o is None and n is None:
         return MetricDiff(key, metric, None, None, status="ok")
     if o is None:
@@ -267,10 +379,6 @@ def _metric_diff(key: str, metric: str, tol: Tolerance, old: dict[str, Any], new
         return MetricDiff(key, metric, None, n, status=status, note="no baseline value")
     if n is None:
         return MetricDiff(key, metric, o, None, status="regressed", note="no value now")
-    old_t, new_t = _trial_values(old, metric), _trial_values(new, metric)
-    if len(old_t) >= 2 and new_t:
-        status, slack, band = band_verdict(old_t, n, tol, scale, widen)
-        return MetricDiff(key, metric, o, n, allowed=slack, status=status, band=band)
     allowed = tol.allowed(o, scale)
     return MetricDiff(key, metric, o, n, allowed=allowed, status=_moved(o, n, allowed, tol.better))
 
@@ -290,7 +398,9 @@ def _moved(o: float, n: float, allowed: float, better: str) -> str:
 
 
 def compare(result: SuiteResult, baseline: dict[str, Any], tolerances: dict[str, Tolerance],
-            scale: float = 1.0, baseline_path: str | Path = "", widen: float = 0.25) -> RegressReport:
+            scale: float = 1.0, baseline_path: str | Path = "", level: float = DEFAULT_LEVEL,
+            success_margin: float = DEFAULT_SUCCESS_MARGIN, success_level: float = DEFAULT_SUCCESS_LEVEL
+            ) -> RegressReport:
     """Compare a suite run with a baseline; see the :mod:`harness.regress` docstring for the rules."""
     if scale <= 0 or not math.isfinite(scale):
         raise HarnessError(f"--tolerance-scale must be a positive number, got {scale}")
@@ -304,8 +414,26 @@ def compare(result: SuiteResult, baseline: dict[str, Any], tolerances: dict[str,
         elif key not in base_rows:
             rows.append(RowReport(key, "new", note="no baseline row; run `harness regress --update` to record it"))
         else:
-            rows.append(compare_row(key, base_rows[key], result.rows[key], tolerances, scale, widen))
+            rows.append(compare_row(key, base_rows[key], result.rows[key], tolerances, scale, level, success_margin,
+                                    success_level))
     notes = list(result.notes)
     if baseline.get("suite") not in (None, result.suite):
         notes.append(f"baseline was written for suite {baseline.get('suite')!r}, not {result.suite!r}")
-    return RegressReport(result.suite, rows, str(baseline_path), scale, notes, result.wall_s, band_widen=widen)
+    reused = _reused_seeds(baseline.get("seeds"), result.seeds)
+    if reused:
+        notes.append(f"this run's trials reuse baseline seeds in {', '.join(reused)}: the comparison is not "
+                     "of independent draws")
+    return RegressReport(result.suite, rows, str(baseline_path), scale, notes, result.wall_s, level=level,
+                         success_margin=success_margin, success_level=success_level)
+
+
+def _reused_seeds(old: Any, new: dict[str, dict[str, Any]]) -> list[str]:
+    """The ``<pipeline>/<sequence>`` runs whose trial seeds this run shares with the baseline's."""
+    if not isinstance(old, dict):
+        return []
+    out = []
+    for k, v in sorted(new.items()):
+        o = old.get(k)
+        if isinstance(o, dict) and set(o.get("trial_seeds") or []) & set(v.get("trial_seeds") or []):
+            out.append(k)
+    return out

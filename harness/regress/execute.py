@@ -2,7 +2,13 @@
 
 :func:`run_suite` runs each pipeline x sequence of a suite once (all its variants in one pass of
 the reader, see :func:`harness.runner.run`) and keeps, per row, the compared subset of the
-metrics (:func:`_row_metrics`) in a :class:`SuiteResult`.
+metrics (:func:`_row_metrics`) in a :class:`SuiteResult`, with the seeds its trials ran with.
+
+A check and ``--update`` run different trials of the same instrument: the baseline's trial ``k``
+is seeded ``seed + 1000 k`` (the runner's rule), a check's ``seed + CHECK_SEED_OFFSET + 1000 k``
+(:data:`~harness.regress.suite.CHECK_SEED_OFFSET`), so a check never replays a baseline trial and
+the comparison is one of two independent draws. The sequences themselves (a synthetic sequence's
+own ``seed``: its rendering noise) are the same in both.
 """
 
 from __future__ import annotations
@@ -16,8 +22,16 @@ from pathlib import Path
 from typing import Any, Callable
 
 from harness.errors import HarnessError
-from harness.regress.suite import (FAIL_KEY, SUCCESS_KEY, TRIALS_KEY, RunSpec, SuiteConfig, Tolerance,
-                                   _check_synthetic_keys)
+from harness.regress.suite import (CHECK_SEED_OFFSET, FAIL_KEY, SUCCESS_KEY, TRIALS_KEY, RunSpec, SuiteConfig,
+                                   Tolerance, _check_synthetic_keys)
+
+TRIAL_SEED_STEP = 1000
+"""The runner seeds trial ``k`` with ``seed + TRIAL_SEED_STEP * k`` (:func:`harness.runner.build_branches`)."""
+
+
+def trial_seeds(seed: int, trials: int) -> list[int]:
+    """The seeds of ``trials`` trials of a run with base ``seed``, as the runner derives them."""
+    return [int(seed) + TRIAL_SEED_STEP * k for k in range(int(trials))]
 
 
 @dataclass
@@ -30,6 +44,8 @@ class SuiteResult:
     notes: list[str] = field(default_factory=list)
     warnings: dict[str, dict[str, int]] = field(default_factory=dict)  # "<pipeline>/<seq>" -> runner warnings
     wall_s: float = 0.0
+    seeds: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """``"<pipeline>/<seq>"`` -> ``{"seed": base seed, "trial_seeds": [...]}``: what the trials ran with."""
 
 
 def _resolve_pipeline(run: RunSpec, suite: SuiteConfig):
@@ -139,7 +155,8 @@ def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None,
     ``workers``: runs (pipeline x sequence) at once on a local process pool
     (:func:`harness.sweep.executor.run_units`; 1 = in this process, one after the other). Every run
     is seeded by the suite, so the rows do not depend on the number of workers.
-    ``update``: run each run's ``baseline_trials`` (when set) instead of its ``trials``.
+    ``update``: run each run's ``baseline_trials`` (when set) instead of its ``trials``, at the run's
+    own seed; a check runs at the seed plus :data:`~harness.regress.suite.CHECK_SEED_OFFSET`.
     """
     from harness.sweep.executor import UnitFailure, run_units
 
@@ -155,7 +172,8 @@ def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None,
         runnable = _runnable_variants(res, run, cfg)
         if runnable:
             trials = run.baseline_trials if (update and run.baseline_trials) else run.trials
-            tasks += [_Task(cfg=cfg, seq=s, variants=tuple(runnable), trials=trials, seed=run.seed)
+            seed = _run_seed(run, cfg, update)
+            tasks += [_Task(cfg=cfg, seq=s, variants=tuple(runnable), trials=trials, seed=seed)
                       for s in run.sequences]  # fmt: skip
 
     def on_done(done: int, total: int, task: "_Task", out: Any) -> None:
@@ -176,12 +194,20 @@ def run_suite(suite: SuiteConfig, progress: Callable[[str], None] | None = None,
             raise HarnessError(f"{t.cfg.name} on {t.seq.key}: {out.message}")
         if out["warnings"]:
             res.warnings[f"{t.cfg.name}/{t.seq.key}"] = out["warnings"]
+        res.seeds[f"{t.cfg.name}/{t.seq.key}"] = {"seed": t.seed, "trial_seeds": trial_seeds(t.seed, out["n_trials"])}
         for v in t.variants:
             oracle = t.cfg.variant(v).denoiser == "oracle_clean"
             res.rows[f"{t.cfg.name}/{t.seq.key}/{v}"] = _row_metrics(out["metrics"][v], tolerances, oracle=oracle,
                                                                      trials=out["trials"][v])
     res.wall_s = time.perf_counter() - t0
     return res
+
+
+def _run_seed(run: RunSpec, cfg, update: bool) -> int:
+    """The base seed a run's trials get: the run's (else its pipeline's) for the baseline, that plus
+    :data:`~harness.regress.suite.CHECK_SEED_OFFSET` for a check."""
+    seed = int(cfg.seed if run.seed is None else run.seed)
+    return seed if update else seed + CHECK_SEED_OFFSET
 
 
 @dataclass(frozen=True)
@@ -202,7 +228,8 @@ def _run_task(t: _Task) -> dict[str, Any]:
     rr = run_pipeline(t.cfg, t.seq.open(), variants=list(t.variants), max_frames=t.seq.max_frames, trials=t.trials,
                       seed=t.seed, sinks=False, out=None, require_gt=_needs_gt(t.cfg))  # fmt: skip
     return {"warnings": dict(rr.warnings), "metrics": {v: dict(rr.variants[v].metrics) for v in t.variants},
-            "trials": {v: [dict(s) for s in rr.variants[v].trials] for v in t.variants}}
+            "trials": {v: [dict(s) for s in rr.variants[v].trials] for v in t.variants},
+            "n_trials": max((len(rr.variants[v].trials) for v in t.variants), default=0)}
 
 
 def _resolve_and_check(suite: SuiteConfig) -> list[tuple[RunSpec, Any]]:

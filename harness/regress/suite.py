@@ -23,6 +23,19 @@ from harness.errors import HarnessError
 # Package data: harness/suites/ holds each suite's YAML and, beside it, its baseline JSON.
 SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"
 BETTER = ("lower", "higher", "both")
+DEFAULT_LEVEL = 0.0005
+"""The per-metric level of the one-sided rank test; chosen so that a whole default-suite run raises
+a false alarm in at most about 1 % of runs, as measured by :mod:`harness.regress.calibration`."""
+DEFAULT_SUCCESS_LEVEL = 0.02
+"""The level of Fisher's one-sided test of the share of working trials (one test a row, so it can
+be higher than the per-metric level: 4 of 7 against 21 of 21 working must be caught)."""
+DEFAULT_SUCCESS_MARGIN = 0.25
+"""The practical margin on the share of working trials: a drop by more than this (and significant
+by Fisher's one-sided test) is a regression."""
+CHECK_SEED_OFFSET = 1_000_000
+"""Added to a run's seed in a check (not in ``--update``): trial ``k`` of a check is seeded
+``seed + CHECK_SEED_OFFSET + 1000 k``, the baseline's ``seed + 1000 k``, so a check's trials never
+repeat the baseline's (they are disjoint while a baseline has fewer than 1000 trials)."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -31,9 +44,12 @@ BETTER = ("lower", "higher", "both")
 
 @dataclass
 class Tolerance:
-    """How far one metric may move before it counts as a regression.
+    """How far one metric may move before it counts as a regression: the practical margin.
 
-    The allowed change is ``max(abs, rel * |baseline value|)`` (times ``--tolerance-scale``).
+    The allowed change is ``max(abs, rel * |baseline value|)`` (times ``--tolerance-scale``); for a
+    metric with trials on both sides the baseline value is the median of its working trials, and
+    the move is the Hodges-Lehmann effect of the new trials against the baseline's (a ratio when
+    ``ratio`` is set, else a shift), which must also be significant by the one-sided rank test.
     """
 
     rel: float = 0.0
@@ -42,6 +58,9 @@ class Tolerance:
     """Absolute part, in the metric's units (a floor for values near zero)."""
     better: str = "lower"
     """Which direction is good: lower (errors), higher (counts, ratios of good things) or both."""
+    ratio: bool = False
+    """Measure the effect as the ratio new / baseline (positive metrics whose trials spread by a
+    factor, such as ATE): a ratio ``r`` is a move of ``(r - 1) * |baseline median|``."""
 
     def __post_init__(self) -> None:
         if self.better not in BETTER:
@@ -55,9 +74,9 @@ class Tolerance:
 
 DEFAULT_TOLERANCES: dict[str, Tolerance] = {
     # tio: odometry (metres / degrees) and track statistics
-    "ate_rmse": Tolerance(rel=0.15, abs=0.002, better="lower"),
-    "rpe_trans_rmse": Tolerance(rel=0.20, abs=0.002, better="lower"),
-    "rpe_rot_deg": Tolerance(rel=0.20, abs=0.05, better="lower"),
+    "ate_rmse": Tolerance(rel=0.15, abs=0.002, better="lower", ratio=True),
+    "rpe_trans_rmse": Tolerance(rel=0.20, abs=0.002, better="lower", ratio=True),
+    "rpe_rot_deg": Tolerance(rel=0.20, abs=0.05, better="lower", ratio=True),
     "coverage": Tolerance(abs=0.05, better="higher"),
     "static_ratio": Tolerance(abs=0.03, better="lower"),
     "features_per_frame": Tolerance(rel=0.10, abs=2.0, better="higher"),
@@ -159,11 +178,10 @@ class RunSpec:
     trials: int | None = None
     """Perturbation trials of a check (default: the pipeline's)."""
     baseline_trials: int | None = None
-    """Trials when the baseline is written (``--update``; default: ``trials``). More trials than a
-    check runs make the baseline's band a better picture of the instrument's spread, so a check's
-    median leaves it by chance less often."""
+    """Trials when the baseline is written (``--update``; default: ``trials``). More baseline trials
+    than a check runs give the rank test more power at the same level."""
     seed: int | None = None
-    """Base seed (default: the pipeline's)."""
+    """Base seed (default: the pipeline's); a check adds :data:`CHECK_SEED_OFFSET` to it."""
     params: dict[str, dict[str, Any]] = field(default_factory=dict)
     """Stage parameter overrides: ``{stage name: {param: value}}`` merged over the pipeline's."""
     variant_overrides: dict[str, VariantOverride] = field(default_factory=dict)
@@ -183,15 +201,22 @@ class SuiteConfig:
     """Per-metric tolerances, merged over :data:`DEFAULT_TOLERANCES`; ``null`` drops a metric."""
     baseline: str | None = None
     """Baseline JSON (relative to the suite file); default ``<name>.json`` beside the suite file."""
-    band_widen: float = 0.25
-    """The band rule's widening: a metric measured in several trials regresses when the new trials'
-    median lies beyond the baseline trials' min-max band widened on each side by this share of its
-    width plus the metric's tolerance (see :func:`harness.regress.compare.band_verdict`)."""
+    level: float = DEFAULT_LEVEL
+    """Per-metric level of the one-sided tests (see :data:`DEFAULT_LEVEL`)."""
+    success_margin: float = DEFAULT_SUCCESS_MARGIN
+    """Practical margin on the share of working trials (see :data:`DEFAULT_SUCCESS_MARGIN`)."""
+    success_level: float = DEFAULT_SUCCESS_LEVEL
+    """Level of Fisher's test of the share of working trials (see :data:`DEFAULT_SUCCESS_LEVEL`)."""
     source: str = ""
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.band_widen, (int, float)) and self.band_widen >= 0):
-            raise HarnessError(f"suite {self.name}: band_widen must be a number >= 0, got {self.band_widen!r}")
+        for name in ("level", "success_level"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 0 < v < 1):
+                raise HarnessError(f"suite {self.name}: {name} must be a number in (0, 1), got {v!r}")
+        if not (isinstance(self.success_margin, (int, float)) and 0 <= self.success_margin < 1):
+            raise HarnessError(f"suite {self.name}: success_margin must be a number in [0, 1), "
+                               f"got {self.success_margin!r}")
 
     def all_tolerances(self) -> dict[str, Tolerance]:
         out = dict(DEFAULT_TOLERANCES)
@@ -227,6 +252,9 @@ def _parse_suite(data: Any, where: str) -> SuiteConfig:
     if not isinstance(data, dict):
         raise HarnessError(f"{where}: a suite file must hold a mapping")
     data = dict(data)
+    if "band_widen" in data:
+        raise HarnessError(f"{where}: 'band_widen' belonged to the band rule, which is gone (the gate is a "
+                           "one-sided rank test with the tolerance as margin); delete the key, or set 'level'")
     runs_raw = data.pop("runs", None)
     tol_raw = data.pop("tolerances", None) or {}
     if not isinstance(runs_raw, list) or not runs_raw:

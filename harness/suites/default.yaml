@@ -25,7 +25,6 @@
 # instrument by chance in about 1 of 3,000-6,000 metric-rows (simulated over log-normal spreads);
 # bench/README.md, "Perturbation trials", has what the gate catches.
 name: default
-band_widen: 0.25
 description: >
   vo (KLT + monocular odometry, ATE/RPE, track statistics) and tio (KLT + the visual-inertial
   odometry, ATE after the 4-DoF alignment) on three 320x256 synthetic sequences with
