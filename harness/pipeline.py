@@ -63,6 +63,19 @@ class TonemapSpec:
 
 
 @dataclass
+class CompareSpec:
+    """How a run's table compares its variants (``compare:`` in a pipeline file; the statistics are
+    :mod:`harness.eval.compare`)."""
+
+    references: list[str] | str = field(default_factory=lambda: ["none", "tidy"])
+    """Each variant is compared with each of these that ran (``all``: every pair)."""
+    alpha: float = 0.05
+    """The family-wise error rate of the table's verdicts (Holm over its comparisons)."""
+    margin: float = 1.11
+    """Equivalence margin on the ATE ratio (``1/margin .. margin``)."""
+
+
+@dataclass
 class PipelineConfig:
     name: str
     description: str = ""
@@ -76,6 +89,7 @@ class PipelineConfig:
     """Variants of ``variants_file`` this pipeline does not offer."""
     default_variants: list[str] = field(default_factory=lambda: ["none", "tidy"])
     tonemap: TonemapSpec = field(default_factory=TonemapSpec)
+    compare: CompareSpec = field(default_factory=CompareSpec)
     trials: int = 3
     seed: int = 0
     source: str = ""
@@ -107,10 +121,11 @@ def _parse(data: dict, where: str) -> PipelineConfig:
     stages, sinks = _stages("stages"), _stages("sinks")
     own = _variants(data.pop("variants", {}), where)
     tonemap = from_dict(TonemapSpec, data.pop("tonemap", {}), f"{where}: tonemap")
+    compare = from_dict(CompareSpec, data.pop("compare", {}) or {}, f"{where}: compare")
     cfg = from_dict(PipelineConfig, data, where)
     variants = _shared_variants(cfg, where)
     variants.update(own)
-    cfg.stages, cfg.sinks, cfg.variants, cfg.tonemap = stages, sinks, variants, tonemap
+    cfg.stages, cfg.sinks, cfg.variants, cfg.tonemap, cfg.compare = stages, sinks, variants, tonemap, compare
     cfg.source = where
     validate(cfg)
     return cfg
@@ -172,6 +187,13 @@ def validate(cfg: PipelineConfig) -> None:
         raise HarnessError(f"{where}: tonemap.method must be fieldscale_video or fixed_sequence, got {cfg.tonemap.method!r}")
     if cfg.trials < 1:
         raise HarnessError(f"{where}: trials must be >= 1")
+    c = cfg.compare
+    if isinstance(c.references, str) and c.references != "all":
+        raise HarnessError(f"{where}: compare.references must be a list of variant names or 'all', got {c.references!r}")
+    if not 0.0 < c.alpha < 0.5:
+        raise HarnessError(f"{where}: compare.alpha must lie in (0, 0.5), got {c.alpha}")
+    if not c.margin > 1.0:
+        raise HarnessError(f"{where}: compare.margin must be above 1 (a ratio), got {c.margin}")
 
 
 def available_pipelines() -> list[str]:

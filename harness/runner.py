@@ -83,6 +83,9 @@ class RunResult:
     """Why there is no ground truth (the reader's ``gt_missing_reason``), when there is none."""
     image_size: tuple[int, int] | None = None
     """The frames' ``(width, height)``."""
+    comparisons: list[Any] = field(default_factory=list)
+    """The variants' ATE trials compared (:class:`harness.eval.compare.Comparison`, one per pair the
+    pipeline's ``compare:`` names, Holm-corrected over them); empty with fewer than 2 trials."""
 
     def metrics(self) -> dict[str, Any]:
         """The content of ``metrics.json``."""
@@ -97,6 +100,7 @@ class RunResult:
             "warnings": dict(self.warnings),
             "wall_s": self.wall_s,
             "variants": {k: {"denoiser": v.denoiser, **v.metrics, "trials": v.trials} for k, v in self.variants.items()},
+            "comparisons": [c.to_dict() for c in self.comparisons],
         }
 
     def table(self) -> str:
@@ -205,6 +209,7 @@ def run(
     sequence_options: dict[str, Any] | None = None,
     prefetch: bool = True,
     require_gt: bool = False,
+    compare: list[str] | str | None = None,
 ) -> RunResult:
     """Run ``pipeline`` on ``seq`` and compare ``variants``; see the module docstring.
 
@@ -212,9 +217,12 @@ def run(
     ``progress``: True for a tqdm bar, or a callable ``(frames_done, total)``.
     ``prefetch``: denoise the next frame on a worker thread while the stages work on this one
     (same results; about 1.3x the frames/s on 2 cores, bench/README.md).
+    ``compare``: the reference variants the table compares the others with, or ``"all"`` (default:
+    the pipeline's ``compare.references``).
     """
     plan = plan_run(pipeline, seq, dataset=dataset, root=root, variants=variants, max_frames=max_frames,
-                    trials=trials, seed=seed, sequence_options=sequence_options, require_gt=require_gt)  # fmt: skip
+                    trials=trials, seed=seed, sequence_options=sequence_options, require_gt=require_gt,
+                    compare=compare)  # fmt: skip
     t_start = time.perf_counter()
     denoisers = build_denoisers(plan)
     out_dir = _run_dir(Path(out), plan.cfg, plan.sequence) if out is not None else None
@@ -240,18 +248,30 @@ def run(
 def plan_run(pipeline: str | Path | PipelineConfig, seq: str | Sequence | None, *, dataset: str | None = None,
              root: str | Path | None = None, variants: list[str] | None = None, max_frames: int | None = None,
              trials: int | None = None, seed: int | None = None,
-             sequence_options: dict[str, Any] | None = None, require_gt: bool = False) -> RunPlan:  # fmt: skip
+             sequence_options: dict[str, Any] | None = None, require_gt: bool = False,
+             compare: list[str] | str | None = None) -> RunPlan:  # fmt: skip
     """Load and check everything a run needs; raises :class:`HarnessError` on the first problem.
 
     ``require_gt``: fail (naming the reason the reader gives) when the sequence has no ground truth.
     """
     cfg = pipeline if isinstance(pipeline, PipelineConfig) else load_pipeline(pipeline)
+    if compare is not None:
+        import dataclasses
+
+        if isinstance(compare, str) and compare != "all":
+            raise HarnessError(f"compare must be a list of reference variants or 'all', got {compare!r}")
+        cfg = dataclasses.replace(cfg, compare=dataclasses.replace(cfg.compare, references=compare))
     variant_names = list(variants) if variants else list(cfg.default_variants)
     if not variant_names:
         raise HarnessError("no variants to run")
     if len(set(variant_names)) != len(variant_names):
         raise HarnessError(f"variants repeat: {', '.join(variant_names)}")
     vspecs = {name: cfg.variant(name) for name in variant_names}
+    if isinstance(compare, list):
+        unknown = [r for r in compare if r not in variant_names]
+        if unknown or not compare:
+            raise HarnessError(f"--compare names {', '.join(map(repr, unknown)) or 'nothing'}; the run's variants: "
+                               f"{', '.join(variant_names)} (or 'all')")
     n_trials = int(trials or cfg.trials)
     if n_trials < 1:
         raise HarnessError(f"trials must be >= 1, got {n_trials}")
@@ -514,9 +534,24 @@ def summarise(plan: RunPlan, branches: Branches, streamed: Streamed, out_dir: Pa
         n_frames=streamed.n_frames, variants=results, ground_truth=gt, out_dir=out_dir,
         warnings=dict(warnings), config=resolved, wall_s=wall_s, gt_length_m=gt_len,
         image_size=(int(plan.sequence.camera.width), int(plan.sequence.camera.height)),
+        comparisons=compare_results(results, plan.cfg.compare),
         gt_missing=None if gt is not None and len(gt) >= 2 else (
             getattr(plan.sequence, "gt_missing_reason", None) or "the reader has no ground truth"),
     )  # fmt: skip
+
+
+def compare_results(results: dict[str, VariantResult], spec) -> list:
+    """The variants' ATE trials compared as ``spec`` (the pipeline's ``compare:``) says: each pair
+    by :func:`harness.eval.compare.compare_variants`, Holm's correction over all of them. Only
+    variants with two or more trials take part; fewer than two such variants compare nothing."""
+    from harness.eval.compare import compare_variants, comparison_pairs
+
+    trials = {k: v.metrics.get("ate_trials") for k, v in results.items()}
+    trials = {k: list(t) for k, t in trials.items() if isinstance(t, list) and len(t) >= 2}
+    if len(trials) < 2:
+        return []
+    pairs = comparison_pairs(list(trials), spec.references)
+    return compare_variants(trials, pairs, spec.alpha, spec.margin) if pairs else []
 
 
 def summarise_variant(plan: RunPlan, name: str, trials: list[list], denoise_ms: list[float]) -> VariantResult:

@@ -1,4 +1,4 @@
-"""Odometry numbers with their spread: the trials' ATE band (min-max), the overlap mark in the table,
+"""Odometry numbers with their spread: the trials' ATE band (min-max) in the table,
 the ground truth of the processed frames only, trials that perturb the tracker too (their own seeds
 and input dither), the oracle's own tone range."""
 
@@ -13,7 +13,7 @@ import pytest
 import harness
 from harness.datasets.synthetic import SyntheticSequence, camera_noise
 from harness.eval.trajectory import TrajectoryMetrics
-from harness.sinks.report import ate_overlaps, format_table
+from harness.sinks.report import format_table
 from harness.eval.trajectory import ate_spread
 
 
@@ -62,19 +62,14 @@ def _result(bands: dict[str, tuple | None]):
     return SimpleNamespace(pipeline="tio", dataset="d", sequence="s", n_frames=10, variants=variants, gt_length_m=5.0)
 
 
-def test_table_marks_overlapping_bands_and_explains_them():
+def test_table_shows_the_trials_band_and_the_failed_share():
     res = _result({"none": None, "tidy": (0.02, 0.05), "destripe": (0.04, 0.06), "median": (0.10, 0.20)})
-    assert ate_overlaps({k: v.metrics for k, v in res.variants.items()}) == {
-        "tidy": ["destripe"], "destripe": ["tidy"], "median": []}
     lines = format_table(res).splitlines()
     assert "ATE trials [m]" in lines[1] and lines[0].endswith("ground-truth path 5.00 m")
     row = {ln.split()[0]: ln for ln in lines[3:7]}
-    assert "0.020-0.050" in row["tidy"] and row["tidy"].split()[3] == "a" and row["destripe"].split()[3] == "a"
+    assert "0.020-0.050" in row["tidy"] and row["tidy"].split()[2] == "0.020-0.050"
     assert "(0/2 ok)" in row["none"] and len(row["median"].split()) == len(row["none"].split()) - 2
-    assert "destripe/tidy" in lines[-1] and "no result" in lines[-1]
-    # separate bands: no mark, no overlap note
-    sep = format_table(_result({"tidy": (0.02, 0.03), "none": (0.1, 0.2)}))
-    assert "no result" not in sep and "ATE trials:" in sep.splitlines()[-1]
+    assert "ATE trials:" in lines[-1]  # no comparisons on the result: no verdict lines
 
 
 @pytest.fixture(scope="module")

@@ -20,6 +20,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="comma-separated variants to compare (default: the pipeline's, e.g. none,tidy)")
     p.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
     p.add_argument("--trials", type=int, default=None, help="perturbation trials: seeds and an input dither through the front-end (median and min-max reported)")
+    p.add_argument("--compare", default=None, metavar="REFS",
+                   help="the reference variants each variant is compared with (comma-separated), or 'all' for "
+                        "every pair (default: the pipeline's compare.references, none and tidy)")
     p.add_argument("--out", default="runs", help="folder for run outputs (default: ./runs)")
     p.add_argument("--seed", type=int, default=None, help="base seed for RANSAC trials")
     p.add_argument("--no-rerun", action="store_true", help="do not write recording.rrd")
@@ -42,6 +45,11 @@ def run(args: argparse.Namespace) -> int:
         variants = [v.strip() for v in args.variants.split(",") if v.strip()]
         if not variants:
             raise HarnessUsageError("--variants is empty")
+    compare = None
+    if args.compare is not None:
+        compare = "all" if args.compare.strip() == "all" else [v.strip() for v in args.compare.split(",") if v.strip()]
+        if not compare:
+            raise HarnessUsageError("--compare is empty")
     sinks = [s.name for s in cfg.sinks]
     if args.no_rerun and "rerun" in sinks:
         sinks.remove("rerun")
@@ -54,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
         trials=args.trials, out=args.out, sinks=sinks, sink_params=sink_params,
         progress=not args.no_progress and sys.stderr.isatty(), seed=args.seed, prefetch=not args.no_prefetch,
         sequence_options={"image_topic": args.topic} if args.topic else None, require_gt=args.require_gt,
+        compare=compare,
     )
     print(result.table())
     if result.warnings:

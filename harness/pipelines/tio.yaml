@@ -28,7 +28,14 @@ sinks:
     params: {jpeg_quality: 75}
 variants_file: variants.yaml
 default_variants: [none, tidy]
-# Five perturbation trials, each with its own seeds and input dither (klt.dither_fraction) through the
-# KLT, the front-end that initialises the VIO and the VIO; the table's band is their min-max.
-trials: 5
+# Seven perturbation trials, each with its own seeds and input dither (klt.dither_fraction) through
+# the KLT, the front-end that initialises the VIO and the VIO; the table's band is their min-max. The table's verdicts
+# compare each variant with the references below by an exact rank test (harness.eval.compare):
+# at 7 trials a side the smallest two-sided p is 0.0006, so a verdict survives Holm's correction
+# over several pairs (at 5 it is 0.008: Holm allows six comparisons at most).
+trials: 7
+compare:
+  references: [none, tidy]
+  alpha: 0.05
+  margin: 1.11
 seed: 0

@@ -88,7 +88,13 @@ SUMMARY_SCHEMA = {
             "rpe_t_rel_pct": {"type": ["number", "null"]}, "rpe_r_rel_deg_per_m": {"type": ["number", "null"]},
             "success_rate": {"type": ["number", "null"]},
             "ate_trials": {"type": "array", "items": {"type": ["number", "null"]}},
-            "failed": {"type": "boolean"}, "overlaps": {"type": "array", "items": {"type": "string"}},
+            "failed": {"type": "boolean"},
+        }}},
+        "comparisons": {"type": "array", "items": {"type": "object", "properties": {
+            "a": {"type": "string"}, "b": {"type": "string"}, "p": {"type": "number"},
+            "p_holm": {"type": ["number", "null"]}, "ratio": {"type": ["number", "null"]},
+            "ratio_lo": {"type": ["number", "null"]}, "ratio_hi": {"type": ["number", "null"]},
+            "verdict": {"type": "string"},
         }}},
     },
 }
@@ -390,7 +396,7 @@ class McapSink(Sink):
             self._f.close()
 
     def _write_summary(self, result) -> None:
-        """``/summary``: per variant the headline metrics, the trials' ATE band and its overlaps."""
+        """``/summary``: per variant the headline metrics, the trials' ATE band, and the comparisons' verdicts."""
         from harness.sinks.report import run_summary
 
         self._t.json_channel("/summary", SUMMARY_SCHEMA)

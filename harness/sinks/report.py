@@ -277,18 +277,6 @@ def _default_columns(result) -> list[tuple[str, str, int]]:
     return TIO_COLUMNS
 
 
-def ate_overlaps(metrics: dict[str, dict[str, Any]]) -> dict[str, list[str]]:
-    """Variant -> the other variants whose trial ATE band (``ate_lo``..``ate_hi``) overlaps its own.
-
-    Two overlapping bands mean the difference of the medians is within the trial-to-trial spread:
-    no result. A failed variant has no band and overlaps nothing.
-    """
-    bands = {k: (m["ate_lo"], m["ate_hi"]) for k, m in metrics.items()
-             if not m.get("failed") and "ate_lo" in m and "ate_hi" in m}  # fmt: skip
-    return {k: [o for o, (lo2, hi2) in bands.items() if o != k and lo <= hi2 and lo2 <= hi]
-            for k, (lo, hi) in bands.items()}  # fmt: skip
-
-
 TIMING_KEYS = frozenset({"denoise_ms_mean", "depth_ms"})  # the tables' measured-time columns
 
 SUMMARY_KEYS = ("ate_rmse", "ate_percent", "ate_trials", "ate_lo", "ate_hi", "ate_band", "ate_alignment",
@@ -304,19 +292,15 @@ def has_metrics(result) -> bool:
 
 def run_summary(result, timing: bool = True) -> dict[str, Any]:
     """Plain data the recordings end with: per variant the headline metrics with the trials' ATE
-    band and the variants whose bands overlap it, plus the text table (without the timing columns
-    when ``timing`` is off, so two runs give identical files)."""
+    band, the comparisons' verdicts, plus the text table (without the timing columns when
+    ``timing`` is off, so two runs give identical files)."""
     metrics = {name: v.metrics for name, v in result.variants.items()}
-    overlaps = ate_overlaps(metrics)
-    variants = {}
-    for name, m in metrics.items():
-        row = {k: _jsonable(m[k]) for k in SUMMARY_KEYS if k in m}
-        row["overlaps"] = overlaps.get(name, [])
-        variants[name] = row
+    variants = {name: {k: _jsonable(m[k]) for k in SUMMARY_KEYS if k in m} for name, m in metrics.items()}
     columns = None
     if not timing:
         columns = [c for c in _default_columns(result) if c[0] not in TIMING_KEYS]
     return {"gt_length_m": _jsonable(getattr(result, "gt_length_m", None)), "variants": variants,
+            "comparisons": [_jsonable(c.to_dict()) for c in getattr(result, "comparisons", [])],
             "table": format_table(result, columns)}  # fmt: skip
 
 
@@ -332,21 +316,20 @@ def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> s
     """A plain-text table with one row per variant (the paper's Table II, with more columns).
 
     With several odometry trials the ATE column is followed by the trials' band (the min-max of the
-    working trials, each trial perturbing the whole front-end) and an overlap mark, explained under
-    the table.
+    working trials, each trial perturbing the whole front-end), and the verdicts of the run's
+    comparisons (``result.comparisons``: a rank test per pair, Holm-corrected, with the ATE ratio and
+    its interval) follow the table, one line each.
     """
     if columns is None:
         columns = getattr(result, "table_columns", None) or _default_columns(result)
     present = [c for c in columns if any(c[0] in v.metrics for v in result.variants.values())]
     metrics = {name: v.metrics for name, v in result.variants.items()}
     spread = any(len(m.get("ate_trials") or []) > 1 for m in metrics.values())
-    overlaps = ate_overlaps(metrics) if spread else {}
-    marks = _overlap_marks(overlaps)
     header = ["variant"]
     for _, title, _ in present:
         header.append(title)
         if spread and title == "ATE [m]":
-            header += ["ATE trials [m]", "~"]
+            header += ["ATE trials [m]"]
     rows = []
     for name, m in metrics.items():
         row = [name]
@@ -357,7 +340,7 @@ def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> s
             else:
                 row.append(_fmt(m.get(key), digits))
             if spread and key == "ate_rmse":
-                row += [_ate_band(m), marks.get(name, "")]
+                row += [_ate_band(m)]
         rows.append(row)
     widths = [max(len(r[i]) for r in [header] + rows) for i in range(len(header))]
     line = lambda r: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))  # noqa: E731
@@ -374,34 +357,18 @@ def format_table(result, columns: list[tuple[str, str, int]] | None = None) -> s
         title += f"; no GT ({missing}): nothing evaluated against it"
     out = [title, line(header), line(["-" * w for w in widths])] + [line(r) for r in rows]
     if spread:
-        out.append(_spread_note(metrics, overlaps, marks))
+        out.append(_spread_note(metrics, getattr(result, "comparisons", [])))
     return "\n".join(out)
 
 
-def _overlap_marks(overlaps: dict[str, list[str]]) -> dict[str, str]:
-    """One letter per connected group of overlapping variants (the note under the table lists the
-    exact pairs, since overlap is not transitive)."""
-    marks: dict[str, str] = {}
-    letters = iter("abcdefghijklmnopqrstuvwxyz")
-    for k in overlaps:
-        if k in marks or not overlaps[k]:
-            continue
-        letter, todo = next(letters, "*"), [k]
-        while todo:
-            v = todo.pop()
-            if v not in marks:
-                marks[v] = letter
-                todo += overlaps.get(v, [])
-    return marks
-
-
-def _spread_note(metrics: dict[str, dict[str, Any]], overlaps: dict[str, list[str]], marks: dict[str, str]) -> str:
+def _spread_note(metrics: dict[str, dict[str, Any]], comparisons: list) -> str:
     n = max(len(m.get("ate_trials") or []) for m in metrics.values())
     lines = [f"ATE trials: the min-max of the ATE over the working trials (up to {n} perturbation trials: "
              "seeds and a sub-grey-level input dither through the whole front-end, what another CPU or run "
              "may give); ATE [m] is their median."]
-    pairs = sorted({tuple(sorted((k, o))) for k, os_ in overlaps.items() for o in os_})
-    if pairs:
-        lines.append("~: variants sharing a letter have overlapping ATE trial bands, so their ATE difference is "
-                     "within the trial-to-trial spread and is no result: " + ", ".join(f"{a}/{b}" for a, b in pairs) + ".")
+    if comparisons:
+        c0 = comparisons[0]
+        lines.append(f"Verdicts ({c0.test}; Holm over {c0.m} comparison(s) at {c0.alpha:g}; ratio: the "
+                     f"Hodges-Lehmann ATE ratio, equivalent within {1 / c0.margin:.2f}-{c0.margin:.2f}):")
+        lines += ["  " + c.text() for c in comparisons]
     return "\n".join(lines)

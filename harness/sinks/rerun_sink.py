@@ -472,7 +472,7 @@ class RerunSink(Sink):
             if result is not None:
                 from harness.sinks.report import aligned_paths, format_table, has_metrics
 
-                if has_metrics(result):  # the run's key columns (median ATE, the trials' band, overlap marks), monospaced
+                if has_metrics(result):  # the run's key columns (median ATE, the trials' band, the verdicts), monospaced
                     table = format_table(result, columns=SUMMARY_COLUMNS)
                     self.rec.log("/summary", rr.TextDocument("```\n" + table + "\n```\nAll columns: the run's "
                                                              "metrics.json (and the table harness prints).", media_type="text/markdown"),

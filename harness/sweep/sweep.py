@@ -208,8 +208,11 @@ def run_sweep(cfg: SweepConfig, progress: Callable[[int, int, str, str], None] |
     raises before any worker starts or anything is written under ``cfg.out``."""
     from harness.sweep.tables import write_tables
 
+    from harness.pipeline import load_pipeline
+
     t0 = time.perf_counter()
     check_request(cfg)
+    spec = load_pipeline(cfg.pipeline).compare
     units = cfg.units()
     res = SweepResult(config=cfg)
     todo = []
@@ -231,6 +234,6 @@ def run_sweep(cfg: SweepConfig, progress: Callable[[int, int, str, str], None] |
         res.units[u.key] = {"key": u.key, "error": r.message} if isinstance(r, UnitFailure) else r
     res.units = {u.key: res.units[u.key] for u in units}  # the requested order
     res.wall_s = time.perf_counter() - t0
-    write_tables(res, Path(cfg.out))
+    write_tables(res, Path(cfg.out), spec.references, spec.alpha)
     return res
 

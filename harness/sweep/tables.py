@@ -4,6 +4,12 @@ Like the paper's Table II (odometry: ATE per sequence and variant, with ``Fail``
 band) and Table III (depth: AbsRel and delta < 1.25), with the mean and median over the
 sequences where a variant did not fail, and how many it failed. A unit that raised is a row with
 its error. Plain data in, files out: the numbers come from each unit's metrics.json.
+
+With several trials per sequence the odometry tables are followed by the verdicts: per sequence,
+each unit's own comparisons (a rank test per pair, Holm-corrected within the sequence), and pooled
+over the sequences, a claim about the method (:func:`harness.eval.compare.pooled_variants`: a
+Wilcoxon signed-rank test over the per-sequence Hodges-Lehmann ATE log-ratios, Holm over the pairs,
+a hierarchical bootstrap interval of the pooled ratio).
 """
 
 from __future__ import annotations
@@ -91,6 +97,73 @@ def table_rows(units: dict[str, dict], key: str, digits: int) -> tuple[list[str]
     return header, rows
 
 
+def _trials_by_sequence(units: dict[str, dict]) -> dict[str, dict[str, list]]:
+    """``{sequence label: {variant: ATE per trial (None: failed)}}`` of the units with 2+ trials."""
+    out: dict[str, dict[str, list]] = {}
+    for k, u in units.items():
+        if "error" in u:
+            continue
+        tv = {v: list(m["ate_trials"]) for v, m in u["metrics"]["variants"].items()
+              if isinstance(m.get("ate_trials"), list) and len(m["ate_trials"]) >= 2}
+        if len(tv) >= 2:
+            out[label(k, u)] = tv
+    return out
+
+
+def pooled_comparisons(units: dict[str, dict], references, alpha: float = 0.05, n_boot: int = 2000) -> list:
+    """The pooled verdict of each pair (:func:`harness.eval.compare.comparison_pairs` of the
+    variants with ``references``) over the sequences where both ran with several trials."""
+    from harness.eval.compare import comparison_pairs, pooled_variants
+
+    trials = _trials_by_sequence(units)
+    if not trials:
+        return []
+    pairs = comparison_pairs(_variants(units), references)
+    pairs = [(a, b) for a, b in pairs if any(a in tv and b in tv for tv in trials.values())]
+    return pooled_variants(trials, pairs, alpha, n_boot) if pairs else []
+
+
+_SHORT = {"a better": "<", "b better": ">", "equivalent": "=", "undecided": "?"}
+
+
+def verdict_rows(units: dict[str, dict]) -> tuple[list[str], list[list[str]]]:
+    """Per sequence, each unit's comparisons: ``<`` the first variant better, ``>`` worse, ``=``
+    equivalent, ``?`` undecided, with the Hodges-Lehmann ATE ratio."""
+    pairs: list[str] = []
+    rows = []
+    for k, u in units.items():
+        comps = (u.get("metrics") or {}).get("comparisons") or []
+        cells = {}
+        for c in comps:
+            name = f"{c['a']} / {c['b']}"
+            if name not in pairs:
+                pairs.append(name)
+            r = "-" if c.get("ratio") is None else f"{c['ratio']:.2f}"
+            cells[name] = f"{_SHORT.get(c['verdict'], '?')} {r}"
+        if comps:
+            rows.append((label(k, u), cells))
+    return ["sequence"] + pairs, [[s] + [cells.get(p, "") for p in pairs] for s, cells in rows]
+
+
+def _pooled_table(comps: list) -> list[str]:
+    if not comps:
+        return []
+    c0 = comps[0]
+    lines = [f"## Pooled over sequences ({c0.test}; Holm over {c0.m} pair(s) at {c0.alpha:g}; ratio: the median "
+             "per-sequence ATE ratio with a hierarchical bootstrap 95 % interval)", "",
+             "| pair | sequences | first lower on | pooled ratio (95 % CI) | p | Holm p | verdict |",
+             "|---|---|---|---|---|---|---|"]
+    for c in comps:
+        r = "-" if c.ratio is None else f"{c.ratio:.2f}"
+        ci = "" if c.ratio_lo is None else f" ({c.ratio_lo:.2f}-{c.ratio_hi:.2f})"
+        v = f"{c.a} better" if c.verdict == "a better" else f"{c.b} better" if c.verdict == "b better" else c.verdict
+        if c.note:
+            v += f" ({c.note})"
+        lines.append(f"| {c.a} / {c.b} | {len(c.log_ratios)} | {c.n_a_better} | {r}{ci} | {c.p:.3g} | "
+                     f"{c.p_holm:.3g} | {v} |")
+    return lines + [""]
+
+
 def markdown(header: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -109,8 +182,9 @@ def _kind(units: dict[str, dict]) -> list[tuple[str, str, int, bool]]:
     return tables or TIO_TABLES
 
 
-def write_tables(res, out: Path) -> dict[str, Path]:
-    """Write the four files at the top of ``out``; returns their paths."""
+def write_tables(res, out: Path, references=("none", "tidy"), alpha: float = 0.05) -> dict[str, Path]:
+    """Write the four files at the top of ``out``; returns their paths. ``references`` and
+    ``alpha``: the pooled comparisons' (the pipeline's ``compare:``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     units = res.units
@@ -122,6 +196,13 @@ def write_tables(res, out: Path) -> dict[str, Path]:
     for key, title, digits, lower in _kind(units):
         header, rows = table_rows(units, key, digits)
         parts += [f"## {title} ({'lower' if lower else 'higher'} is better)", "", markdown(header, rows), ""]
+    vh, vr = verdict_rows(units)
+    if vr:
+        parts += ["## Verdicts per sequence (each unit's comparisons, Holm within the sequence: "
+                  "< first better, > second better, = equivalent, ? undecided; the ATE ratio first/second)", "",
+                  markdown(vh, vr), ""]
+    pooled = pooled_comparisons(units, references, alpha)
+    parts += _pooled_table(pooled)
     md = out / "sweep.md"
     md.write_text("\n".join(parts))
     # long CSV: one row per sequence x variant x metric
@@ -139,8 +220,11 @@ def write_tables(res, out: Path) -> dict[str, Path]:
                     if key in m:
                         w.writerow([k, v, key, m[key]])
     js = out / "sweep.json"
+    from harness.sinks.report import _jsonable
+
     js.write_text(json.dumps({"config": {k: getattr(cfg, k) for k in vars(cfg)}, "skipped": res.skipped,
-                              "wall_s": res.wall_s, "units": units}, indent=1, default=str))  # fmt: skip
+                              "wall_s": res.wall_s, "pooled": [_jsonable(c.to_dict()) for c in pooled],
+                              "units": units}, indent=1, default=str))  # fmt: skip
     png = out / "sweep.png"
     plot(units, _kind(units)[0], png)
     return {"md": md, "csv": csv_path, "json": js, "png": png}
