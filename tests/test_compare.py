@@ -206,3 +206,31 @@ def test_verdicts_reach_the_table_and_metrics():
     assert " ~ " not in text.splitlines()[1]
     s = run_summary(res)
     assert s["comparisons"][0]["verdict"] == "a better" and s["comparisons"][0]["a"] == "tidy"
+
+
+def test_sweep_tables_pool_the_sequences(tmp_path):
+    """harness sweep's tables: the per-sequence verdicts from each unit, and the pooled verdict."""
+    from types import SimpleNamespace
+
+    from harness.sweep.tables import pooled_comparisons, verdict_rows, write_tables
+
+    rng = np.random.default_rng(12)
+    units = {}
+    for i in range(8):
+        tv = {"none": _lognormal(rng, 7, 0.15), "destripe": _lognormal(rng, 7, 0.1), "tidy": _lognormal(rng, 7, 0.07)}
+        comps = compare_variants(tv, comparison_pairs(list(tv)))
+        units[f"synthetic/s{i}"] = {"key": f"s{i}", "metrics": {
+            "dataset": "synthetic", "sequence": f"s{i}", "comparisons": [c.to_dict() for c in comps],
+            "variants": {v: {"ate_rmse": float(np.median(t)), "ate_lo": min(t), "ate_hi": max(t), "failed": False,
+                             "ate_trials": t} for v, t in tv.items()}}}
+    pooled_ = {(c.a, c.b): c for c in pooled_comparisons(units, ("none", "tidy"), n_boot=200)}
+    assert set(pooled_) == {("destripe", "none"), ("tidy", "none"), ("destripe", "tidy")}
+    assert pooled_[("tidy", "none")].verdict == "a better" and pooled_[("destripe", "tidy")].verdict == "b better"
+    header, rows = verdict_rows(units)
+    assert header[1:] == ["destripe / none", "tidy / none", "destripe / tidy"] and len(rows) == 8
+    assert rows[0][2].startswith(("<", "?"))
+    res = SimpleNamespace(units=units, config=SimpleNamespace(pipeline="tio", trials=7), skipped=[], wall_s=1.0,
+                          failed=lambda: [])
+    write_tables(res, tmp_path)
+    md = (tmp_path / "sweep.md").read_text()
+    assert "## Pooled over sequences" in md and "| tidy / none | 8 |" in md

@@ -104,20 +104,22 @@ def test_each_stereo_camera_keeps_its_own_pattern_state(monkeypatch):
     assert abs(float(((left.col - left.col.mean()) * (right.col - right.col.mean())).mean())) < 0.5 * float(left.col.std() * right.col.std())
 
 
+def _trials(res, v: str, key: str, higher_is_better: bool) -> list:
+    """Variant ``v``'s per-trial ``key`` as lower-is-better values for :mod:`harness.eval.compare`
+    (a higher-is-better metric as its reciprocal; a failed trial as None, ranked worst)."""
+    return [None if t["failed"] else (1.0 / t[key] if higher_is_better else t[key]) for t in res[v].trials]
+
+
 @pytest.mark.slow
 def test_tio_on_a_strong_static_pattern_the_temporal_estimate_beats_single_frame_tidy():
     """Odometry on a camera whose static stripes dominate (640x512, pattern x3, 200 frames at 20 Hz,
-    distorted), 5 perturbation trials. What holds on OpenCV's own paths and with AVX2/FMA3 off
-    (bench/README.md, "No harm after the pattern correction"): the temporal pattern estimate, alone
-    (fpn_video) or before TIDY (tidy_video), beats single-frame TIDY with separate bands (ATE
-    fpn_video 0.024-0.072 and tidy_video 0.045-0.064 over 7 trials against tidy 0.341-1.125
-    plainly; 0.039-0.087 and 0.035-0.071 against 0.279-1.395 with SSE4); without its state it
-    cannot track at all. The destriper before TIDY (destripe_tidy), a single-frame method, also
-    beats TIDY alone with separate bands (0.044-0.108 plainly, 0.043-0.166 with SSE4): what TIDY
-    leaves of a strong pattern's whole-column offsets is what costs the odometry. Against the
-    single-frame destriper the bands overlap on both paths: no ATE result, so none is claimed. The
-    share of static tracks is lower with tidy_video than with tidy in every SSE4 trial, but plainly
-    one trial of five reaches tidy's lowest (0.0267 against 0.0266): not claimed either."""
+    distorted), 5 perturbation trials. The temporal pattern estimate, alone (fpn_video) or before
+    TIDY (tidy_video), beats single-frame TIDY in ATE, and so does the destriper before TIDY
+    (destripe_tidy), a single-frame method: what TIDY leaves of a strong pattern's whole-column
+    offsets is what costs the odometry. Each is a verdict of the exact rank test at 0.05, Holm over
+    the three comparisons (harness.eval.compare). Without its state the estimate cannot track at all."""
+    from harness.eval.compare import compare_variants
+
     cfg = load_pipeline("tio")
     # without its state: every part re-learnt from the frame alone (no registration either: that
     # reads the previous frame)
@@ -128,17 +130,11 @@ def test_tio_on_a_strong_static_pattern_the_temporal_estimate_beats_single_frame
                             fps=20.0)
     names = ["tidy", "fpn_video", "fpn_video_nostate", "tidy_video", "destripe_tidy"]
     res = harness.run(cfg, seq, variants=names, trials=5, sinks=False).variants
-    m = {v: r.metrics for v, r in res.items()}
-    for v in ("fpn_video", "tidy_video", "destripe_tidy"):
-        assert not m[v]["failed"] and m[v]["ate_hi"] < m["tidy"]["ate_lo"], (v, m[v], m["tidy"])
-    assert m["fpn_video_nostate"]["failed"] and m["fpn_video_nostate"]["n_failed"] == 5
-
-
-def _apart_worse(res, a: str, b: str, key: str, higher_is_better: bool) -> bool:
-    """Whether every working trial of variant ``a`` is worse in ``key`` than every one of ``b``: the
-    trial bands lie apart, ``a``'s on the worse side."""
-    va, vb = ([t[key] for t in res[v].trials if not t["failed"]] for v in (a, b))
-    return max(va) < min(vb) if higher_is_better else min(va) > max(vb)
+    ate = {v: _trials(res, v, "ate_rmse", False) for v in names}
+    comps = compare_variants(ate, [(v, "tidy") for v in ("fpn_video", "tidy_video", "destripe_tidy")])
+    for c in comps:
+        assert c.verdict == "a better", c.text()
+    assert res["fpn_video_nostate"].metrics["failed"] and res["fpn_video_nostate"].metrics["n_failed"] == 5
 
 
 @pytest.mark.slow
@@ -146,25 +142,28 @@ def test_tio_after_the_pattern_correction_the_network_costs_the_tracker_nothing(
     """Odometry on a camera whose static stripes dominate and whose temporal noise is a quarter of the
     preset's (640x512, pattern x3, temporal x0.25, 200 frames at 20 Hz, distorted), 5 perturbation
     trials: once the estimate removed the pattern the frames are nearly clean, and a network that
-    smooths them costs the tracker. Temporal TIDY (v2) is no worse than the estimate alone or
-    single-frame TIDY, the trial bands apart, in ATE, in mean track length or in the share of inliers.
-    The same check fails for the v1 network, whose tracks are shorter outside the bands. Measured (min-max over
-    5 trials, plain / with AVX2,FMA3 off): ATE fpn_video 0.031-0.067 / 0.043-0.055, tidy_video
-    0.051-0.061 / 0.027-0.047, tidy_video_v1 0.048-0.076 / 0.040-0.074, tidy 0.27-1.75 / 0.34-0.61;
-    mean track length fpn_video 9.34-9.51 / 9.47-9.63, tidy_video 9.45-9.63 / 9.54-9.82, tidy_video_v1
-    6.99-7.39 / 7.05-7.28 frames."""
+    smooths them costs the tracker. No comparison finds temporal TIDY (v2) worse than the estimate
+    alone or single-frame TIDY in ATE, mean track length or the share of inliers (each an exact
+    two-sided rank test at 0.05, uncorrected, so the claim is the harder one to pass; it is "not
+    shown worse", not equivalence, which 5 trials cannot show). The same check fails for the v1
+    network, whose tracks are shorter."""
+    from harness.eval.compare import compare_trials
+
     seq = SyntheticSequence("atrium", "eight", frames=200, noise="indoor_severe", pattern_gain=3, temporal_gain=0.25,
                             distortion=True, fps=20.0)
     names = ["tidy", "fpn_video", "tidy_video", "tidy_video_v1"]
     res = harness.run(load_pipeline("tio"), seq, variants=names, trials=5, sinks=False).variants
     checks = (("ate_rmse", False), ("mean_track_length", True), ("inlier_ratio", True))
+
+    def worse(a: str, b: str, key: str, higher: bool) -> bool:
+        return compare_trials(_trials(res, a, key, higher), _trials(res, b, key, higher), (a, b)).verdict == "b better"
+
+    assert not res["tidy_video"].metrics["failed"]
     for other in ("fpn_video", "tidy"):
-        assert not res["tidy_video"].metrics["failed"]
         for key, higher in checks:
-            assert not _apart_worse(res, "tidy_video", other, key, higher), (other, key, res["tidy_video"].metrics)
+            assert not worse("tidy_video", other, key, higher), (other, key, res["tidy_video"].metrics)
     # the simplest alternative, the v1 network after the same correction, fails this test
-    assert any(_apart_worse(res, "tidy_video_v1", "fpn_video", key, higher) for key, higher in checks)
-    assert _apart_worse(res, "tidy_video_v1", "fpn_video", "mean_track_length", True)
+    assert worse("tidy_video_v1", "fpn_video", "mean_track_length", True)
 
 
 def test_the_runner_hands_a_temporal_denoiser_the_gyro_rotation(monkeypatch):

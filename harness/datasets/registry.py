@@ -113,7 +113,8 @@ class DatasetConfig:
 
 
 SYNTH_PARAMS = ("scene", "trajectory", "noise", "frames", "seed", "stereo", "depth", "width", "height",
-                "fps", "imu_rate_hz")
+                "fps", "imu_rate_hz", "distortion", "extrinsic", "lever_arm_m", "imu_time_shift_s", "imu_bias_scale",
+                "speed_mps")
 _SEQ_KEYS = ("file", "folder", "gt_csv", "gt_bag", "split", "topics", "calibration", "T_body_cam", "fps")
 _TOPIC_KEYS = ("image", "imu", "gt", "clean", "right", "clean_right", "depth")
 
