@@ -1,7 +1,9 @@
 """``harness regress [--suite FILE] [--baseline FILE] [--update] [--tolerance-scale X] [self-tests]``.
 
 Self-tests (each must make the gate fail): ``--worsen VARIANTS``, ``--swap ROW=VARIANT``,
-``--param STAGE.KEY=VALUE`` (e.g. ``odometry.use_gyro=false``).
+``--param STAGE.KEY=VALUE`` (e.g. ``odometry.use_gyro=false``). ``--calibrate`` runs nothing: it
+measures the gate's false-alarm rate per suite run and its power for a 1.5x ATE regression on the
+baseline's own trials (:mod:`harness.regress.calibration`).
 
 A thin layer over :func:`harness.regress.regress`: runs the suite, prints the table of baseline,
 new value and delta per metric, and exits 1 listing the offending rows when anything regressed.
@@ -34,6 +36,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--param", action="append", default=[], metavar="STAGE.KEY=VALUE",
                    help="override a stage parameter in every run with that stage (VALUE is YAML: "
                         "odometry.use_gyro=false); repeatable")
+    p.add_argument("--calibrate", type=int, default=None, metavar="DRAWS",
+                   help="run no pipeline: measure the gate's false-alarm rate per suite run over DRAWS split "
+                        "draws of the baseline's trials, and its power for a 1.5x ATE regression per row")
     p.add_argument("--changed-only", action="store_true", help="print only metrics that moved beyond their tolerance")
     p.add_argument("--quiet", action="store_true", help="no per-run progress lines")
     p.add_argument("--workers", type=int, default=1,
@@ -78,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
     from harness.regress import impersonate, load_suite, regress, with_params, worsen
 
     suite = load_suite(args.suite)
+    if args.calibrate is not None:
+        return _calibrate(suite, args)
     if (args.swap or args.param) and args.update:
         raise HarnessUsageError("--swap / --param with --update would record a changed suite as the baseline")
     if args.swap:
@@ -116,3 +123,17 @@ def run(args: argparse.Namespace) -> int:
     for line in lines:
         print(f"  {line}", file=sys.stderr)
     return 1
+
+
+def _calibrate(suite, args: argparse.Namespace) -> int:
+    from harness.errors import HarnessUsageError
+    from harness.regress import load_baseline
+    from harness.regress.calibration import calibrate
+
+    if args.update or args.swap or args.param or args.worsen:
+        raise HarnessUsageError("--calibrate runs no pipeline: it takes no --update, --swap, --param or --worsen")
+    path = Path(args.baseline) if args.baseline else suite.baseline_path()
+    cal = calibrate(suite, load_baseline(path), draws=args.calibrate, power_draws=max(1, args.calibrate // 5),
+                    baseline_path=str(path))
+    print(cal.text())
+    return 0

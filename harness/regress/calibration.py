@@ -15,8 +15,12 @@ the same trials the baseline keeps) would understate the false-alarm rate: its v
 baseline's own, so they lie inside the baseline's spread by construction and tie with it, and a
 test of a sample against itself rejects less often than one of two draws. The split's
 pseudo-baseline is smaller than the real one (``n - m`` instead of ``n`` trials), so its median,
-and with it the margin, is noisier, which errs towards more false alarms and less power: the
-figures bound the real gate's false-alarm rate from above and its power from below.
+and with it the margin, is noisier, which errs towards more false alarms and less power. It also
+makes the exact test's p values coarser: the smallest one-sided p of ``m`` against ``n - m`` trials
+is ``1 / C(n, m)``, and a row where that lies above the level (:func:`unreachable`: the tio rows, 5
+against 10, ``1 / 3003``, at the default level) can raise no false alarm and show no power on its
+metrics in a split draw although the real gate (5 against 15, ``1 / 15504``) can reject there; those
+rows count in the figures only through the share of working trials, and the reports name them.
 
 Rows are drawn independently of each other, as separate runs of the suite would give; rows without
 trials (the deterministic depth rows) cannot raise a false alarm and are not drawn.
@@ -31,9 +35,10 @@ from typing import Any
 
 import numpy as np
 
+from harness.errors import HarnessError
 from harness.regress.compare import compare_row
-from harness.regress.suite import (DEFAULT_LEVEL, DEFAULT_SUCCESS_LEVEL, DEFAULT_SUCCESS_MARGIN, FAIL_KEY, SUCCESS_KEY, TRIALS_KEY,
-                                   Tolerance)
+from harness.regress.suite import (DEFAULT_LEVEL, DEFAULT_SUCCESS_LEVEL, DEFAULT_SUCCESS_MARGIN, FAIL_KEY, SUCCESS_KEY,
+                                   TRIALS_KEY, SuiteConfig, Tolerance)
 
 ATE_KEY = "ate_rmse"
 
@@ -68,7 +73,7 @@ def subset_row(row: dict[str, Any], idx: np.ndarray | list[int], ate_factor: flo
 def _check_trials(key: str, check_trials: dict[str, int]) -> int:
     pipeline = key.split("/", 1)[0]
     if pipeline not in check_trials:
-        raise ValueError(f"no check trial count for pipeline {pipeline!r} (row {key}); have {sorted(check_trials)}")
+        raise HarnessError(f"no check trial count for pipeline {pipeline!r} (row {key}); have {sorted(check_trials)}")
     return int(check_trials[pipeline])
 
 
@@ -81,11 +86,22 @@ def split_draw(rows: dict[str, dict[str, Any]], check_trials: dict[str, int], rn
         n = len(row[TRIALS_KEY][SUCCESS_KEY])
         m = _check_trials(key, check_trials)
         if not 0 < m < n:
-            raise ValueError(f"row {key}: a check of {m} trials cannot be split from {n} baseline trials")
+            raise HarnessError(f"row {key}: a check of {m} trials cannot be split from {n} baseline trials")
         perm = rng.permutation(n)
         f = (ate_factor or {}).get(key, 1.0)
         out[key] = (subset_row(row, perm[m:]), subset_row(row, perm[:m], ate_factor=f))
     return out
+
+
+def unreachable(rows: dict[str, dict[str, Any]], check_trials: dict[str, int], level: float) -> list[str]:
+    """The rows whose split sizes (``m`` against ``n - m``) cannot reach ``level`` with the exact
+    rank test: the smallest one-sided p, ``1 / C(n, m)``, lies above it."""
+    out = []
+    for key, row in trial_rows(rows).items():
+        n, m = len(row[TRIALS_KEY][SUCCESS_KEY]), _check_trials(key, check_trials)
+        if 0 < m < n and 1.0 / math.comb(n, m) >= level:
+            out.append(key)
+    return sorted(out)
 
 
 @dataclass
@@ -99,6 +115,8 @@ class FalseAlarms:
     per_row: dict[str, float] = field(default_factory=dict)
     """Share of draws in which each row regressed."""
     level: float = DEFAULT_LEVEL
+    unreachable: list[str] = field(default_factory=list)
+    """Rows whose metrics the split cannot test at ``level`` (:func:`unreachable`)."""
 
     def upper(self, z: float = 3.0) -> float:
         """An upper bound on the rate, ``z`` binomial standard errors above it (Wilson's)."""
@@ -115,14 +133,20 @@ class Power:
     draws: int
     per_row: dict[str, float]
     level: float = DEFAULT_LEVEL
+    unreachable: list[str] = field(default_factory=list)
+    """Rows whose split sizes cannot reach ``level`` (:func:`unreachable`): their power is not
+    measured (0 by construction) and they are left out of :attr:`median` and :attr:`range`."""
+
+    def _measured(self) -> list[float]:
+        return [v for k, v in self.per_row.items() if k not in self.unreachable]
 
     @property
     def median(self) -> float:
-        return float(np.median(list(self.per_row.values())))
+        return float(np.median(self._measured()))
 
     @property
     def range(self) -> tuple[float, float]:
-        v = list(self.per_row.values())
+        v = self._measured()
         return float(min(v)), float(max(v))
 
 
@@ -145,7 +169,8 @@ def false_alarm_rate(rows: dict[str, dict[str, Any]], check_trials: dict[str, in
                 hits[key] += 1
                 bad = True
         any_hit += bad
-    return FalseAlarms(any_hit / draws, draws, len(rows), {k: v / draws for k, v in hits.items()}, level)
+    return FalseAlarms(any_hit / draws, draws, len(rows), {k: v / draws for k, v in hits.items()}, level,
+                       unreachable(rows, check_trials, level))
 
 
 def power(rows: dict[str, dict[str, Any]], check_trials: dict[str, int], tolerances: dict[str, Tolerance],
@@ -166,4 +191,62 @@ def power(rows: dict[str, dict[str, Any]], check_trials: dict[str, int], toleran
             hit += compare_row(key, old, new, tolerances, 1.0, level, success_margin,
                                success_level).status == "regressed"
         per[key] = hit / draws
-    return Power(factor, draws, per, level)
+    return Power(factor, draws, per, level, unreachable(rows, check_trials, level))
+
+
+def check_trials_of(suite: SuiteConfig) -> dict[str, int]:
+    """The check's trial count per pipeline of ``suite`` (a run without ``trials`` counts its
+    pipeline's default)."""
+    from harness.pipeline import load_pipeline
+    from harness.regress.suite import _pipeline_label
+
+    out: dict[str, int] = {}
+    for r in suite.runs:
+        label = _pipeline_label(r.pipeline)
+        if r.trials is not None:
+            out[label] = int(r.trials)
+        else:
+            try:
+                out[label] = int(load_pipeline(r.pipeline).trials)
+            except HarnessError:
+                continue
+    return out
+
+
+@dataclass
+class Calibration:
+    """:func:`calibrate`'s outcome: the false-alarm rate per suite run and the power for an ATE
+    ``factor`` times worse, on one baseline."""
+
+    false_alarms: FalseAlarms
+    power: Power
+    baseline: str = ""
+
+    def text(self) -> str:
+        fa, pw = self.false_alarms, self.power
+        lo, hi = pw.range
+        worst = sorted(pw.per_row.items(), key=lambda kv: kv[1])
+        n_pw = len(pw.per_row) - len(pw.unreachable)
+        lines = [f"calibration of {self.baseline or 'the baseline'} (split draws, module harness.regress.calibration):",
+                 f"  false alarms per suite run: {fa.rate:.4f} over {fa.draws} draws of {fa.rows} rows "
+                 f"(3-sigma upper bound {fa.upper():.4f}; per-metric level {fa.level:g})",
+                 f"  power for a {pw.factor:g}x ATE on one row: median {pw.median:.2f} over {n_pw} rows, "
+                 f"range {lo:.2f}-{hi:.2f} ({pw.draws} draws a row)"]
+        if fa.unreachable:
+            lines.append(f"  {len(fa.unreachable)} rows whose split cannot reach the level (their metrics count in "
+                         "neither figure, their share of working trials does): " + ", ".join(fa.unreachable))
+        lines += [f"    {v:.2f}  {k}" for k, v in worst if k not in pw.unreachable]
+        return "\n".join(lines)
+
+
+def calibrate(suite: SuiteConfig, baseline: dict[str, Any], draws: int = 1000, power_draws: int = 200,
+              factor: float = 1.5, seed: int = 0, baseline_path: str = "") -> Calibration:
+    """:func:`false_alarm_rate` and :func:`power` of ``suite``'s gate (its tolerances, levels and
+    check trial counts) on ``baseline`` (a loaded baseline document)."""
+    if draws < 1 or power_draws < 1:
+        raise HarnessError(f"calibration needs at least one draw, got {draws} and {power_draws}")
+    rows, ct, tol = baseline.get("rows", {}), check_trials_of(suite), suite.all_tolerances()
+    kw = dict(level=suite.level, success_margin=suite.success_margin, success_level=suite.success_level)
+    fa = false_alarm_rate(rows, ct, tol, draws=draws, seed=seed, **kw)
+    pw = power(rows, ct, tol, factor=factor, draws=power_draws, seed=seed + 1, **kw)
+    return Calibration(fa, pw, baseline_path)

@@ -23,12 +23,16 @@ from harness.errors import HarnessError
 # Package data: harness/suites/ holds each suite's YAML and, beside it, its baseline JSON.
 SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"
 BETTER = ("lower", "higher", "both")
-DEFAULT_LEVEL = 0.0005
-"""The per-metric level of the one-sided rank test; chosen so that a whole default-suite run raises
-a false alarm in at most about 1 % of runs, as measured by :mod:`harness.regress.calibration`."""
-DEFAULT_SUCCESS_LEVEL = 0.02
-"""The level of Fisher's one-sided test of the share of working trials (one test a row, so it can
-be higher than the per-metric level: 4 of 7 against 21 of 21 working must be caught)."""
+DEFAULT_LEVEL = 0.0002
+"""The per-metric level of the one-sided rank test. A default-suite run makes about a hundred such
+tests that the margin does not settle (the trajectory metrics of every vo and tio row, whose
+trials spread by more than their tolerance), so the level is this low for a whole run to raise a
+false alarm in about 1 % of runs, as measured by :mod:`harness.regress.calibration` (README,
+"Regression suite", has the figures)."""
+DEFAULT_SUCCESS_LEVEL = 0.01
+"""The level of Fisher's one-sided test of the share of working trials: one test a row, and only
+the rows whose baseline failed in some trials can raise a false alarm, so it can be higher than the
+per-metric level."""
 DEFAULT_SUCCESS_MARGIN = 0.25
 """The practical margin on the share of working trials: a drop by more than this (and significant
 by Fisher's one-sided test) is a regression."""
