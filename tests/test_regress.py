@@ -14,8 +14,9 @@ import yaml
 from harness.cli import main
 from harness.errors import HarnessError
 from harness.regress import (
+    CHECK_SEED_OFFSET,
+    DEFAULT_LEVEL,
     DEFAULT_TOLERANCES,
-    band_verdict,
     SuiteResult,
     Tolerance,
     compare,
@@ -24,15 +25,20 @@ from harness.regress import (
     load_suite,
     parse_suite,
     run_suite,
+    share_verdict,
+    trial_verdict,
     worsen,
     write_baseline,
 )
 
 SMALL = {"klt": {"max_features": 150}, "odometry": {"init_min_points": 20}}  # pixel thresholds scale with the 320-px width by themselves
+# Fewer check trials than the default suite's: the exact rank test's smallest p is larger there, so
+# the tiny suite states a level its trial counts can reach (the default level is for the default suite's).
 TINY = {
     "name": "tiny",
+    "level": 0.01,
     "runs": [{
-        "pipeline": "vo", "variants": ["destripe", "tidy", "clean"], "trials": 3, "baseline_trials": 5,
+        "pipeline": "vo", "variants": ["destripe", "tidy", "clean"], "trials": 4, "baseline_trials": 8,
         "params": SMALL,
         "sequences": [{"synthetic": {"scene": "corridor", "trajectory": "circle", "noise": "indoor_severe",
                                      "frames": 90, "width": 320, "height": 256, "seed": 0}, "label": "corridor"}],
@@ -47,8 +53,17 @@ def test_default_suite_parses_with_typed_entries():
     assert s.name == "default" and s.runs[0].pipeline == "vo"
     assert s.runs[0].sequences[0].synthetic["width"] == 320
     assert s.runs[0].trials == 7 and s.runs[0].baseline_trials == 21 and s.runs[0].params == {}
-    assert s.band_widen == 0.25
-    assert s.baseline_path().name == "default.json"
+    assert s.runs[1].pipeline == "tio" and (s.runs[1].trials, s.runs[1].baseline_trials) == (5, 15)
+    assert s.level == DEFAULT_LEVEL and s.baseline_path().name == "default.json"
+
+
+def test_the_old_band_widen_key_is_a_one_line_error():
+    with pytest.raises(HarnessError) as ei:
+        parse_suite({**TINY, "band_widen": 0.25}, "old.yaml")
+    msg = str(ei.value)
+    assert "\n" not in msg and "old.yaml: 'band_widen'" in msg and "rank test" in msg and "delete the key" in msg
+    with pytest.raises(HarnessError, match="level must be a number in"):
+        parse_suite({**TINY, "level": 0})
 
 
 
@@ -139,39 +154,116 @@ def test_fail_rules():
 
 
 def _trow(ates, success=None, **kw):
-    """A row with per-trial values (what the band rule reads): median ATE and its trials."""
+    """A row with per-trial values (what the rank test reads): median ATE of the working trials."""
     ok = [a for a in ates if a is not None]
     row = _row(ate_rmse=float(np.median(ok)) if ok else None, **kw)
     row["trials"] = {"ate_rmse": list(ates), "success": success or [int(a is not None) for a in ates]}
     return row
 
 
-def test_band_rule_widens_the_baseline_trials_min_max():
-    base = _trow([0.10, 0.12, 0.20])  # band 0.10-0.20, median 0.12
-    # slack = 0.25 * 0.10 (band width) + max(0.002, 0.15 * 0.12) = 0.025 + 0.018 = 0.043
-    st, slack, band = band_verdict([0.10, 0.12, 0.20], 0.24, TOL["ate_rmse"], widen=0.25)
-    assert (st, band) == ("ok", (0.10, 0.20)) and slack == pytest.approx(0.043)
-    assert compare_row("k", base, _trow([0.23, 0.24, 0.26]), TOL).status == "ok"  # median 0.24 < 0.243
-    r = compare_row("k", base, _trow([0.20, 0.25, 0.40]), TOL)  # median 0.25 > 0.243
-    assert r.status == "regressed"
+BASE21 = [round(0.080 + 0.002 * i, 3) for i in range(21)]  # evenly spaced around a median of 0.1
+
+
+def test_a_significant_shift_beyond_the_margin_regresses_and_the_table_says_so():
+    new = [0.150, 0.155, 0.160, 0.165, 0.170, 0.175, 0.180]  # all above the baseline's max
+    v = trial_verdict(BASE21, new, TOL["ate_rmse"], level=1e-4)
+    # every new trial above every baseline trial: the smallest p there is
+    assert v.status == "regressed" and v.p == pytest.approx(1 / math.comb(28, 7))
+    assert v.ratio and v.effect == pytest.approx(1.65, abs=0.03) and v.allowed == pytest.approx(0.015)
+    rep = compare(SuiteResult("t", rows={"k": _trow(new)}), {"rows": {"k": _trow(BASE21)}}, TOL, level=1e-4)
+    line = next(ln for ln in rep.table().splitlines() if "ate_rmse" in ln)
+    assert "REGRESSED" in line and "x1.6" in line and "0.015" in line and "8.4e-07" in line
+    assert "rank test at 0.0001" in rep.table()
+
+
+def test_a_tiny_significant_shift_passes_and_a_large_insignificant_one_too():
+    tight = [0.100 + 0.0001 * i for i in range(21)]
+    shifted = [0.1045 + 0.0001 * i for i in range(7)]  # every trial above the baseline's
+    v = trial_verdict(tight, shifted, TOL["ate_rmse"], level=1e-4)
+    assert v.effect == pytest.approx(1.04, abs=0.01) and v.status == "ok"  # inside the ATE's margin
+    from harness.eval.compare import rank_test
+
+    assert rank_test(shifted, tight, "greater").p < 1e-6  # significant: the margin alone passes it
+    # a large ratio on the median, but the trials spread too widely for the test to tell it from chance
+    wide = [0.02 * 1.11 ** i for i in range(21)]
+    v = trial_verdict(wide, [x * 1.5 for x in wide[3:21:3]] + [wide[10] * 1.5], TOL["ate_rmse"], level=1e-4)
+    assert v.effect > 1.3 and v.p > 1e-4 and v.status == "ok"
+
+
+def test_improvements_are_reported_on_the_other_side_and_never_fail():
+    better = [0.040, 0.042, 0.044, 0.046, 0.048, 0.050, 0.052]
+    v = trial_verdict(BASE21, better, TOL["ate_rmse"], level=1e-4)
+    assert v.status == "improved" and v.effect < 0.6 and v.p < 1e-6
+    r = compare_row("k", _trow(BASE21), _trow(better), TOL, level=1e-4)
+    assert r.status == "improved" and compare(SuiteResult("t", rows={"k": _trow(better)}),
+                                              {"rows": {"k": _trow(BASE21)}}, TOL, level=1e-4).ok
+    # higher-is-better: fewer features is the worse side
+    fpf = Tolerance(rel=0.10, abs=2.0, better="higher")
+    base = [100.0 + i for i in range(21)]
+    assert trial_verdict(base, [70.0 + i for i in range(7)], fpf, level=1e-4).status == "regressed"
+    assert trial_verdict(base, [140.0 + i for i in range(7)], fpf, level=1e-4).status == "improved"
+
+
+def test_the_test_is_one_sided_not_two_sided():
+    """A case between the two: the one-sided p is under the level, the two-sided one (twice it) is
+    not; a gate that ran the two-sided test would pass this regression."""
+    from harness.eval.compare import rank_test
+
+    new = [0.125, 0.119, 0.118, 0.116, 0.114, 0.113, 0.111]  # all but one among the baseline's top trials
+    tol = Tolerance(rel=0.10, abs=0.002, better="lower", ratio=True)
+    one, two = rank_test(new, BASE21, "greater").p, rank_test(new, BASE21, "two-sided").p
+    assert one == pytest.approx(0.00083, abs=1e-5) and two == pytest.approx(2 * one, rel=0.05)
+    v = trial_verdict(BASE21, new, tol, level=0.001)
+    assert v.status == "regressed" and v.p == pytest.approx(one) and v.effect > 1.1
+
+
+def test_failed_trials_rank_worst_and_are_not_dropped():
+    """Three working new trials at 1.3x and four failed: with the failures ranked worst every new
+    trial lies above every baseline trial (p = 1 / C(28, 7)); with them dropped, three trials above
+    21 give p = 1 / C(24, 3) = 4.9e-4, which a level of 1e-4 does not reject."""
+    new = [0.130, 0.131, 0.132, None, None, None, None]
+    v = trial_verdict(BASE21, new, TOL["ate_rmse"], level=1e-4)
+    assert v.status == "regressed" and v.p == pytest.approx(1 / math.comb(28, 7))
+    dropped = trial_verdict(BASE21, [x for x in new if x is not None], TOL["ate_rmse"], level=1e-4)
+    assert dropped.status == "ok" and dropped.p == pytest.approx(1 / math.comb(24, 3))
+    # every new trial failed: regressed whatever the values were, with the reason said
+    r = compare_row("k", _trow(BASE21), _trow([None] * 7, failed=True, reason="7 of 7 trials failed"), TOL, level=1e-4)
     d = next(d for d in r.diffs if d.metric == "ate_rmse")
-    assert d.band == (0.10, 0.20) and d.allowed == pytest.approx(0.043) and "0.1-0.2" in compare(
-        SuiteResult("t", rows={"k": _trow([0.20, 0.25, 0.40])}), {"rows": {"k": base}}, TOL).table()
-    assert compare_row("k", base, _trow([0.03, 0.05, 0.06]), TOL).status == "improved"  # below 0.10 - 0.043
-    # the widening decides the first case: without it 0.24 lies beyond 0.20 + 0.018
-    assert compare_row("k", base, _trow([0.23, 0.24, 0.26]), TOL, widen=0.0).status == "regressed"
-    # without trials on the baseline side the tolerance rule applies
-    assert compare_row("k", _row(ate_rmse=0.12), _trow([0.23, 0.24, 0.26]), TOL).status == "regressed"
+    assert r.status == "regressed" and d.note == "every trial failed now"
 
 
-def test_fail_rule_with_trials_follows_the_baseline_share_of_working_trials():
-    now_fail = _trow([None, None, 0.1], failed=True, reason="2 of 3 trials failed")
-    # every baseline trial worked: Fail now is a regression
-    r = compare_row("k", _trow([0.1, 0.1, 0.1]), now_fail, TOL)
-    assert r.status == "regressed" and "worked in all 3 trials" in r.diffs[0].note
-    # the baseline failed in 2 of 5 trials itself: Fail now is within its spread
-    r = compare_row("k", _trow([0.1, None, 0.1, None, 0.1]), now_fail, TOL)
-    assert r.status == "ok" and "failed in 2 of 5 trials too" in r.diffs[0].note
+def test_the_band_rule_would_pass_what_the_rank_test_catches():
+    """The old band rule: the new median beyond the baseline's min-max widened by a quarter of its
+    width plus the tolerance. One baseline trial at 3x the median widens that band to hold a 1.5x
+    regression whose every trial lies above the other twenty baseline trials; the rank test (a
+    failed or wild trial is one rank, not a band edge) catches it."""
+    base = BASE21[:20] + [0.300]
+    new = [0.150, 0.151, 0.152, 0.153, 0.154, 0.155, 0.156]
+    med = float(np.median(base))
+    band_hi = max(base) + 0.25 * (max(base) - min(base)) + max(0.002, 0.15 * med)
+    assert float(np.median(new)) < band_hi  # the band rule: ok
+    v = trial_verdict(base, new, TOL["ate_rmse"], level=1e-4)
+    assert v.status == "regressed" and v.effect > 1.4
+
+
+def test_share_of_working_trials_is_judged_in_every_row():
+    # every baseline trial worked: three working of seven now regresses; four of seven does not reach
+    # this level; neither row is Fail, which the old rule needed before it judged the share at all
+    sv = share_verdict([1] * 21, [1, 1, 1, 0, 0, 0, 0], level=0.01)
+    assert sv.status == "regressed" and sv.p == pytest.approx(0.0017094, rel=1e-4)
+    assert share_verdict([1] * 21, [1, 1, 1, 1, 0, 0, 0], level=0.01).p == pytest.approx(0.010684, rel=1e-4)
+    # a baseline that failed in some trials may still regress
+    sv = share_verdict([1] * 15 + [0] * 6, [1, 0, 0, 0, 0, 0, 0], level=0.02)
+    assert sv.status == "regressed" and "works 1/7 now, 15/21 in the baseline" in sv.text()
+    # a drop inside the margin is not tested at all, whatever the level
+    assert share_verdict([1] * 21, [1] * 6 + [0], level=0.5).status == "ok"
+    assert share_verdict([0] * 15 + [1] * 6, [1] * 7, level=0.02).status == "improved"
+    # in a row: the share verdict on `failed`, and the ATE judged by its own trials as well
+    base = _trow(BASE21)
+    now = _trow([0.100, 0.101, 0.102, None, None, None, None])
+    r = compare_row("k", base, now, TOL, success_level=0.02)
+    d = r.diffs[0]
+    assert r.status == "regressed" and d.metric == "failed" and d.status == "regressed" and "3/7" in d.note
 
 
 def test_tolerance_scale_and_limits():
@@ -244,12 +336,33 @@ def tiny_baseline(tmp_path_factory):
 def test_suite_is_deterministic(tiny_baseline):
     suite, base = tiny_baseline
     rows = load_baseline(base)["rows"]
-    again = run_suite(load_suite(suite), update=True).rows  # the baseline's own 5 trials again
+    again = run_suite(load_suite(suite), update=True).rows  # the baseline's own trials again
     assert json.dumps(again, sort_keys=True) == json.dumps(rows, sort_keys=True)
-    assert len(rows["vo/corridor/destripe"]["trials"]["ate_rmse"]) == 5
+    assert len(rows["vo/corridor/destripe"]["trials"]["ate_rmse"]) == 8
     # and the numbers are real: both variants track, the oracle better than destripe
     assert not rows["vo/corridor/clean"]["failed"] and not rows["vo/corridor/destripe"]["failed"]
     assert rows["vo/corridor/clean"]["ate_rmse"] < rows["vo/corridor/destripe"]["ate_rmse"]
+
+
+def test_a_check_draws_other_trials_than_the_baseline(tiny_baseline):
+    """The baseline records its seeds; a check runs CHECK_SEED_OFFSET above them, so its trials are
+    fresh draws: none of its seeds is the baseline's and its first trials are not the baseline's
+    first trials (as they were when both ran at the run's own seed)."""
+    from harness.regress import regress
+
+    suite, base = tiny_baseline
+    doc = load_baseline(base)
+    assert doc["seeds"] == {"vo/corridor": {"seed": 0, "trial_seeds": [0, 1000, 2000, 3000, 4000, 5000, 6000, 7000]}}
+    assert doc["check_seed_offset"] == CHECK_SEED_OFFSET and doc["cpu"] and "opencv_cpu_disable" in doc
+    assert doc["git_revision"] and doc["created"].endswith("+00:00")
+    report, result = regress(load_suite(suite), base)
+    seeds = result.seeds["vo/corridor"]["trial_seeds"]
+    assert seeds == [CHECK_SEED_OFFSET + 1000 * k for k in range(4)]
+    assert not set(seeds) & set(doc["seeds"]["vo/corridor"]["trial_seeds"])
+    assert not any("reuse baseline seeds" in n for n in report.notes)
+    for v in ("destripe", "clean"):
+        assert result.rows[f"vo/corridor/{v}"]["trials"]["ate_rmse"] != doc["rows"][f"vo/corridor/{v}"]["trials"]["ate_rmse"][:4]
+    assert report.ok, report.table()
 
 
 def test_worse_variant_is_caught(tiny_baseline, capsys):
@@ -263,11 +376,11 @@ def test_worse_variant_is_caught(tiny_baseline, capsys):
 
 
 def test_a_weaker_denoiser_under_a_stronger_ones_row_is_caught(tiny_baseline, capsys):
-    """The destriper posing as TIDY. On this short corridor their ATE trial bands overlap on OpenCV's
-    own paths and only just part with AVX2/FMA3 off (0.014 against 0.016), so the ATE cannot be what
-    tells them apart; the baseline separates them in the flicker against the clean frames (the same
-    in every trial: it reads the undithered frames), and the gate must report the row there, and
-    leave the rows it did not touch alone."""
+    """The destriper posing as TIDY. On this short corridor their ATE trials overlap, so the ATE
+    cannot be what tells them apart here; the baseline separates them in the flicker against the
+    clean frames (the same in every trial: it reads the undithered frames), and the gate must report
+    the row there, and leave the rows it did not touch alone. The default suite's rows, where the
+    ATE does separate them, are test_swap_fails_on_ate_where_the_baseline_separates_the_two."""
     suite, base = tiny_baseline
     rows = load_baseline(base)["rows"]
     tidy, destripe = rows["vo/corridor/tidy"]["trials"], rows["vo/corridor/destripe"]["trials"]
@@ -280,10 +393,8 @@ def test_a_weaker_denoiser_under_a_stronger_ones_row_is_caught(tiny_baseline, ca
 
 def test_a_broken_odometry_is_caught(tiny_baseline, capsys):
     """PnP's inlier threshold three times too loose (outliers enter the poses and stay in the map):
-    the ATE leaves its band (measured on OpenCV's own paths: tidy 0.012 -> 0.035, destripe
-    0.016 -> 0.048; with AVX2/FMA3 off, where this fixture writes its own baseline: destripe
-    0.018 -> 0.046, clean's RPE 0.016 -> 0.025, tidy inside its band). The gyro prior dropped is not such a break here: on these 30 fps synthetic paths the
-    constant-velocity prior does as well, and the default suite's medians stay inside every band
+    the ATE moves beyond its margin and the rank test finds it. The gyro prior dropped is not such a
+    break here: on these 30 fps synthetic paths the constant-velocity prior does as well
     (bench/README.md, "What the gate catches")."""
     suite, base = tiny_baseline
     rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--param", "odometry.pnp_reproj_px=6",
@@ -314,7 +425,8 @@ def test_worsen_needs_a_known_variant():
 @pytest.mark.slow
 def test_default_suite_passes_against_committed_baseline():
     """The default suite against the committed baseline, and what the project claims of it: the
-    noise-free oracle initialises and tracks on every vo sequence, and TIDY beats the noisy input."""
+    noise-free oracle initialises and tracks on every vo and every tio sequence, and TIDY beats the
+    noisy input (vo: ATE, tracking and static features; tio: the share of working trials)."""
     from harness.regress import regress
 
     report, result = regress("default")
@@ -324,16 +436,72 @@ def test_default_suite_passes_against_committed_baseline():
 
     if not W.pretrained_path(W.DEFAULT_MODEL).is_file():
         assert any("variant 'tidy' skipped" in n for n in result.notes)  # said, not silent
-    tio = {k.rsplit("/", 1)[0] for k in result.rows if k.startswith("vo/")}
-    assert len(tio) == 3
-    for seq in sorted(tio):
+    vo = {k.rsplit("/", 1)[0] for k in result.rows if k.startswith("vo/")}
+    tio = {k.rsplit("/", 1)[0] for k in result.rows if k.startswith("tio/")}
+    assert len(vo) == 3 and len(tio) == 3
+    for seq in sorted(vo):
         clean = result.rows[f"{seq}/clean"]
         assert not clean["failed"] and clean["coverage"] > 0.9 and clean["features_per_frame"] > 80, (seq, clean)
         tidy = result.rows.get(f"{seq}/tidy")
         if tidy is not None:  # with the shipped weights
             assert not tidy["failed"] and min(tidy["trials"]["success"]) == 1, (seq, tidy)
-    if f"{next(iter(tio))}/tidy" in result.rows:
+    for seq in sorted(tio):
+        clean = result.rows[f"{seq}/clean"]
+        assert min(clean["trials"]["success"]) == 1 and clean["coverage"] > 0.9, (seq, clean)
+    if f"{next(iter(vo))}/tidy" in result.rows:
         _tidy_beats_the_noisy_input(result.rows)
+        _tidy_works_more_often_than_the_noisy_input_in_the_vio(result.rows, sorted(tio))
+
+
+def _tidy_works_more_often_than_the_noisy_input_in_the_vio(rows, seqs):
+    """The VIO on TIDY's frames works in at least as many of the check's trials as on the noisy
+    input on every sequence, and in more over the three; on the atrium the noisy input fails in
+    most trials and TIDY works in most."""
+    ok = {(s, v): sum(rows[f"{s}/{v}"]["trials"]["success"]) for s in seqs for v in ("none", "tidy")}
+    assert all(ok[s, "tidy"] >= ok[s, "none"] for s in seqs), ok
+    assert sum(ok[s, "tidy"] for s in seqs) > sum(ok[s, "none"] for s in seqs), ok
+    atrium = "tio/atrium_circle_320x256_indoor_severe_s1"
+    assert rows[f"{atrium}/none"]["failed"] and not rows[f"{atrium}/tidy"]["failed"], ok
+
+
+@pytest.mark.slow
+def test_swap_fails_on_ate_where_the_baseline_separates_the_two():
+    """The destriper posing as TIDY on the default suite's vo sequences where the committed
+    baseline's ATE trials of the two differ by a two-sided rank test (p < 0.01): where the destriper
+    is the worse one the row regresses on the ATE itself, where it is the better one the ATE does
+    not regress. Only the tidy rows of those sequences run."""
+    import copy
+
+    from harness.eval.compare import rank_test
+    from harness.regress import impersonate, load_suite
+    from tidy import weights as W
+
+    if not W.pretrained_path(W.DEFAULT_MODEL).is_file():
+        pytest.skip("no shipped TIDY weights")
+    suite = load_suite("default")
+    base = load_baseline(suite.baseline_path())["rows"]
+    vo = copy.deepcopy(next(r for r in suite.runs if r.pipeline == "vo"))
+    worse, better = [], []
+    for spec in vo.sequences:
+        t = base[f"vo/{spec.key}/tidy"]["trials"]["ate_rmse"]
+        d = base[f"vo/{spec.key}/destripe"]["trials"]["ate_rmse"]
+        if rank_test(d, t).p < 0.01:
+            (worse if rank_test(d, t, "greater").p < rank_test(d, t, "less").p else better).append(spec)
+    assert worse, "the baseline separates tidy from destripe on no sequence"
+    vo.sequences, vo.variants = worse + better, ["tidy"]
+    one = copy.deepcopy(suite)
+    one.runs = [vo]
+    result = run_suite(impersonate(one, {"tidy": "destripe"}))
+    tol = suite.all_tolerances()
+    for spec in worse + better:
+        key = f"vo/{spec.key}/tidy"
+        r = compare_row(key, base[key], result.rows[key], tol, 1.0, suite.level, suite.success_margin,
+                        suite.success_level)
+        ate = next(d for d in r.diffs if d.metric == "ate_rmse")
+        if spec in worse:
+            assert ate.status == "regressed" and r.status == "regressed", (key, ate)
+        else:
+            assert ate.status != "regressed", (key, ate)
 
 
 def _trial_vals(row, metric):
