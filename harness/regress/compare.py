@@ -112,10 +112,22 @@ class RegressReport:
         out = []
         for r in self.regressions:
             bad = [d for d in r.diffs if d.status in ("regressed", "missing")]
-            what = "; ".join(f"{d.metric} {_fmt(d.old)} -> {_fmt(d.new)}" + (f" ({d.note})" if d.note else "")
-                             for d in bad) or r.note
+            what = "; ".join(f"share of working trials: {d.note}" if d.metric == FAIL_KEY and d.note.startswith("works")
+                             else f"{d.metric} {_fmt(d.old)} -> {_fmt(d.new)}" + _why(d) for d in bad) or r.note
             out.append(f"{r.key}: {what}")
         return out
+
+
+def _why(d: MetricDiff) -> str:
+    """The effect, the test's p and the note of a regressed metric, in brackets (or nothing)."""
+    parts = []
+    if d.effect is not None and d.metric != FAIL_KEY:
+        parts.append(f"x{d.effect:.3g}" if d.ratio else f"shift {_fmt(d.effect, True)}")
+    if d.p is not None and d.metric != FAIL_KEY:
+        parts.append(f"p {d.p:.2g}")
+    if d.note:
+        parts.append(d.note)
+    return f" ({', '.join(parts)})" if parts else ""
 
 
 def _table_header(kw: int) -> list[str]:
@@ -323,7 +335,8 @@ def compare_row(key: str, old: dict[str, Any], new: dict[str, Any], tolerances: 
     if with_trials:
         sv = share_verdict(old_s, new_s, success_margin, success_level)
         diffs.append(MetricDiff(key, FAIL_KEY, old_fail, bool(new.get(FAIL_KEY, False)), allowed=success_margin,
-                                status=sv.status, note=sv.text(), p=sv.p, effect=-sv.drop))
+                                status=sv.status, note=sv.text(), p=sv.p,
+                                effect=sv.ok_new / sv.n_new - sv.ok_old / sv.n_old if sv.n_old and sv.n_new else None))
     else:
         fail = _fail_diff(key, old, new)
         if fail is not None:
