@@ -85,6 +85,8 @@ def test_a_bootstrap_would_understate_the_false_alarm_rate():
 
 STATED_FALSE_ALARMS = 0.015
 """The bound the suite YAML and the README state for a default-suite run's false-alarm rate."""
+STATED_POWER_MEDIAN = 0.08
+"""The median power for a 1.5x ATE over the vo rows the README and the suite YAML state."""
 
 
 @pytest.fixture(scope="module")
@@ -92,15 +94,21 @@ def committed():
     return load_suite("default"), json.loads((SUITE_DIR / "default.json").read_text())
 
 
+@pytest.mark.slow
 def test_committed_baseline_false_alarm_rate_is_within_the_stated_bound(committed):
+    """The measurement the README and the suite YAML quote, draw for draw (`harness regress
+    --calibrate 2000`): the false-alarm rate per suite run under its stated bound, the median power
+    for a 1.5x ATE over the vo rows as stated."""
     suite, doc = committed
     assert check_trials_of(suite) == {"vo": 7, "tio": 5, "depth": 1}
-    cal = calibrate(suite, doc, draws=300, power_draws=40)
+    cal = calibrate(suite, doc, draws=2000, power_draws=400)
     assert cal.false_alarms.rows == 30  # every vo and tio row; the depth rows keep no trials
     assert cal.false_alarms.rate <= STATED_FALSE_ALARMS, cal.text()
+    assert cal.power.median == pytest.approx(STATED_POWER_MEDIAN, abs=0.005), cal.text()
     # the power for the ATE regression: the rows with a tight spread catch it
     per = cal.power.per_row
-    for seq in ("vo/corridor_circle_320x256_indoor_severe_s0/clean", "vo/corridor_circle_320x256_indoor_severe_s0/tidy"):
+    for seq in ("vo/corridor_circle_320x256_indoor_severe_s0/clean",
+                "vo/corridor_circle_320x256_indoor_severe_s0/destripe"):
         assert per[seq] >= 0.9, cal.text()
     # a tio split cannot reach the level: those rows are named, not measured
     tio = sorted(k for k in per if k.startswith("tio/"))
