@@ -213,9 +213,9 @@ datasets:
       # held-out evidence for denoiser claims; _nuc has flat-field jumps at 4 s and 8 s
       corridor_circle_indep: {scene: corridor, trajectory: circle, noise: indep_v1, frames: 300, seed: 0}
       atrium_eight_indep_320: {scene: atrium, trajectory: eight, noise: indep_v1_nuc, frames: 300, seed: 3, width: 320, height: 256}
-      # The benchmark suite (split bench; bench/suite.py runs it, docs/results/suite_tio.md): scene x
+      # The benchmark suite (split bench, 12 sequences; bench/suite.py runs it, docs/results/suite_tio.md): scene x
       # trajectory x both noise families (tidy.noise's indoor_severe and the independent indep_v1),
-      # 320x256, two of them on an OBV-like handheld rig the odometry was not tuned on (20 fps, 100 Hz
+      # 320x256 (12 so that a signed-rank test over them survives Holm over a table's pairs), two of them on an OBV-like handheld rig the odometry was not tuned on (20 fps, 100 Hz
       # IMU, strong radial distortion, the Kalibr rotation, a stated -28.8 ms IMU time shift).
       bench_corridor_circle: {split: bench, scene: corridor, trajectory: circle, noise: indoor_severe, frames: 240, seed: 10, width: 320, height: 256}
       bench_atrium_circle: {split: bench, scene: atrium, trajectory: circle, noise: indoor_severe, frames: 240, seed: 11, width: 320, height: 256}
@@ -225,6 +225,10 @@ datasets:
       bench_atrium_eight_indep: {split: bench, scene: atrium, trajectory: eight, noise: indep_v1_nuc, frames: 240, seed: 15, width: 320, height: 256}
       bench_room_circle_indep: {split: bench, scene: room, trajectory: circle, noise: indep_v1, frames: 240, seed: 16, width: 320, height: 256}
       bench_corridor_walk_obv_indep: {split: bench, scene: corridor, trajectory: walk, noise: indep_v1, frames: 200, seed: 17, width: 320, height: 256, fps: 20.0, imu_rate_hz: 100.0, distortion: true, extrinsic: kalibr, imu_time_shift_s: -0.0288, speed_mps: 0.9}
+      bench_corridor_linear: {split: bench, scene: corridor, trajectory: linear, noise: indoor_severe, frames: 240, seed: 18, width: 320, height: 256}
+      bench_room_circle: {split: bench, scene: room, trajectory: circle, noise: indoor_severe, frames: 240, seed: 19, width: 320, height: 256}
+      bench_atrium_circle_indep: {split: bench, scene: atrium, trajectory: circle, noise: indep_v1, frames: 240, seed: 20, width: 320, height: 256}
+      bench_corridor_linear_indep: {split: bench, scene: corridor, trajectory: linear, noise: indep_v1_nuc, frames: 240, seed: 21, width: 320, height: 256}
     aliases:
       corridor: corridor_circle
       atrium: atrium_circle

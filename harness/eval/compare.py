@@ -421,8 +421,8 @@ class PooledComparison:
     def text(self) -> str:
         head = f"{self.a} better" if self.verdict == "a better" else f"{self.b} better" if self.verdict == "b better" \
             else self.verdict
-        r = "-" if self.ratio is None else f"{self.ratio:.2f}"
-        ci = "" if self.ratio_lo is None else f" (95 % CI {self.ratio_lo:.2f}-{self.ratio_hi:.2f})"
+        r = ratio_text(self.ratio)
+        ci = "" if self.ratio_lo is None else f" (95 % CI {ratio_text(self.ratio_lo)}-{ratio_text(self.ratio_hi)})"
         holm_s = "" if self.m <= 1 or self.p_holm is None else f", Holm {_p(self.p_holm)} over {self.m}"
         note = f"; {self.note}" if self.note else ""
         return (f"{self.a} vs {self.b}: {head} (Wilcoxon p {_p(self.p)}{holm_s}; pooled ratio {r}{ci}; "
@@ -455,7 +455,7 @@ def pooled(per_sequence: dict[str, tuple[Trials, Trials]], names: tuple[str, str
     p = wilcoxon_signed_rank(x)
     ratio = lo = hi = None
     if x:
-        ratio = _exp(float(np.median(x)))
+        ratio = _exp(_median(x))
         rng = np.random.default_rng(seed)
         boots = np.empty(n_boot)
         for k in range(n_boot):
@@ -465,10 +465,11 @@ def pooled(per_sequence: dict[str, tuple[Trials, Trials]], names: tuple[str, str
                 a, b = arrs[keep[j]]
                 vals.append(_seq_log_ratio(a[rng.integers(0, len(a), len(a))], b[rng.integers(0, len(b), len(b))]))
             vals = [v for v in vals if not math.isnan(v)]
-            boots[k] = np.median(vals) if vals else np.nan
+            boots[k] = _median(vals) if vals else np.nan
         boots = boots[~np.isnan(boots)]
-        if len(boots):
-            lo, hi = _exp(float(np.quantile(boots, 0.025))), _exp(float(np.quantile(boots, 0.975)))
+        if len(boots):  # order statistics, not interpolation: a bootstrap median may be infinite
+            lo = _exp(float(np.quantile(boots, 0.025, method="inverted_cdf")))
+            hi = _exp(float(np.quantile(boots, 0.975, method="inverted_cdf")))
     note = ""
     if len(x) < min_sequences(alpha):
         note = f"{len(x)} sequences cannot reach p < {alpha:g} (a signed-rank test needs {min_sequences(alpha)})"
@@ -478,6 +479,31 @@ def pooled(per_sequence: dict[str, tuple[Trials, Trials]], names: tuple[str, str
                          note=note, alpha=alpha, per_sequence=per)
     _decide_pooled(c, p, 1)
     return c
+
+
+def _median(x: Sequence[float]) -> float:
+    """The median, where an infinite middle value wins over the finite one beside it (a sequence
+    whose variant failed everywhere) instead of giving NaN against an infinity of the other sign."""
+    v = np.sort(np.asarray(x, dtype=np.float64))
+    n = len(v)
+    lo, hi = float(v[(n - 1) // 2]), float(v[n // 2])
+    if lo == hi:
+        return lo
+    if math.isinf(lo) and math.isinf(hi):
+        return 0.0
+    if math.isinf(lo) or math.isinf(hi):
+        return lo if math.isinf(lo) else hi
+    return 0.5 * (lo + hi)
+
+
+def ratio_text(r: float | None) -> str:
+    """A ratio for a table: two decimals; ``0`` / ``inf`` where the second / first variant failed
+    every trial on the sequences that decide it."""
+    if r is None:
+        return "-"
+    if r == 0.0 or math.isinf(r):
+        return "0" if r == 0.0 else "inf"
+    return f"{r:.2f}"
 
 
 def _exp(x: float) -> float:

@@ -138,7 +138,7 @@ def verdict_rows(units: dict[str, dict]) -> tuple[list[str], list[list[str]]]:
             name = f"{c['a']} / {c['b']}"
             if name not in pairs:
                 pairs.append(name)
-            r = "-" if c.get("ratio") is None else f"{c['ratio']:.2f}"
+            r = "(a side fails)" if c.get("ratio") is None else f"{c['ratio']:.2f}"
             cells[name] = f"{_SHORT.get(c['verdict'], '?')} {r}"
         if comps:
             rows.append((label(k, u), cells))
@@ -151,15 +151,19 @@ def _pooled_table(comps: list) -> list[str]:
     c0 = comps[0]
     lines = [f"## Pooled over sequences ({c0.test}; Holm over {c0.m} pair(s) at {c0.alpha:g}; ratio: the median "
              "per-sequence ATE ratio with a hierarchical bootstrap 95 % interval)", "",
-             "| pair | sequences | first lower on | pooled ratio (95 % CI) | p | Holm p | verdict |",
+             "| pair | sequences | first lower on | pooled ratio (95 % CI; 0: the second fails on most) | p | Holm p | verdict |",
              "|---|---|---|---|---|---|---|"]
+    from harness.eval.compare import ratio_text
+
     for c in comps:
-        r = "-" if c.ratio is None else f"{c.ratio:.2f}"
-        ci = "" if c.ratio_lo is None else f" ({c.ratio_lo:.2f}-{c.ratio_hi:.2f})"
+        r = ratio_text(c.ratio)
+        ci = "" if c.ratio_lo is None else f" ({ratio_text(c.ratio_lo)}-{ratio_text(c.ratio_hi)})"
         v = f"{c.a} better" if c.verdict == "a better" else f"{c.b} better" if c.verdict == "b better" else c.verdict
         if c.note:
             v += f" ({c.note})"
-        lines.append(f"| {c.a} / {c.b} | {len(c.log_ratios)} | {c.n_a_better} | {r}{ci} | {c.p:.3g} | "
+        fails = [(c.b, sum(x == -math.inf for x in c.log_ratios)), (c.a, sum(x == math.inf for x in c.log_ratios))]
+        lower = f"{c.n_a_better}" + "".join(f"; {who} fails every trial on {k}" for who, k in fails if k)
+        lines.append(f"| {c.a} / {c.b} | {len(c.log_ratios)} | {lower} | {r}{ci} | {c.p:.3g} | "
                      f"{c.p_holm:.3g} | {v} |")
     return lines + [""]
 
