@@ -5,18 +5,8 @@ from __future__ import annotations
 import importlib
 import os
 import platform
-from pathlib import Path
 
-
-def cpu_model() -> str:
-    """The CPU's model name from /proc/cpuinfo (``platform.processor()`` elsewhere)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
+from tidy.fileio import cpu_model  # noqa: F401 - re-exported for the benchmarks
 
 
 def load_average() -> tuple[float, float, float]:

@@ -96,6 +96,20 @@ def atomic_folder(path: str | Path, exist_ok: bool = False) -> Iterator[Path]:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo`` on Linux, else what :mod:`platform` says), for
+    provenance beside :func:`git_revision`."""
+    import platform
+
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
 def git_revision(short: bool = False, where: str | Path | None = None) -> str | None:
     """The git revision of the checkout holding ``where`` (default: this package), ``-dirty``
     appended when tracked files differ from it; ``None`` outside a git checkout (an installed wheel)."""

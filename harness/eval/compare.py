@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 from itertools import combinations
 from typing import Sequence
 
@@ -93,6 +94,12 @@ def rank_sum_distribution(ranks: np.ndarray, n_a: int) -> tuple[np.ndarray, np.n
     return nz / 2.0, p
 
 
+@lru_cache(maxsize=256)
+def _untied_distribution(n_a: int, n_b: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`rank_sum_distribution` of ranks 1..n_a+n_b (no ties), cached by the sizes."""
+    return rank_sum_distribution(np.arange(1, n_a + n_b + 1, dtype=np.float64), n_a)
+
+
 @dataclass(frozen=True)
 class RankTest:
     """:func:`rank_test`'s outcome."""
@@ -121,7 +128,10 @@ def rank_test(a: Trials, b: Trials, alternative: str = "two-sided") -> RankTest:
     prob_less = float(less) / (n_a * n_b)
     ranks = _midranks(np.concatenate([va, vb]))
     w = float(ranks[:n_a].sum())
-    sums, probs = rank_sum_distribution(ranks, n_a)
+    if np.all(ranks == np.rint(ranks)) and len(np.unique(ranks)) == len(ranks):  # no ties: one null per size
+        sums, probs = _untied_distribution(n_a, n_b)
+    else:
+        sums, probs = rank_sum_distribution(ranks, n_a)
     eps = 1e-9
     if alternative == "less":
         p = probs[sums <= w + eps].sum()
@@ -136,7 +146,7 @@ def rank_test(a: Trials, b: Trials, alternative: str = "two-sided") -> RankTest:
 def _u_critical(m: int, n: int, level: float) -> int | None:
     """The largest ``k`` with ``P(U < k) <= (1 - level) / 2`` under the no-ties null (``U`` the
     Mann-Whitney count for sizes ``m``, ``n``); None when even ``k = 1`` is too wide a tail."""
-    sums, probs = rank_sum_distribution(np.arange(1, m + n + 1, dtype=np.float64), m)
+    sums, probs = _untied_distribution(m, n)
     u = np.rint(sums - m * (m + 1) / 2.0).astype(int)
     cdf = np.cumsum(probs)  # P(U <= u[i]); u is 0..mn in order
     tail = (1.0 - level) / 2.0

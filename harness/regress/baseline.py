@@ -20,7 +20,7 @@ from typing import Any
 from harness.errors import HarnessError
 from harness.regress.execute import SuiteResult
 from harness.regress.suite import CHECK_SEED_OFFSET
-from tidy.fileio import atomic_write, git_revision
+from tidy.fileio import atomic_write, cpu_model, git_revision
 
 BASELINE_FORMAT = "tidy-harness-regress-baseline-v2"
 READABLE_FORMATS = ("tidy-harness-regress-baseline-v1", BASELINE_FORMAT)
@@ -77,17 +77,6 @@ def _opencv_cpu() -> str:
         return "unknown"
 
 
-def _cpu_model() -> str:
-    """The CPU's model name (``/proc/cpuinfo`` on Linux, else what :mod:`platform` says)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
 def _baseline_doc(result: SuiteResult, rows: dict[str, Any], kept: list[str]) -> dict[str, Any]:
     """The baseline document, with where, when, on which code and with which seeds it was recorded."""
     return {
@@ -96,7 +85,7 @@ def _baseline_doc(result: SuiteResult, rows: dict[str, Any], kept: list[str]) ->
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "git_revision": git_revision(short=True),
         "machine": f"{platform.machine()} {platform.system()} python {platform.python_version()}",
-        "cpu": _cpu_model(),
+        "cpu": cpu_model(),
         "opencv_cpu": _opencv_cpu(),
         "opencv_cpu_disable": os.environ.get("OPENCV_CPU_DISABLE") or None,
         "seeds": dict(sorted(result.seeds.items())),
