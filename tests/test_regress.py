@@ -512,7 +512,8 @@ def _tidy_beats_the_noisy_input(rows):
     """What holds of "TIDY beats the noisy input" over 7 perturbation trials, on every CPU path tried
     (bench/README.md, "Numbers that hold on another CPU"): on the corridor TIDY's whole ATE band lies
     below the noisy input's; on the atrium the noisy input fails (most trials never initialise) and
-    TIDY works in every trial; on the room the ATE bands overlap (no result), but TIDY tracks the
+    TIDY works in every trial; on the room the rank test leaves the ATE undecided (the baseline's 21
+    trials a side: ratio 0.86, p 0.44, docs/results/baseline_verdicts.md), but TIDY tracks the
     whole sequence in every trial and the noisy input only about three quarters of it. On all three
     TIDY's static-feature band (tracks stuck to the fixed pattern) lies below the noisy input's."""
     c, a, r = ("vo/corridor_circle_320x256_indoor_severe_s0", "vo/atrium_circle_320x256_indoor_severe_s1",
