@@ -219,6 +219,11 @@ def trials_to_decide(prob_less: float, alpha: float = ALPHA, power: float = POWE
     return max(n, n_min)
 
 
+def verdict_text(verdict: str, a: str, b: str) -> str:
+    """A verdict as a table prints it: ``a better`` / ``b better`` with the variant's name."""
+    return f"{a} better" if verdict == "a better" else f"{b} better" if verdict == "b better" else verdict
+
+
 def holm(p: Sequence[float]) -> list[float]:
     """Holm's step-down adjusted p values (family-wise error control over ``p``)."""
     m = len(p)
@@ -275,10 +280,7 @@ class Comparison:
 
     def text(self) -> str:
         """One line: the verdict with its p, ratio and interval."""
-        if self.verdict in ("a better", "b better"):
-            head = f"{self.winner} better"
-        else:
-            head = self.verdict
+        head = verdict_text(self.verdict, self.a, self.b)
         ratio = "-" if self.ratio is None else f"{self.ratio:.2f}"
         ci = "" if self.ratio_lo is None else f" (95 % CI {self.ratio_lo:.2f}-{self.ratio_hi:.2f})"
         ok = "" if self.ok_a == self.n_a and self.ok_b == self.n_b else \
@@ -429,8 +431,7 @@ class PooledComparison:
     per_sequence: list[dict] = field(default_factory=list)
 
     def text(self) -> str:
-        head = f"{self.a} better" if self.verdict == "a better" else f"{self.b} better" if self.verdict == "b better" \
-            else self.verdict
+        head = verdict_text(self.verdict, self.a, self.b)
         r = ratio_text(self.ratio)
         ci = "" if self.ratio_lo is None else f" (95 % CI {ratio_text(self.ratio_lo)}-{ratio_text(self.ratio_hi)})"
         holm_s = "" if self.m <= 1 or self.p_holm is None else f", Holm {_p(self.p_holm)} over {self.m}"

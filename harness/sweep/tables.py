@@ -153,12 +153,12 @@ def _pooled_table(comps: list) -> list[str]:
              "per-sequence ATE ratio with a hierarchical bootstrap 95 % interval)", "",
              "| pair | sequences | first lower on | pooled ratio (95 % CI; 0: the second fails on most) | p | Holm p | verdict |",
              "|---|---|---|---|---|---|---|"]
-    from harness.eval.compare import ratio_text
+    from harness.eval.compare import ratio_text, verdict_text
 
     for c in comps:
         r = ratio_text(c.ratio)
         ci = "" if c.ratio_lo is None else f" ({ratio_text(c.ratio_lo)}-{ratio_text(c.ratio_hi)})"
-        v = f"{c.a} better" if c.verdict == "a better" else f"{c.b} better" if c.verdict == "b better" else c.verdict
+        v = verdict_text(c.verdict, c.a, c.b)
         if c.note:
             v += f" ({c.note})"
         fails = [(c.b, sum(x == -math.inf for x in c.log_ratios)), (c.a, sum(x == math.inf for x in c.log_ratios))]
