@@ -120,8 +120,8 @@ def test_variants_file_errors_name_the_problem(tmp_path):
 
 def test_presets_share_one_variant_set():
     tio, depth = load_pipeline("tio"), load_pipeline("depth")
-    assert list(tio.variants) == ["none", "tidy", "tidy_video", "fpn_video", "tidy_video_hp", "fpn_video_hp", "tidy_v1",
-                                  "tidy_video_v1", "destripe_tidy", "median",
+    assert list(tio.variants) == ["none", "tidy", "tidy_raw", "tidy_lines32", "tidy_video", "fpn_video", "tidy_video_hp",
+                                  "fpn_video_hp", "tidy_v1", "tidy_video_v1", "destripe_tidy", "median",
                                   "bilateral", "gaussian", "nlm", "destripe", "bm3d", "destripe_bm3d", "clean", "worse"]
     assert list(depth.variants) == [v for v in tio.variants if v != "nlm"]
     assert all(depth.variants[k] == tio.variants[k] for k in depth.variants)

@@ -108,6 +108,9 @@ def test_few_steps_reduce_loss(clean_dir, tmp_path):
     assert res.step == 25 and len(res.losses) == 25
     assert last < first - 3.0, (first, last)  # PSNR loss is -PSNR (dB): at least 3 dB better
     assert res.val["gaussian15"]["psnr"] > 0 and res.stopped_by == "max_steps"
+    v = res.val["stripes"]  # the tracking-aware score beside the image metrics (tidy.tracking_metric)
+    assert {"static", "noisy_static", "track_err"} <= set(v)
+    assert not v["static"] > 1.0 and not v["noisy_static"] > 1.0  # NaN where an image has no corner
 
 
 def test_resume_reproduces_uninterrupted_run(clean_dir, tmp_path):

@@ -136,6 +136,12 @@ class Denoiser:
         spin: onnxruntime worker threads busy-wait between ops (its default, True). False
             (``session.intra_op.allow_spinning = 0``) is faster when other busy processes share the
             cores, e.g. the rest of a robot's pipeline.
+        blob_filter: fill the small isolated blobs the network leaves (dead and hot pixels, see
+            :mod:`tidy.defects`) in its output: True (the default parameters), a
+            :class:`tidy.defects.BlobFilterConfig`, or False (the network's output as it is).
+        line_filter: remove the column and row offsets a few lines wide that the network passes
+            (:mod:`tidy.line_offsets`) from its output: True, a
+            :class:`tidy.line_offsets.LineOffsetConfig`, or False.
         name: a label for messages (file or shipped name).
         weights_sha256: digest of the weights file (the ONNX cache key); computed from the
             state dict when None.
@@ -155,6 +161,8 @@ class Denoiser:
         fp16: bool | None = None,
         nan_policy: str = "raise",
         spin: bool = True,
+        blob_filter: bool | Any = False,
+        line_filter: bool | Any = False,
         name: str = "model",
         weights_sha256: str | None = None,
         meta: dict[str, Any] | None = None,
@@ -187,6 +195,20 @@ class Denoiser:
         self.nan_policy = nan_policy
         self.spin = bool(spin)
         self.keep_16bit = bool(keep_16bit)
+        from tidy.defects import BlobFilterConfig
+
+        if isinstance(blob_filter, dict):
+            blob_filter = BlobFilterConfig(**blob_filter)
+        if not isinstance(blob_filter, (bool, BlobFilterConfig)):
+            raise TidyError(f"Denoiser: blob_filter must be True, False or a BlobFilterConfig, got {blob_filter!r}")
+        self.blob_filter = BlobFilterConfig() if blob_filter is True else (blob_filter or None)
+        from tidy.line_offsets import LineOffsetConfig
+
+        if isinstance(line_filter, dict):
+            line_filter = LineOffsetConfig(**line_filter)
+        if not isinstance(line_filter, (bool, LineOffsetConfig)):
+            raise TidyError(f"Denoiser: line_filter must be True, False or a LineOffsetConfig, got {line_filter!r}")
+        self.line_filter = LineOffsetConfig() if line_filter is True else (line_filter or None)
         self.name = name
         self.meta = dict(meta or {})
         self.model = model.eval()
@@ -213,7 +235,9 @@ class Denoiser:
     def from_pretrained(cls, name_or_path: str | os.PathLike | None = None, **kwargs: Any) -> "Denoiser":
         """Shipped weights by name (``"lite2"``, the default :data:`tidy.weights.DEFAULT_MODEL`, or ``"lite"``; SHA-256 checked) or a weights/checkpoint file path.
 
-        Keyword arguments go to :class:`Denoiser` (``backend``, ``device``, ``tonemap``, ...).
+        Keyword arguments go to :class:`Denoiser` (``backend``, ``device``, ``tonemap``, ...). The
+        shipped inference path fills the dead and hot pixels the network leaves (``blob_filter=True``
+        unless given; ``blob_filter=False`` for the network's output as it is).
         """
         from tidy import weights as W
 
@@ -237,6 +261,7 @@ class Denoiser:
                                 f"or a checkpoint path{extra}")
         model = W.build_from_weights(w)
         kwargs.setdefault("name", label)
+        kwargs.setdefault("blob_filter", True)
         return cls(model, weights_sha256=w.sha256, meta={"preset": w.preset, **w.meta}, **kwargs)
 
     @staticmethod
@@ -401,7 +426,8 @@ class Denoiser:
                 raise TidyError(f"{self.name}: float input must be in [0, 1] (got values {lo:.3g}..{hi:.3g}); "
                                 "divide 8-bit data by 255 or pass uint8")
             np.clip(x, 0.0, 1.0, out=x)
-        y = self.denoise01(x)
+        y = self.denoise01(self._before_network(x))
+        self._after_network(y)
         if a3.dtype == np.uint8:
             out = np.rint(y * 255.0).astype(np.uint8)
         elif a3.dtype == np.uint16:
@@ -416,6 +442,25 @@ class Denoiser:
         return out[0] if was_2d else out
 
     # ------------------------------------------------------------------ 16-bit
+
+    def _before_network(self, x: np.ndarray) -> np.ndarray:
+        """The line filter on the network's input, where it is set to run there (``[N, H, W]`` in [0, 1])."""
+        if self.line_filter is None or not self.line_filter.before:
+            return x
+        from tidy.line_offsets import remove_line_offsets
+
+        return np.stack([np.clip(remove_line_offsets(xi, self.line_filter), 0.0, 1.0) for xi in x])
+
+    def _after_network(self, y: np.ndarray) -> None:
+        """The line filter (where it runs after the network) and the blob filter on ``y`` in place."""
+        from tidy.defects import fill_blobs
+        from tidy.line_offsets import remove_line_offsets
+
+        for i in range(y.shape[0]):
+            if self.line_filter is not None and not self.line_filter.before:
+                y[i] = np.clip(remove_line_offsets(y[i], self.line_filter), 0.0, 1.0)
+            if self.blob_filter is not None:
+                y[i] = fill_blobs(y[i], self.blob_filter, scale=1.0)[0]
 
     def _tonemap_all(self, a3: np.ndarray) -> np.ndarray:
         tm = np.empty(a3.shape, dtype=np.uint8)

@@ -9,6 +9,11 @@ variants:
   # tracker on the prefetch thread) keep their cores.
   # TIDY-lite v2 (tidy/weights/lite2.pt).
   tidy: {denoiser: tidy, params: {model: lite2, backend: onnx, spin: false}, description: "TIDY-lite v2 (shipped weights)"}
+  # The network's output as it is, without the shipped path's dead/hot pixel fill (tidy.defects): its ablation.
+  tidy_raw: {denoiser: tidy, params: {model: lite2, backend: onnx, spin: false, blob_filter: false}, description: "TIDY-lite v2 without the dead/hot pixel fill"}
+  # The column and row offsets up to 32 lines wide removed before the network (tidy.line_offsets):
+  # what single-image line removal buys the VIO and costs the image (bench/README.md).
+  tidy_lines32: {denoiser: tidy, params: {model: lite2, backend: onnx, spin: false, line_filter: {before: true, scale: 32.0}}, description: "line offsets up to 32 lines removed, then TIDY-lite v2"}
   # Temporal TIDY: the fixed pattern estimated online from the moving frames (per camera: a stereo
   # pair keeps two estimates), removed before TIDY-lite; fpn_video is that estimate alone.
   tidy_video: {denoiser: tidy_video, params: {model: lite2, backend: onnx, spin: false}, description: "scene-based NUC + TIDY-lite v2"}

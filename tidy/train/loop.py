@@ -91,21 +91,31 @@ def _device(name: str, local_rank: int) -> torch.device:
 
 
 @torch.no_grad()
-def evaluate(model: torch.nn.Module, valset, device: torch.device | str = "cpu", levels: int = 3) -> dict:
-    """PSNR, SSIM, WE, WDSI of the model's uint8 output per preset (and of the noisy input).
+def evaluate(model: torch.nn.Module, valset, device: torch.device | str = "cpu", levels: int = 3,
+             tracking: bool = True) -> dict:
+    """PSNR, SSIM, WE, WDSI of the model's uint8 output per preset (and of the noisy input), and
+    (``tracking``) the tracking-aware score of :mod:`tidy.tracking_metric`: ``static`` (the share of
+    the output's corners that stay put when the scene moves and the noise does not) and
+    ``track_err`` (their median error, px), with ``noisy_static`` for the input.
 
     Returns ``{preset: {psnr, ssim, we, wdsi, noisy_psnr, noisy_ssim, noisy_we, noisy_wdsi,
-    clean_we, clean_wdsi, n}}`` plus ``"mean"`` over presets of the model's psnr/ssim.
+    clean_we, clean_wdsi, [static, track_err, noisy_static,] n}}`` plus ``"mean"`` over presets of
+    the model's psnr/ssim.
     """
     from tidy.metrics import psnr, ssim, wavelet_entropy, wdsi
+    from tidy.tracking_metric import static_pair, static_tracks
 
     was_training = model.training
     model.eval()
+
+    def run(img: np.ndarray) -> np.ndarray:
+        x = torch.from_numpy(img.astype(np.float32) / 255.0)[None, None].to(device)
+        y = model(x).clamp(0.0, 1.0)[0, 0].float().cpu().numpy()
+        return np.clip(np.round(y * 255.0), 0, 255).astype(np.uint8)
+
     acc: dict[str, dict[str, list[float]]] = {}
     for item in valset.items:
-        x = torch.from_numpy(item.noisy.astype(np.float32) / 255.0)[None, None].to(device)
-        y = model(x).clamp(0.0, 1.0)[0, 0].float().cpu().numpy()
-        out = np.clip(np.round(y * 255.0), 0, 255).astype(np.uint8)
+        out = run(item.noisy)
         a = acc.setdefault(item.preset, {})
         vals = {
             "psnr": psnr(out, item.clean), "ssim": ssim(out, item.clean),
@@ -114,16 +124,27 @@ def evaluate(model: torch.nn.Module, valset, device: torch.device | str = "cpu",
             "noisy_we": wavelet_entropy(item.noisy, levels), "noisy_wdsi": wdsi(item.noisy, levels),
             "clean_we": wavelet_entropy(item.clean, levels), "clean_wdsi": wdsi(item.clean, levels),
         }  # fmt: skip
+        if tracking:
+            f0, f1 = static_pair(item.clean, item.noisy)
+            tr = static_tracks(out, run(f1))
+            vals.update(static=tr["static_share"], track_err=tr["error_px"],
+                        noisy_static=static_tracks(f0, f1)["static_share"])
         for k, v in vals.items():
             a.setdefault(k, []).append(float(v))
     model.train(was_training)
     res: dict[str, Any] = {}
     for preset, a in acc.items():
-        res[preset] = {k: float(np.mean([min(v, 100.0) for v in vs])) for k, vs in a.items()}
+        # NaN: an image without a corner to track (the tracking score) says nothing
+        res[preset] = {k: _nanmean([min(v, 100.0) for v in vs]) for k, vs in a.items()}
         res[preset]["n"] = len(a["psnr"])
     if acc:
         res["mean"] = {k: float(np.mean([res[p][k] for p in acc])) for k in ("psnr", "ssim", "noisy_psnr", "noisy_ssim")}
     return res
+
+
+def _nanmean(values: list[float]) -> float:
+    finite = [v for v in values if not math.isnan(v)]
+    return float(np.mean(finite)) if finite else float("nan")
 
 
 def _fmt_val(val: dict) -> str:
@@ -131,7 +152,8 @@ def _fmt_val(val: dict) -> str:
     for preset, m in val.items():
         if not isinstance(m, dict) or preset == "mean":
             continue
-        parts.append(f"{preset}: {m['psnr']:.2f} dB/{m['ssim']:.3f} (noisy {m['noisy_psnr']:.2f}/{m['noisy_ssim']:.3f})")
+        static = f", static {m['static']:.3f} (noisy {m['noisy_static']:.3f})" if "static" in m else ""
+        parts.append(f"{preset}: {m['psnr']:.2f} dB/{m['ssim']:.3f} (noisy {m['noisy_psnr']:.2f}/{m['noisy_ssim']:.3f}){static}")
     return "; ".join(parts)
 
 
