@@ -9,6 +9,13 @@ path, date) and renders ``docs/results/suite_<pipeline>.md`` from it.
 
     .venv/bin/python bench/suite.py --pipeline tio --workers 2
     .venv/bin/python bench/suite.py --pipeline tio --render-only   # the .md again from the .json
+    .venv/bin/python bench/suite.py --pipeline tio --rerun tidy,tidy_video   # after a change to those
+
+``--rerun``: the variants whose code changed run again (under ``<out>_rerun``); every other
+variant's trials come from the finished sweep under ``<out>`` (which must hold the same request:
+this machine's earlier run), each sequence's comparisons are recomputed over the combined trials,
+and the tables are written under ``<out>_merged``. The JSON's history says which commit ran which
+variants.
 
 BM3D variants are left out of the default variants: at 320x256 it takes about 6 s a frame on one
 core, hours for the suite (bench/faint_noise.py compares them on one sequence).
@@ -32,10 +39,15 @@ RESULTS = ROOT / "docs" / "results"
 VARIANTS = "none,destripe,tidy,fpn_video,tidy_video,clean"
 
 
-def run(pipeline: str, variants: str, trials: int, workers: int, out: Path, previous: dict | None = None) -> dict:
+def run(pipeline: str, variants: str, trials: int, workers: int, out: Path, previous: dict | None = None,
+        rerun: list[str] | None = None) -> dict:
     """Run (or resume) the sweep; ``previous``: the committed JSON, whose ``history`` (which commit
-    ran which sequences, how long, how busy) is carried over for the sequences reused."""
+    ran which sequences, how long, how busy) is carried over for the sequences reused; ``rerun``:
+    the variants to run again, the others' trials taken from the finished sweep under ``out``."""
+    from harness.pipeline import load_pipeline
     from harness.sweep import SweepConfig, dataset_sequences, run_sweep
+    from harness.sweep.sweep import replace_variants
+    from harness.sweep.tables import write_tables
     from tidy.fileio import git_revision
 
     seqs = dataset_sequences("synthetic", "bench")
@@ -47,14 +59,32 @@ def run(pipeline: str, variants: str, trials: int, workers: int, out: Path, prev
 
     t0 = time.perf_counter()
     res = run_sweep(cfg, progress=progress)
+    if rerun:
+        ran_before = [k for k in res.units if k not in res.skipped]
+        if ran_before:
+            raise SystemExit(f"error: --rerun needs the finished sweep under {out}; it had to run {len(ran_before)} "
+                             "sequence(s) now, so nothing is left to reuse: run without --rerun")
+        bad = sorted(set(rerun) - set(cfg.variants))
+        if bad:
+            raise SystemExit(f"error: --rerun {','.join(bad)}: not among the variants {','.join(cfg.variants)}")
+        new_cfg = SweepConfig(pipeline=pipeline, sequences=seqs, out=str(out) + "_rerun", dataset="synthetic",
+                              variants=rerun, trials=trials, workers=workers)
+        new = run_sweep(new_cfg, progress=progress)
+        spec = load_pipeline(pipeline).compare
+        res = replace_variants(res, new, rerun, spec.references, spec.alpha, spec.margin)
+        res.skipped = list(new.skipped)
+        out = Path(str(out) + "_merged")
+        write_tables(res, out, spec.references, spec.alpha)
+        ran = [k for k in new.units if k not in new.skipped]
+    else:
+        ran = [k for k in res.units if k not in res.skipped]
     sweep = json.loads((out / "sweep.json").read_text())
     wall = time.perf_counter() - t0
-    ran = [k for k in res.units if k not in res.skipped]
     history = previous.get("history", []) if previous else []
     if ran:  # an invocation that reused every sequence adds nothing to how the figures were made
         history.append({"commit": git_revision(short=True), "date": dt.datetime.now(dt.timezone.utc).isoformat(
             timespec="seconds"), "wall_s": wall, "ran": ran, "cpu_path": os.environ.get("OPENCV_CPU_DISABLE") or "default",
-            "loadavg_1_5_15": machine_info(workers)["loadavg_1_5_15"]})
+            "loadavg_1_5_15": machine_info(workers)["loadavg_1_5_15"], "variants": rerun or cfg.variants})
     return {
         "history": history,
         "command": " ".join(["python", "bench/suite.py"] + sys.argv[1:]),
@@ -75,7 +105,8 @@ def render(doc: dict) -> str:
             f"{m['threads']} workers",
             f"- sequences: {', '.join(doc['sequences'])} (harness/datasets.yaml, split bench)"]
     for h in doc.get("history", []):
-        head.append(f"- ran {len(h['ran'])} sequence(s) at {h['commit']} on {h['date']}: {h['wall_s'] / 60:.0f} min, "
+        which = f" ({', '.join(h['variants'])})" if h.get("variants") else ""
+        head.append(f"- ran {len(h['ran'])} sequence(s){which} at {h['commit']} on {h['date']}: {h['wall_s'] / 60:.0f} min, "
                     f"CPU path {h['cpu_path']}, load average at the end {h['loadavg_1_5_15']}")
     head += ["", ""]
     body = doc["sweep_md"].split("\n", 1)[1] if doc["sweep_md"].startswith("# ") else doc["sweep_md"]
@@ -90,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="sweep folder (default runs/bench_suite_<pipeline>)")
     ap.add_argument("--render-only", action="store_true", help="render the .md from the committed .json")
+    ap.add_argument("--rerun", default=None, help="comma-separated variants to run again (the others reused; see above)")
     args = ap.parse_args(argv)
     js = RESULTS / f"suite_{args.pipeline}.json"
     if args.render_only:
@@ -97,7 +129,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         previous = json.loads(js.read_text()) if js.is_file() else None
         doc = run(args.pipeline, args.variants, args.trials, args.workers,
-                  args.out or ROOT / "runs" / f"bench_suite_{args.pipeline}", previous)
+                  args.out or ROOT / "runs" / f"bench_suite_{args.pipeline}", previous,
+                  args.rerun.split(",") if args.rerun else None)
         RESULTS.mkdir(parents=True, exist_ok=True)
         js.write_text(json.dumps(doc, indent=1) + "\n")
     md = RESULTS / f"suite_{args.pipeline}.md"

@@ -229,6 +229,9 @@ datasets:
       bench_room_circle: {split: bench, scene: room, trajectory: circle, noise: indoor_severe, frames: 240, seed: 19, width: 320, height: 256}
       bench_atrium_circle_indep: {split: bench, scene: atrium, trajectory: circle, noise: indep_v1, frames: 240, seed: 20, width: 320, height: 256}
       bench_corridor_linear_indep: {split: bench, scene: corridor, trajectory: linear, noise: indep_v1_nuc, frames: 240, seed: 21, width: 320, height: 256}
+      # forward walks with stereo depth (the depth pipeline's bench; tio and vo read their left camera)
+      bench_corridor_walk_stereo: {split: bench_depth, scene: corridor, trajectory: walk, noise: indoor_severe, frames: 120, seed: 22, width: 320, height: 256, stereo: true, fps: 20.0, imu_rate_hz: 100.0, speed_mps: 0.9}
+      bench_corridor_walk_stereo_indep: {split: bench_depth, scene: corridor, trajectory: walk, noise: indep_v1, frames: 120, seed: 23, width: 320, height: 256, stereo: true, fps: 20.0, imu_rate_hz: 100.0, speed_mps: 0.9}
     aliases:
       corridor: corridor_circle
       atrium: atrium_circle

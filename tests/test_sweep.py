@@ -154,6 +154,27 @@ def test_tables_aggregate_across_sequences():
     assert SweepResult(config=None, units=units).failed() == ["c"]
 
 
+def test_a_rerun_of_some_variants_replaces_them_and_recomputes_the_comparisons():
+    from harness.sweep.sweep import SweepResult, replace_variants
+
+    def unit(variants, request="r"):
+        return {"key": "s", "request": request, "run_dir": "x", "metrics": {"variants": {
+            v: {"ate_rmse": t[3], "ate_trials": t} for v, t in variants.items()}, "comparisons": []}}
+
+    low, high = [0.10, 0.11, 0.12, 0.13, 0.14, 0.15, 0.16], [0.30, 0.31, 0.32, 0.33, 0.34, 0.35, 0.36]
+    base = SweepResult(config=None, units={"s": unit({"none": high, "tidy": high}), "t": {"error": "boom"}})
+    new = SweepResult(config=None, units={"s": unit({"tidy": low}, "n"), "t": unit({"tidy": low})})
+    out = replace_variants(base, new, ["tidy"], ("none", "tidy"), 0.05, 1.11)
+    m = out.units["s"]["metrics"]
+    assert list(m["variants"]) == ["none", "tidy"] and m["variants"]["tidy"]["ate_trials"] == low
+    assert m["variants"]["none"]["ate_trials"] == high  # kept
+    (c,) = m["comparisons"]
+    assert (c["a"], c["b"]) == ("tidy", "none") and c["verdict"] == "a better"  # over the combined trials
+    assert out.units["s"]["rerun"]["variants"] == ["tidy"]
+    assert out.units["t"] == {"error": "boom"}  # a unit that failed before keeps its error
+    assert base.units["s"]["metrics"]["variants"]["tidy"]["ate_trials"] == high  # base untouched
+
+
 def test_ray_local_mode_gives_the_same_results():
     import math
 

@@ -237,3 +237,38 @@ def run_sweep(cfg: SweepConfig, progress: Callable[[int, int, str, str], None] |
     write_tables(res, Path(cfg.out), spec.references, spec.alpha)
     return res
 
+
+def replace_variants(base: SweepResult, new: SweepResult, variants: list[str], references, alpha: float,
+                     margin: float) -> SweepResult:
+    """``base``'s units with the ``variants`` of ``new``'s units in their place (a rerun of the
+    variants whose code changed, the others' trials kept), each unit's comparisons recomputed over
+    the combined trials; a unit either side lacks or failed keeps ``base``'s record or error."""
+    import copy
+
+    from harness.eval.compare import compare_variants, comparison_pairs
+    from harness.sinks.report import _jsonable
+
+    out = SweepResult(config=base.config, skipped=list(base.skipped), wall_s=base.wall_s + new.wall_s)
+    for key, u in base.units.items():
+        n = new.units.get(key)
+        if "error" in u or n is None or "error" in n:
+            out.units[key] = u if n is None or "error" not in n else n
+            continue
+        m = copy.deepcopy(u)
+        order = list(m["metrics"]["variants"])
+        for v in variants:
+            if v not in n["metrics"]["variants"]:
+                raise HarnessError(f"sweep: the rerun of {key} has no variant {v!r}")
+            m["metrics"]["variants"][v] = n["metrics"]["variants"][v]
+            if v not in order:
+                order.append(v)
+        m["metrics"]["variants"] = {v: m["metrics"]["variants"][v] for v in order}
+        trials = {v: list(r["ate_trials"]) for v, r in m["metrics"]["variants"].items()
+                  if isinstance(r.get("ate_trials"), list) and len(r["ate_trials"]) >= 2}
+        pairs = comparison_pairs(list(trials), references) if len(trials) >= 2 else []
+        m["metrics"]["comparisons"] = [_jsonable(c.to_dict()) for c in compare_variants(trials, pairs, alpha, margin)] \
+            if pairs else []
+        m["rerun"] = {"variants": list(variants), "run_dir": n["run_dir"], "request": n["request"]}
+        out.units[key] = m
+    return out
+
