@@ -48,25 +48,34 @@ class BlobFilterConfig:
 
 def fill_blobs(image: np.ndarray, config: BlobFilterConfig | None = None, scale: float = 255.0) -> tuple[np.ndarray, np.ndarray]:
     """``(filled, mask)`` for one ``[H, W]`` float image whose grey range is ``scale`` (255 for 8-bit
-    values, 1 for [0, 1]); ``mask`` marks the pixels that changed."""
+    values, 1 for [0, 1]); ``mask`` marks the pixels that changed.
+
+    The detection runs on the image rounded to 8 bits (OpenCV's integer paths: about a millisecond
+    at 640x512); only the pixels found are written, with the opened (closed) 8-bit value."""
     import cv2
 
     c = config or BlobFilterConfig()
-    y = np.ascontiguousarray(image, dtype=np.float32)
+    y = np.asarray(image)
     if y.ndim != 2:
         raise TidyError(f"fill_blobs: expected an [H, W] image, got shape {y.shape}")
+    y = np.array(y, dtype=np.float32)
+    u8 = cv2.convertScaleAbs(y, alpha=255.0 / scale)  # rounded and saturated to 0..255
     h_se = cv2.getStructuringElement(cv2.MORPH_RECT, (c.size, 1))
     v_se = cv2.getStructuringElement(cv2.MORPH_RECT, (1, c.size))
-    opened = np.maximum(cv2.morphologyEx(y, cv2.MORPH_OPEN, h_se), cv2.morphologyEx(y, cv2.MORPH_OPEN, v_se))
-    closed = np.minimum(cv2.morphologyEx(y, cv2.MORPH_CLOSE, h_se), cv2.morphologyEx(y, cv2.MORPH_CLOSE, v_se))
-    fine = y - cv2.blur(y, (3, 3), borderType=cv2.BORDER_REFLECT)
-    sigma = 1.4826 * float(np.median(np.abs(fine[::2, ::2])))
+    opened = cv2.max(cv2.morphologyEx(u8, cv2.MORPH_OPEN, h_se), cv2.morphologyEx(u8, cv2.MORPH_OPEN, v_se))
+    closed = cv2.min(cv2.morphologyEx(u8, cv2.MORPH_CLOSE, h_se), cv2.morphologyEx(u8, cv2.MORPH_CLOSE, v_se))
+    fine = cv2.absdiff(u8, cv2.blur(u8, (3, 3), borderType=cv2.BORDER_REFLECT))
+    counts = np.cumsum(np.bincount(fine[::2, ::2].ravel(), minlength=256))
+    sigma = 1.4826 * float(np.searchsorted(counts, counts[-1] / 2.0))  # the median absolute residual
     # and against its surroundings: a textured neighbourhood has peaks of its own (scene detail)
-    local = cv2.blur(np.abs(fine), (c.ring, c.ring), borderType=cv2.BORDER_REFLECT)
-    th = np.maximum(max(c.k * sigma, c.floor * scale / 255.0), c.local_k * local)
-    bright = y - opened > th
-    dark = closed - y > th
-    out = y.copy()
-    out[bright] = opened[bright]
-    out[dark] = closed[dark]
-    return out, bright | dark
+    local = cv2.blur(fine, (c.ring, c.ring), borderType=cv2.BORDER_REFLECT)
+    base = int(min(255.0, max(c.k * sigma, c.floor)))
+    th = cv2.max(cv2.convertScaleAbs(local, alpha=c.local_k), np.full_like(local, base))
+    bright = cv2.compare(cv2.subtract(u8, opened), th, cv2.CMP_GT)  # saturating: 0 where nothing stands out
+    dark = cv2.compare(cv2.subtract(closed, u8), th, cv2.CMP_GT)
+    mask = cv2.bitwise_or(bright, dark) > 0
+    idx = np.flatnonzero(mask)
+    if len(idx):
+        value = np.where(bright.reshape(-1)[idx] > 0, opened.reshape(-1)[idx], closed.reshape(-1)[idx])
+        y.reshape(-1)[idx] = value.astype(np.float32) * np.float32(scale / 255.0)
+    return y, mask
