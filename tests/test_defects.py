@@ -97,6 +97,12 @@ def test_denoiser_takes_the_filters(tmp_path):
     filled = Denoiser(Identity(), blob_filter=True)(bad)
     assert np.abs(filled.astype(int) - img.astype(int)).max() < 4
     assert np.array_equal(Denoiser(Identity(), blob_filter={"size": 3})(bad), filled)
+    p = _column_pattern(img.shape[1], 2, 8)
+    striped = np.clip(np.rint(img + p[None, :]), 0, 255).astype(np.uint8)
+    for where in (True, False):  # before the network or after it: the identity network cannot tell
+        out = Denoiser(Identity(), line_filter={"before": where, "scale": 8.0, "rows": False})(striped)
+        left = (out.astype(np.float64) - img).mean(axis=0)
+        assert np.dot(left, p) / np.dot(p, p) < 0.15
     with pytest.raises(TidyError, match="blob_filter"):
         Denoiser(Identity(), blob_filter="yes")
     with pytest.raises(TidyError, match="line_filter"):
