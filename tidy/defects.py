@@ -11,10 +11,12 @@ A *blob* is what an opening by a short line removes in both directions: a struct
 ``size`` pixels both across and along (a point, a pair of pixels), which no straight edge or thin
 line of the scene is (a line survives the opening along it). Where the bright blob (``y -
 max(open_h, open_v)``) or the dark one (``min(close_h, close_v) - y``) stands out by more than ``k``
-times the image's own fine-scale noise (a robust deviation of ``y - box3(y)``), and by at least
-``floor`` grey levels, the pixel takes the opened (closed) value. A scene's own
-spots that small go too (a far lamp); ``size`` 3 keeps every spot of 3 pixels and more (wider
-settings cost real images' PSNR: ``bench/tracking_error.py`` prints both sides).
+times the image's own fine-scale noise (a robust deviation of ``y - box3(y)``), by at least
+``floor`` grey levels, and by ``local_k`` times the mean fine-scale deviation around it (a textured
+neighbourhood has peaks of its own), the pixel takes the opened (closed) value. A scene's own spots
+that small on a smooth background go too (a far lamp); ``size`` 3 keeps every spot of 3 pixels and
+more (wider or looser settings cost real images' PSNR: bench/README.md, "What in single-frame
+TIDY's output costs the VIO").
 """
 
 from __future__ import annotations
@@ -42,8 +44,8 @@ class BlobFilterConfig:
     """Side of the neighbourhood whose texture a blob must stand out of (px)."""
 
     def __post_init__(self) -> None:
-        if self.size < 2 or self.k <= 0 or self.floor < 0:
-            raise TidyError(f"BlobFilterConfig: size >= 2, k > 0 and floor >= 0 needed, got {self}")
+        if self.size < 2 or self.k <= 0 or self.floor < 0 or self.local_k < 0 or self.ring < 1:
+            raise TidyError(f"BlobFilterConfig: size >= 2, k > 0, floor >= 0, local_k >= 0 and ring >= 1 needed, got {self}")
 
 
 def fill_blobs(image: np.ndarray, config: BlobFilterConfig | None = None, scale: float = 255.0) -> tuple[np.ndarray, np.ndarray]:
