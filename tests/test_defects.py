@@ -107,3 +107,5 @@ def test_denoiser_takes_the_filters(tmp_path):
         Denoiser(Identity(), blob_filter="yes")
     with pytest.raises(TidyError, match="line_filter"):
         Denoiser(Identity(), line_filter=3)
+    with pytest.raises(TidyError, match=r"blob_filter has no field\(s\) \['sise'\]; valid: floor, k, local_k, ring, size"):
+        Denoiser(Identity(), blob_filter={"sise": 3})

@@ -116,6 +116,22 @@ def invert_tonemap_local(raw: np.ndarray, t_in: np.ndarray, t_out: np.ndarray, r
     return p + a * (t_out.astype(np.float64) - t)
 
 
+def _filter_config(value: Any, cls: type, name: str):
+    """A post-/pre-processing option as given: True (``cls()``), False (None), a ``cls`` or a dict of
+    its fields (as a pipeline's YAML writes it); anything else, or an unknown field, is a TidyError."""
+    import dataclasses
+
+    if isinstance(value, dict):
+        fields = {f.name for f in dataclasses.fields(cls)}
+        bad = sorted(set(value) - fields)
+        if bad:
+            raise TidyError(f"Denoiser: {name} has no field(s) {bad}; valid: {', '.join(sorted(fields))}")
+        value = cls(**value)
+    if not isinstance(value, (bool, cls)):
+        raise TidyError(f"Denoiser: {name} must be True, False or a {cls.__name__}, got {value!r}")
+    return cls() if value is True else (value or None)
+
+
 class Denoiser:
     """A TIDY network ready for inference on ``[H, W]`` / ``[N, H, W]`` images (see module doc).
 
@@ -196,19 +212,10 @@ class Denoiser:
         self.spin = bool(spin)
         self.keep_16bit = bool(keep_16bit)
         from tidy.defects import BlobFilterConfig
-
-        if isinstance(blob_filter, dict):
-            blob_filter = BlobFilterConfig(**blob_filter)
-        if not isinstance(blob_filter, (bool, BlobFilterConfig)):
-            raise TidyError(f"Denoiser: blob_filter must be True, False or a BlobFilterConfig, got {blob_filter!r}")
-        self.blob_filter = BlobFilterConfig() if blob_filter is True else (blob_filter or None)
         from tidy.line_offsets import LineOffsetConfig
 
-        if isinstance(line_filter, dict):
-            line_filter = LineOffsetConfig(**line_filter)
-        if not isinstance(line_filter, (bool, LineOffsetConfig)):
-            raise TidyError(f"Denoiser: line_filter must be True, False or a LineOffsetConfig, got {line_filter!r}")
-        self.line_filter = LineOffsetConfig() if line_filter is True else (line_filter or None)
+        self.blob_filter = _filter_config(blob_filter, BlobFilterConfig, "blob_filter")
+        self.line_filter = _filter_config(line_filter, LineOffsetConfig, "line_filter")
         self.name = name
         self.meta = dict(meta or {})
         self.model = model.eval()
