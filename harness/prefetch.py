@@ -2,7 +2,7 @@
 
 The runner reads and tone-maps frame k+1 and tracks frame k in the main thread while a worker
 thread denoises frame k+1. onnxruntime, OpenCV and numpy release the GIL, so on two cores the two
-threads overlap (`bench/tio_speed.py --prefetch`, bench/README.md):
+threads overlap (``bench/tio_speed.py --prefetch`` times the runner with and without it):
 
     for item, result in lookahead_map(denoise, frames(), depth=1):
         track(item, result)

@@ -1,8 +1,8 @@
 """Temporally stable 16-bit -> 8-bit mapping for sequences.
 
-KLT assumes brightness constancy, so a sequence must not be re-stretched frame by frame (a probe
-with per-frame percentile stretching more than doubled a KLT odometry's ATE on a clean synthetic
-corridor). Two stable choices (``TonemapSpec.method``):
+KLT assumes brightness constancy, so a sequence must not be re-stretched frame by frame (a
+per-frame stretch changes every grey level whenever the scene's range changes, and the tracker
+reads that change as motion). Two stable choices (``TonemapSpec.method``):
 
 * ``fixed_sequence`` - one range for the whole sequence, from the ``lo/hi`` percentiles of the first
   ``calib_frames`` frames, widened by ``margin`` of its span on both sides.
@@ -13,7 +13,7 @@ the clean stream's mapping never peeks at the noisy one and vice versa, except t
 ``fixed_sequence`` range may be shared on purpose (``share_range_from``): a right stereo image takes
 its left image's range, so the two land on the same 8-bit scale for matching. (The oracle's clean
 frames do not share the noisy frames' range: the sensor's offset and drift shift the noisy range,
-which clipped the clean frames.)
+which would clip the clean frames.)
 """
 
 from __future__ import annotations

@@ -15,8 +15,7 @@ times the image's own fine-scale noise (a robust deviation of ``y - box3(y)``), 
 ``floor`` grey levels, and by ``local_k`` times the mean fine-scale deviation around it (a textured
 neighbourhood has peaks of its own), the pixel takes the opened (closed) value. A scene's own spots
 that small on a smooth background go too (a far lamp); ``size`` 3 keeps every spot of 3 pixels and
-more (wider or looser settings cost real images' PSNR: bench/README.md, "What in single-frame
-TIDY's output costs the VIO").
+more (a wider or looser setting also takes real scene detail, and with it image quality).
 """
 
 from __future__ import annotations
@@ -52,8 +51,8 @@ def fill_blobs(image: np.ndarray, config: BlobFilterConfig | None = None, scale:
     """``(filled, mask)`` for one ``[H, W]`` float image whose grey range is ``scale`` (255 for 8-bit
     values, 1 for [0, 1]); ``mask`` marks the pixels that changed.
 
-    The detection runs on the image rounded to 8 bits (OpenCV's integer paths: about a millisecond
-    at 640x512); only the pixels found are written, with the opened (closed) 8-bit value."""
+    The detection runs on the image rounded to 8 bits (so that OpenCV's morphology takes its fast
+    integer paths); only the pixels found are written, with the opened (closed) 8-bit value."""
     import cv2
 
     c = config or BlobFilterConfig()

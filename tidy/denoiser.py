@@ -231,7 +231,7 @@ class Denoiser:
         if backend == "torch":
             if self.threads is not None and dev.type == "cpu":
                 torch.set_num_threads(self.threads)
-            # channels_last: about 1.5x faster for this convnet on the CPU (bench/README.md).
+            # channels_last: the layout in which PyTorch's CPU (oneDNN) convolutions run this convnet fastest.
             self.model.to(dev).to(memory_format=torch.channels_last)
         else:
             self._session = self._onnx_session()

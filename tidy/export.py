@@ -9,7 +9,7 @@ graph: every :class:`tidy.model.LayerNorm2d` in its channels-last ``F.layer_norm
 ``LayerNormalization`` node instead of about ten small ops), SimpleGate's channel split folded
 into split convolutions (no ``Slice`` nodes and layout reorders), and ``1x1 conv + PixelShuffle``
 as one ``ConvTranspose``, and FiLM's full-resolution conv + global pool in closed form (the
-pooled conv output is linear in the image). Measured gains are in bench/README.md. The model passed in is not changed.
+pooled conv output is linear in the image). The model passed in is not changed.
 
 The file is written under a temporary name beside ``path`` and renamed, so a failed export never
 leaves a half-written model behind.

@@ -2,8 +2,9 @@
 
 A microbolometer's readout gives each column (and row) an offset; neighbouring columns often share
 an amplifier, so the pattern also has clusters a few columns wide. TIDY-lite removes single-column
-stripes but passes clusters of 2 to 32 columns almost whole when the image is otherwise clean
-(``bench/tracking_error.py --transfer``): to one image they look like scene shading. They stay on the
+stripes but passes clusters a few to a few tens of columns wide almost whole when the image is
+otherwise clean (``bench/tracking_error.py --transfer`` shows them): to one image they look like
+scene shading. They stay on the
 sensor while the scene moves, and in a flat region a feature tracker's window locks onto them, so the
 tracks lag behind the scene; along a forward motion the lag lies on the epipolar line, RANSAC keeps
 such tracks, and the odometry reads a shorter step than the IMU's.

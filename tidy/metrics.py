@@ -13,9 +13,9 @@ losses in :mod:`tidy.losses`; both follow the paper's Sec. III-B and agree to 1e
 
 The wavelet is the orthonormal Haar transform of :mod:`tidy.wavelets` in PyWavelets' convention
 (``cH``: horizontal-detail band, where row stripes show; ``cV``: vertical-detail band, where column
-stripes show). It is re-implemented here with numpy slicing in float64 because the torch float64
-convolution path is ~10x slower on the CPU (35 ms vs 3 ms for a 640x512 frame); a test pins the two
-to each other and to PyWavelets.
+stripes show). It is re-implemented here with numpy slicing in float64 because the 2x2 Haar steps are
+plain sums and differences of neighbouring pixels, which slicing does in a pass where torch's
+float64 CPU convolution is a slow general path; a test pins the two to each other and to PyWavelets.
 
 Example:
     >>> import numpy as np
@@ -234,7 +234,7 @@ def ssim(x: np.ndarray, ref: np.ndarray, data_range: float | None = None) -> flo
     reflected borders, ``C1 = (0.01 L)^2``, ``C2 = (0.03 L)^2``, and the SSIM map averaged over the
     pixels at least 5 from the border. Images must be at least 11x11.
     """
-    import cv2  # separable filtering in float64, ~10x faster than scipy.ndimage here
+    import cv2  # separable Gaussian filtering in float64 (cv2.sepFilter2D), faster than scipy.ndimage
 
     xf, rf, rng = _pair(x, ref, data_range)
     radius = int(SSIM_TRUNCATE * SSIM_SIGMA + 0.5)

@@ -361,13 +361,14 @@ PRESETS: dict[str, dict[str, Any]] = {
     # The authors' NAFNet-SIDD-width64 backbone, single channel (about 116M parameters).
     "paper": dict(width=64, enc_blocks=[2, 2, 4, 8], middle_blocks=12, dec_blocks=[2, 2, 2, 2]),
     "base": dict(width=32, enc_blocks=[2, 2, 4, 8], middle_blocks=12, dec_blocks=[2, 2, 2, 2]),
-    # Real-time CPU design (bench/README.md "Model speed" has the candidates measured): width 16
-    # (widths that are not a multiple of 8 run slower in onnxruntime's blocked layout), one block
-    # per level, two middle blocks, and LayerNorm only in the middle blocks (plain_levels=3): in
-    # onnxruntime the norms cost about a third of the frame, the convolutions less.
+    # Real-time CPU design (bench/model_speed.py times the candidates): width 16 (widths that are
+    # not a multiple of 8 run slower in onnxruntime's blocked layout), one block per level, two
+    # middle blocks, and LayerNorm only in the middle blocks (plain_levels=3): in onnxruntime a norm
+    # is a few memory-bound passes over the feature map, dear beside its arithmetic at the
+    # full-resolution levels.
     "lite": dict(width=16, enc_blocks=[1, 1, 1], middle_blocks=2, dec_blocks=[1, 1, 1], plain_levels=3),
-    # TIDY-lite v2 (bench/README.md "TIDY-lite v2"): a level-2 Haar DWT front (16 bands at
-    # a quarter of lite's pixels, so width 32 costs what width 16 did), two encoder levels, the
+    # TIDY-lite v2: a level-2 Haar DWT front (16 bands at a quarter of lite's pixels, so a width-32
+    # convolution costs the multiply-adds of a width-16 one at lite's resolution), two encoder levels, the
     # column/row StripContext, the nonlinear DeepFiLM, and a global residual (the network predicts
     # the noise, so leaving a clean frame alone is the easy default).
     "lite2": dict(width=32, dwt_levels=2, enc_blocks=[2, 2], middle_blocks=2, dec_blocks=[1, 1], plain_levels=2,

@@ -15,8 +15,8 @@
 
 Monotonicity: the global maps are non-decreasing in the input. Fieldscale is locally adaptive:
 it is increasing in the input wherever its two fields are constant, but across patch borders a
-brighter pixel can come out up to a couple of levels darker than a dimmer one elsewhere (a ramp
-shows steps back of at most 2 levels before CLAHE), by design.
+brighter pixel can come out a couple of levels darker than a dimmer one elsewhere (a ramp shows
+small steps back before CLAHE), by design.
 
 Flat inputs: where the range is zero (a flat image, or a flat neighbourhood for Fieldscale) the
 denominator is floored at ``1e-6`` counts, so every pixel equal to the lower bound maps to 0 -
@@ -130,7 +130,7 @@ def grid_min_max(x: np.ndarray, grid: tuple[int, int] = (8, 8)) -> tuple[np.ndar
     gh, gw = grid
     h, w = x.shape
     ry, rx = _grid_edges(h, gh), _grid_edges(w, gw)
-    if h % gh == 0 and w % gw == 0:  # the common case (640x512): a reshape is ~5x faster
+    if h % gh == 0 and w % gw == 0:  # the common case (640x512): a reshape, cheaper than reduceat
         v = x.reshape(gh, h // gh, gw, w // gw)
         return v.min(axis=(1, 3)).astype(np.float64), v.max(axis=(1, 3)).astype(np.float64)
     mn = np.minimum.reduceat(np.minimum.reduceat(x, ry, axis=0), rx, axis=1)

@@ -28,7 +28,7 @@ to a structured pattern, with the guards a robot needs:
   caller with a gyro passes ``rotation_px`` (:meth:`VideoDenoiser.__call__`; the harness does, where a
   sequence has an IMU): under ``still_px`` the frame is still whatever the image shows, from
   ``move_px`` on it moves (a forward motion that no one shift explains updates from the high-pass
-  residual). ``block_gate`` adds the earlier gate (8x8 blocks changed coherently in most tiles),
+  residual). ``block_gate`` adds a second gate (8x8 blocks changed coherently in most tiles),
   which also opens for real still-camera footage with haze and low sensor noise. ``moving=``
   overrides all of it.
 * **Check**: on each registered frame, before learning from it, the estimate must shrink the
@@ -69,8 +69,8 @@ def _demean(a: np.ndarray) -> np.ndarray:
 
 def _solve_spd(M: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``M^-1 b`` for a small symmetric positive-definite ``M`` (Cholesky: LAPACK's dposv, which at this
-    size leaves BLAS's worker threads asleep; a general solve wakes them, and on a busy machine they cost
-    ten times the arithmetic)."""
+    size leaves BLAS's worker threads asleep; a general solve wakes them, and on a busy machine waking them
+    costs far more than the arithmetic)."""
     from scipy.linalg import lapack  # imported once by SmoothProfile(): the first solve pays nothing
 
     _, x, info = lapack.dposv(M, b)
@@ -93,7 +93,7 @@ class SmoothProfile:
 
     def __init__(self, n: int, spacing: int = 4, time_constant: int = 150, ridge: float = 1e-3,
                  follow: float = 0.5, solve_every: int = 3) -> None:
-        import scipy.linalg.lapack  # noqa: F401  (for _solve_spd: a first import takes tens of ms)
+        import scipy.linalg.lapack  # noqa: F401  (for _solve_spd: its slow first import, not in a frame)
 
         self.n, self.time_constant, self.ridge, self.follow = int(n), int(time_constant), float(ridge), float(follow)
         self.solve_every = int(solve_every)

@@ -72,7 +72,7 @@ class CameraModel:
         """Pixel points ``[N, 2]`` -> undistorted pixel points ``[N, 2]`` (same K, no distortion).
 
         The inversion iterates until it is exact (OpenCV's default five fixed-point steps leave a
-        radial error of up to 0.4 px in the corners of a strongly barrel-distorted image: a bias
+        radial error of a fraction of a pixel in the corners of a strongly barrel-distorted image: a bias
         every estimator downstream reads as geometry)."""
         pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
         if not self.is_distorted or len(pts) == 0:

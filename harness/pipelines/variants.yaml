@@ -12,7 +12,7 @@ variants:
   # The network's output as it is, without the shipped path's dead/hot pixel fill (tidy.defects): its ablation.
   tidy_raw: {denoiser: tidy, params: {model: lite2, backend: onnx, spin: false, blob_filter: false}, description: "TIDY-lite v2 without the dead/hot pixel fill"}
   # The column and row offsets up to 32 lines wide removed before the network (tidy.line_offsets):
-  # what single-image line removal buys the VIO and costs the image (bench/README.md).
+  # what single-image line removal buys the VIO and costs the image.
   tidy_lines32: {denoiser: tidy, params: {model: lite2, backend: onnx, spin: false, line_filter: {before: true, scale: 32.0}}, description: "line offsets up to 32 lines removed, then TIDY-lite v2"}
   # Temporal TIDY: the fixed pattern estimated online from the moving frames (per camera: a stereo
   # pair keeps two estimates), removed before TIDY-lite; fpn_video is that estimate alone.
@@ -32,8 +32,8 @@ variants:
   gaussian: {denoiser: gaussian, params: {sigma: 1.5}}
   nlm: {denoiser: nlm, params: {h: 10.0}}
   destripe: {denoiser: destripe, description: "moment-matching column/row destriper"}
-  # The classical baselines of the evidence rule: about 15 s a 640x512 frame with 2 threads
-  # (bench/denoise_speed.py; bench/README.md, quiet-machine rerun).
+  # The classical baselines of the evidence rule; slow, seconds a frame (bench/denoise_speed.py
+  # times them).
   bm3d: {denoiser: bm3d, description: "BM3D (noise level estimated per frame)"}
   destripe_bm3d: {denoiser: destripe_bm3d, description: "destripe, then BM3D"}
   clean: {denoiser: oracle_clean, description: "noise-free frames of the same instant (synthetic only)"}

@@ -13,7 +13,7 @@ the **baseline** (``<suite>.json`` beside the suite file: ``harness/suites/defau
 default suite), written by :func:`write_baseline` / ``--update`` with each run's
 ``baseline_trials``, every trial's value of every metric kept:
 
-* a metric measured in several trials on both sides (every vo and tio row) is judged by a
+* a metric with several trials on both sides (every vo and tio row) is judged by a
   **one-sided rank test with a practical margin** (:func:`~harness.regress.compare.trial_verdict`):
   it regresses only when the Hodges-Lehmann effect of the new trials against the baseline's (the
   ratio new / baseline for ATE and RPE, a shift for the rest) lies beyond the metric's
@@ -31,8 +31,8 @@ default suite), written by :func:`write_baseline` / ``--update`` with each run's
   rule: a move beyond ``max(abs, rel * |baseline|) * tolerance_scale`` in its worse direction, and
   without per-trial successes a row that was not ``Fail`` must stay so;
 * the level is chosen so that a whole default-suite run raises a false alarm in at most about 1 %
-  of runs, measured (not assumed) by resampling the baseline's own trials
-  (:mod:`harness.regress.calibration`, which also measures the power for a 1.5x ATE regression);
+  of runs, a rate estimated (not assumed) by resampling the baseline's own trials
+  (:mod:`harness.regress.calibration`, which also estimates the power for a 1.5x ATE regression);
 * a baseline row that the run did not produce is a regression (``missing``), unless the suite
   skipped it on purpose (e.g. the ``tidy`` variant without shipped weights: ``skipped`` with the
   reason); a row without a baseline is ``new`` (run ``--update`` to record it).
@@ -64,7 +64,7 @@ from typing import Callable
 
 from harness.errors import HarnessError
 
-# The private names are re-exported too: tests and code from before the split import them from here.
+# The private names are re-exported too: tests import them from this package.
 from harness.regress.suite import (
     BETTER,
     CHECK_SEED_OFFSET,

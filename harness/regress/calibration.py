@@ -1,4 +1,4 @@
-"""The gate's error rates, measured on the baseline's own trials: no pipeline runs.
+"""The gate's error rates, estimated from the baseline's own trials: no pipeline runs.
 
 A committed baseline keeps every trial's value of every compared metric, so the instrument's
 spread on each row is on file. :func:`false_alarm_rate` replays the gate's rule
@@ -135,7 +135,7 @@ class Power:
     level: float = DEFAULT_LEVEL
     unreachable: list[str] = field(default_factory=list)
     """Rows whose split sizes cannot reach ``level`` (:func:`unreachable`): their power is not
-    measured (0 by construction) and they are left out of :attr:`median` and :attr:`range`."""
+    estimated (0 by construction) and they are left out of :attr:`median` and :attr:`range`."""
 
     def _measured(self) -> list[float]:
         return [v for k, v in self.per_row.items() if k not in self.unreachable]

@@ -1,7 +1,7 @@
 """Comparing a suite run with its baseline, and formatting the verdict.
 
 :func:`compare_row` judges one row metric by metric (the rules are in the :mod:`harness.regress`
-docstring): a metric that both sides measured in several trials by a one-sided rank test with the
+docstring): a metric that both sides recorded in several trials by a one-sided rank test with the
 metric's :class:`~harness.regress.suite.Tolerance` as the practical margin (:func:`trial_verdict`),
 the share of working trials by Fisher's one-sided test with a margin (:func:`share_verdict`), a
 metric without trials by its tolerance alone; :func:`compare` does every row of a run and returns a

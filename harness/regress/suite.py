@@ -24,11 +24,11 @@ from harness.errors import HarnessError
 SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"
 BETTER = ("lower", "higher", "both")
 DEFAULT_LEVEL = 0.0002
-"""The per-metric level of the one-sided rank test. A default-suite run makes about a hundred such
-tests that the margin does not settle (the trajectory metrics of every vo and tio row, whose
-trials spread by more than their tolerance), so the level is this low for a whole run to raise a
-false alarm in about 1 % of runs, as measured by :mod:`harness.regress.calibration` (README,
-"Regression suite", has the figures)."""
+"""The per-metric level of the one-sided rank test. A default-suite run makes many such tests that
+the margin does not settle (the trajectory metrics of every vo and tio row, whose trials spread
+by more than their tolerance), so the level is this low for a whole run to raise a false alarm in
+about 1 % of runs, the target that :mod:`harness.regress.calibration` checks on the baseline's
+own trials."""
 DEFAULT_SUCCESS_LEVEL = 0.01
 """The level of Fisher's one-sided test of the share of working trials: one test a row, and only
 the rows whose baseline failed in some trials can raise a false alarm, so it can be higher than the

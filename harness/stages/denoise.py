@@ -14,8 +14,7 @@ The names pipelines use for them, and for the classical filters of :mod:`tidy.cl
 * ``destripe_tidy``: the moment-matching destriper (:func:`tidy.classical.destripe`), then the TIDY
   network (params: those of ``tidy``): a single-frame variant for tracking. It removes whole
   columns' offsets the network leaves (a tracker's static features on a strong pattern) and with
-  them some of the scene's own column structure, which costs image quality (bench/README.md, "No
-  harm after the pattern correction").
+  them some of the scene's own column structure, which costs image quality.
 * ``oracle_clean``: not a denoiser; the runner feeds the noise-free frame of the same instant
   (synthetic sequences only), tone-mapped like the noisy one: the front-end's upper bound.
 * ``add_noise``: deliberately worsens the input (Gaussian ``sigma`` plus column stripes of

@@ -39,10 +39,9 @@ class KLTStageConfig(KLTConfig):
     dither_fraction: float = 0.01
     """Share of the pixels that the tracker sees moved by +-1 grey level (random sign), a fresh draw
     per trial and frame, seeded by the trial: the trials' perturbation of the whole front-end (an
-    RMS change of 0.1 grey level at 0.01). The odometry turns a 1e-7 change of one pose into a
-    different trajectory (bench/README.md, "Where the instrument's spread enters"), so a trial
-    must perturb what another CPU or build would, not only the RANSAC seeds. 0: no dither. The
-    flicker metric reads the undithered frame."""
+    RMS change of 0.1 grey level at 0.01). The odometry grows a change of one pose in its last
+    digits into a different trajectory, so a trial must perturb what another CPU or build would,
+    not only the RANSAC seeds. 0: no dither. The flicker metric reads the undithered frame."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= float(self.dither_fraction) <= 0.5:

@@ -1,6 +1,5 @@
 # The default `harness regress` suite: small synthetic sequences at fixed seeds (it runs inside
-# `make test` / .ci/run); a check takes 13 minutes with --workers 1 on a shared 2-core machine, the
-# baseline (--update, three times the trials) 36.
+# `make test` / .ci/run); the baseline (--update) runs three times a check's trials.
 # Baseline: default.json beside this file (rewrite it with `harness regress --update` after a
 # deliberate change of the front-end, and commit it with that change).
 #
@@ -8,13 +7,13 @@
 # tolerances, runs[]; a run: pipeline, sequences[] (name: <registry name> or synthetic:
 # {SyntheticSequence keywords}, label, max_frames), variants, trials, baseline_trials, seed,
 # params {stage: {param: value}}, variant_overrides {variant: {denoiser, params}}, optional (skip
-# when the pipeline is not in this checkout). The old band_widen key is refused with a note.
+# when the pipeline is not in this checkout). A band_widen key is refused with a note.
 #
-# The gate (harness/regress/compare.py, README "Regression suite"). A vo trial perturbs the whole
+# The gate (harness/regress/compare.py). A vo trial perturbs the whole
 # front-end (its own seeds and a sub-grey-level dither of the frames the KLT sees), so the trials
 # sample what another CPU or run gives. The baseline keeps every trial's value of every metric and
 # the seeds it ran; a check runs its trials at the run's seed + 1,000,000, so they are fresh draws.
-# * A metric measured in several trials regresses only when (a) the Hodges-Lehmann effect of the
+# * A metric with several trials regresses only when (a) the Hodges-Lehmann effect of the
 #   check's trials against the baseline's (a ratio for ATE and RPE, a shift otherwise) lies beyond
 #   its tolerance max(abs, rel x baseline median) on the worse side, and (b) Mann-Whitney's exact
 #   test, one-sided towards worse, failed trials ranked worst, is significant at the per-metric
@@ -23,14 +22,11 @@
 #   one-sided, finds significant at 0.01. The noise-free oracle must never be Fail.
 # * A metric without trials (depth: deterministic) keeps the tolerance rule: a move beyond
 #   max(abs, rel x baseline) in its worse direction.
-# Measured, not assumed (harness regress --calibrate 2000, split draws of this baseline's trials,
-# harness/regress/calibration.py): a whole suite run raises a false alarm in 1.25 % of runs
-# (25 of 2,000 draws; 3-sigma upper bound 2.2 %; tests/test_regress_calibration.py fails above 1.5 %);
-# a 1.5x ATE on one vo row is caught with a median power of 0.08 over the 21 vo rows (0.00-0.99 by
-# row: 0.99 for the oracle and the destriper on the corridor, about 0.01 on the room, whose trials
-# spread over several times their median); 2x: median 0.20, 3x: 0.77. The tio rows' 5 against 10
-# split cannot reach the level, so their metrics are in neither figure (their share of working
-# trials is).
+# The gate's error rates are estimated, not assumed: `harness regress --calibrate N` replays it on
+# split draws of this baseline's trials (harness/regress/calibration.py) and prints the false-alarm
+# rate of a whole suite run and the power for a 1.5x ATE on one vo row; the per-metric level is set
+# for a false alarm in about 1 % of runs. The tio rows' 5 against 10 split cannot reach the level,
+# so only their share of working trials enters those estimates.
 name: default
 description: >
   vo (KLT + monocular odometry, ATE/RPE, track statistics) and tio (KLT + the visual-inertial

@@ -313,7 +313,7 @@ class MonoOdometry:
         Only the tracks that move count: tracks stuck to a fixed pattern (zero flow) would hold the
         median parallax down for ever, and in the two-view geometry they are consistent with any
         translation when the rotation is small, so an essential matrix fitted with them can be
-        garbage (a noisy 320x256 corridor initialised on them with a 1.4 m ATE).
+        garbage, and so can the map and every pose initialised from it.
         """
         cfg = self.config
         for k in range(len(self._window) - 2, -1, -1):

@@ -2,7 +2,7 @@
 
 OpenCV 5.1 routes ``findFundamentalMat(FM_RANSAC)``, ``findEssentialMat(RANSAC/USAC_*)`` and
 ``solvePnPRansac`` through its USAC framework, whose random generator is **not** reset by
-``cv2.setRNGSeed``: trials with different seeds gave bit-identical results. Passing
+``cv2.setRNGSeed``, so seeding through it alone leaves trials with different seeds bit-identical. Passing
 ``cv2.UsacParams`` with ``randomGeneratorState`` set makes a seed select the RANSAC samples, so
 trials differ (and a given seed still reproduces exactly).
 

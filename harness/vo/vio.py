@@ -1,7 +1,8 @@
 """Sliding-window visual-inertial odometry on KLT tracks: a fixed-lag smoother on gtsam. It never sees
 ground truth.
 
-States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again).
+States: ``initialising`` -> ``tracking``; a dropped window (**Lost** below) goes back to
+``initialising``, and the frames without a pose until it initialises again are the lost frames.
 
 * **Initialisation**: the monocular front-end (:class:`~harness.vo.odometry.MonoOdometry`) runs on the
   tracks until its current segment spans ``init_window_s``; its poses at keyframes ``keyframe_interval_s``
@@ -14,9 +15,10 @@ States: ``initialising`` -> ``tracking`` (-> ``lost`` -> ``initialising`` again)
   :class:`gtsam.CombinedImuFactor` between consecutive ones (noise densities from the sequence's
   :class:`~harness.core.sequence.ImuNoise`), and a :class:`gtsam.GenericProjectionFactorCal3_S2` per
   observation of a landmark (undistorted pixels, the camera-IMU extrinsic as ``body_P_sensor``,
-  Huber kernel, ``pixel_sigma``), in a :class:`gtsam.BatchFixedLagSmoother` whose lag is
-  ``window_keyframes`` keyframes (or ``window_s`` seconds when positive): older states and
-  landmarks no longer observed are marginalised.
+  Huber kernel, ``pixel_sigma``), in a fixed-lag smoother (``smoother``: ISAM2's
+  :class:`gtsam.IncrementalFixedLagSmoother` by default, or :class:`gtsam.BatchFixedLagSmoother`)
+  whose lag is ``window_keyframes`` keyframes (or ``window_s`` seconds when positive): older states
+  and landmarks no longer observed are marginalised.
 * **Keyframes**: every ``keyframe_interval_s``, or sooner when the median flow since the last one
   exceeds ``kf_parallax_px``. At a keyframe, observations of landmarks that reproject more than
   ``gate_px`` from the IMU-predicted pose are not added (outliers), and tracks without a landmark
@@ -83,15 +85,15 @@ class VioConfig:
     """``batch``: Levenberg-Marquardt iterations per keyframe (warm-started); ``isam2``: extra
     ``update()`` calls per keyframe beyond the first."""
     pixel_sigma: float = 1.0
-    """Projection noise (px); with ``pixel_sigma_auto`` the value until an initialisation measures it."""
+    """Projection noise (px); with ``pixel_sigma_auto`` the value until an initialisation estimates it."""
     pixel_sigma_auto: bool = False
-    """Measure the projection noise at each initialisation from the initial bundle adjustment's
+    """Estimate the projection noise at each initialisation from the initial bundle adjustment's
     reprojection errors (their median, as a Gaussian's, corrected for the degrees of freedom), so
-    tracks of any camera and denoiser are weighed by their own accuracy against the IMU
-    (bench/README.md, "The VIO on a rig matrix", for what it moves)."""
+    tracks of any camera and denoiser are weighed by their own accuracy against the IMU rather
+    than by one ``pixel_sigma`` for all."""
     pixel_sigma_min: float = 0.15
     pixel_sigma_max: float = 2.0
-    """Bounds of the measured projection noise (px)."""
+    """Bounds of the projection noise that ``pixel_sigma_auto`` estimates (px)."""
     huber_k: float = 1.5
     """Huber threshold in units of ``pixel_sigma``."""
     gate_px: float = 10.0
@@ -156,7 +158,7 @@ class VioStats:
     lost: Counter = field(default_factory=Counter)
     """Windows dropped while tracking, by :class:`~harness.vo.vi_init.VioFailure` value."""
     pixel_sigma: list[float] = field(default_factory=list)
-    """The projection noise measured at each initialisation (px)."""
+    """The projection noise estimated at each initialisation (``pixel_sigma_auto``; px)."""
 
 
 class _State:

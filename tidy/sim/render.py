@@ -43,7 +43,7 @@ class Renderer:
             pixel-centre ray).
         psf_sigma_px: Gaussian blur of the optics (thermal lenses are soft), 0 to disable.
         trilinear: blend two mip levels (smooth in time); ``False`` takes the nearest level
-            (about 30 % faster, slight popping where the level changes).
+            (one texture lookup a ray instead of two; slight popping where the level changes).
     """
 
     def __init__(self, scene: Scene, K: np.ndarray, width: int, height: int, dist=None,
@@ -125,7 +125,7 @@ class Renderer:
         lo, hi = sc.lo[0], sc.hi[0]
         if np.any(o <= lo) or np.any(o >= hi):
             raise TidyError(f"synthetic: camera at {np.round(o, 3).tolist()} is outside the {sc.name} scene")
-        # Arithmetic selects throughout: np.where costs ~10x a multiply on noisy masks.
+        # Arithmetic selects throughout (mask * difference): np.where is dear on noisy masks.
         ts, poss = [], []
         for i in range(3):
             pos = d[i] > 0
@@ -187,7 +187,7 @@ class Renderer:
         P = [o[i] + t * d[i] for i in range(3)]
         ax = np.take(sc.normal_axis, face)
         is0, is1, is2 = ax == 0, ax == 1, ax == 2
-        # Arithmetic selects: np.where is ~10x slower than a multiply on 640x512 float32.
+        # Arithmetic selects (mask * difference), as above: cheaper than np.where on frame-sized arrays.
         u = P[0] + is0 * (P[1] - P[0]) - np.take(sc.u0, face)
         v = P[2] + is2 * (P[1] - P[2]) - np.take(sc.v0, face)
         # Footprint of a pixel on the surface (metres): ray length / f, stretched by obliquity.

@@ -76,8 +76,8 @@ def _noise(nv: int, nu: int, scale_m: float, rng: np.random.Generator) -> np.nda
     """Smooth value noise with feature size ``scale_m``, unit std, float32 [nv, nu].
 
     Random values on a grid of ``scale_m`` cells, bicubic-interpolated to at most 8 samples per
-    cell and then bilinearly to texels (the cubic pass over a whole 14 m x 9 m wall at 1 cm was
-    most of the painting time; 8 samples per cell leave no visible facets).
+    cell and then bilinearly to texels (a cubic pass straight to 1 cm texels over a whole 14 m x 9 m
+    wall would dominate the painting time; 8 samples per cell leave no visible facets).
     """
     import cv2
 

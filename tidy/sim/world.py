@@ -56,7 +56,7 @@ class WorldConfig:
     speed_mps: float = 0.75
     """Mean walking speed (m/s)."""
     supersample: int = 1
-    """1, or 2 for 2x2 anti-aliasing (about 4x slower)."""
+    """1, or 2 for 2x2 anti-aliasing (four rays a pixel)."""
     psf_sigma_px: float = 0.5
     """Optical blur (Gaussian sigma, pixels)."""
 

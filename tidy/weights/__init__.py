@@ -4,6 +4,7 @@ Folder layout (``tidy/weights/``)::
 
     __init__.py   this registry and loader
     lite.pt       the shipped ``lite`` weights (format below; committed by the training stream)
+    lite2.pt      the shipped ``lite2`` weights, :data:`DEFAULT_MODEL`
     README.md     the model card: data, noise presets, steps, the exact command, held-out metrics
 
 :data:`PRETRAINED` maps a name to its file and SHA-256. The digest is checked before the file is
@@ -68,7 +69,7 @@ PRETRAINED: dict[str, dict[str, Any]] = {
         "train": "tidy train --config configs/train_lite.yaml --out runs/train/lite, then tidy train --config configs/train_lite_ft.yaml --out runs/train/lite_ft",
     },
     # TIDY-lite v2: preset lite2 on the wide v2 noise mix, training stage 3 (a fine-tune of stage 1;
-    # tidy/weights/README.md).
+    # the model card in this folder has its data and recipe).
     "lite2": {
         "file": "lite2.pt",
         "sha256": "4ac763824bb34429b0478db8fe2b85f93c3a1002d8d224c0019385604d5f96a1",
@@ -78,7 +79,8 @@ PRETRAINED: dict[str, dict[str, Any]] = {
 DEFAULT_MODEL = "lite2"
 """The shipped weights that every default uses (``Denoiser.from_pretrained()``, ``tidy denoise``,
 the harness's ``tidy`` / ``tidy_video`` variants, ``harness denoise-bag``): TIDY-lite v2, chosen
-over ``lite`` by the held-out quality table and the speed study (bench/README.md, "TIDY-lite v2")."""
+over ``lite`` for its held-out quality at a real-time CPU cost (``bench/denoise_quality.py``,
+``bench/model_speed.py``)."""
 TRAIN_HINT = "tidy train --config configs/train_{name}.yaml"
 
 
