@@ -10,7 +10,7 @@ import pytest
 from fixtures_formats import DT, T0, THERMAL_TXT, obv_messages, pattern, write_ros1
 
 from harness.datasets import load_registry, open_sequence, present
-from harness.datasets.registry import expand
+from harness.datasets.schema import expand
 from harness.errors import HarnessError
 
 

@@ -11,11 +11,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
-from harness.datasets.registry import USER_FILE, expand
+from harness.datasets.schema import USER_FILE, expand
 from harness.errors import HarnessError
 
 if TYPE_CHECKING:
-    from harness.datasets.registry import DatasetConfig, SequenceConfig
+    from harness.datasets.schema import DatasetConfig, SequenceConfig
 
 #: ``(root) -> (the sequence's folder under it or None, what was looked for or None)``
 FolderRule = Callable[[Path], "tuple[Path | None, str | None]"]

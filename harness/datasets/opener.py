@@ -13,12 +13,13 @@ from typing import TYPE_CHECKING
 
 from harness.datasets.reader import OpenOptions
 from harness.datasets.reader_registry import get_reader
-from harness.datasets.registry import expand, load_registry
+from harness.datasets.registry import load_registry
+from harness.datasets.schema import expand
 from harness.errors import HarnessError
 
 if TYPE_CHECKING:
     from harness.core.sequence import Sequence
-    from harness.datasets.registry import DatasetConfig, SequenceConfig
+    from harness.datasets.schema import DatasetConfig, SequenceConfig
 
 OPEN_OPTIONS = (*(f.name for f in dataclasses.fields(OpenOptions)), "registry")
 

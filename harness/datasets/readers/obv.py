@@ -17,11 +17,11 @@ import numpy as np
 
 from harness.datasets.locate import bag_index, locate_under_roots, root_of
 from harness.datasets.reader import OpenOptions
-from harness.datasets.registry import expand
+from harness.datasets.schema import expand
 
 if TYPE_CHECKING:
     from harness.core.sequence import Sequence
-    from harness.datasets.registry import DatasetConfig, SequenceConfig
+    from harness.datasets.schema import DatasetConfig, SequenceConfig
 
 def _is_bag(path: Path) -> bool:
     return path.is_file() and path.suffix == ".bag" or path.is_dir() and (path / "metadata.yaml").is_file()
@@ -86,7 +86,7 @@ class ObvReader:
         topic (``options.image_topic``) reads the bag as a plain one."""
         from harness.datasets.obv import ObvBagSequence, ObvExtractedSequence, ObvTopics, load_calibration
         from harness.datasets.readers.plain import BagReader, FolderReader
-        from harness.datasets.registry import SequenceConfig
+        from harness.datasets.schema import SequenceConfig
 
         if options.image_topic and options.image_topic != ObvTopics().image:
             plain = BagReader() if BagReader().recognise(path) else FolderReader()

@@ -14,7 +14,7 @@ from harness.errors import HarnessError
 
 if TYPE_CHECKING:
     from harness.core.sequence import Sequence
-    from harness.datasets.registry import DatasetConfig
+    from harness.datasets.schema import DatasetConfig
 
 DEFAULT_FPS = 30.0  #: frame rate of an image folder without a stamp file
 

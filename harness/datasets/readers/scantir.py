@@ -10,7 +10,7 @@ from harness.datasets.reader import OpenOptions
 
 if TYPE_CHECKING:
     from harness.core.sequence import Sequence
-    from harness.datasets.registry import DatasetConfig, SequenceConfig
+    from harness.datasets.schema import DatasetConfig, SequenceConfig
 
 DEFAULT_FPS = 30.0
 

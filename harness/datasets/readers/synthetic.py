@@ -19,7 +19,7 @@ from harness.datasets.reader import OpenOptions, ReaderBase
 from harness.errors import HarnessError
 
 if TYPE_CHECKING:
-    from harness.datasets.registry import DatasetConfig, SequenceConfig
+    from harness.datasets.schema import DatasetConfig, SequenceConfig
 
 
 class SyntheticReader(ReaderBase):

@@ -15,7 +15,7 @@ from harness.errors import HarnessError
 
 if TYPE_CHECKING:
     from harness.core.sequence import Sequence
-    from harness.datasets.registry import DatasetConfig, SequenceConfig
+    from harness.datasets.schema import DatasetConfig, SequenceConfig
 
 
 class VividBagReader(ReaderBase):
