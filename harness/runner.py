@@ -31,13 +31,14 @@ import datetime as _dt
 import math
 import time
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
 from harness.config import from_dict, to_dict
+from harness.core.results import RunResult, VariantResult
 from harness.core.run_types import FrameData, RunContext
 from harness.core.sequence import Sequence, Trajectory
 from harness.errors import HarnessError
@@ -52,61 +53,6 @@ from harness.tonemapping import StreamToneMapper
 from tidy.fileio import git_revision
 
 DEFAULT_SEQUENCE = "synthetic/corridor_circle"
-
-
-@dataclass
-class VariantResult:
-    """One variant's outcome: combined metrics over trials plus each trial's own."""
-
-    name: str
-    denoiser: str
-    metrics: dict[str, Any]
-    trials: list[dict[str, Any]]
-    artifacts: dict[str, Any] = field(default_factory=dict)  # representative trial: trajectory, per-frame series
-
-
-@dataclass
-class RunResult:
-    pipeline: str
-    dataset: str
-    sequence: str
-    n_frames: int
-    variants: dict[str, VariantResult]
-    ground_truth: Trajectory | None
-    out_dir: Path | None = None
-    warnings: dict[str, int] = field(default_factory=dict)
-    config: dict[str, Any] = field(default_factory=dict)
-    wall_s: float = 0.0
-    gt_length_m: float | None = None
-    """Ground-truth path length over the processed frames (``None`` without ground truth)."""
-    gt_missing: str | None = None
-    """Why there is no ground truth (the reader's ``gt_missing_reason``), when there is none."""
-    image_size: tuple[int, int] | None = None
-    """The frames' ``(width, height)``."""
-    comparisons: list[Any] = field(default_factory=list)
-    """The variants' ATE trials compared (:class:`harness.eval.compare.Comparison`, one per pair the
-    pipeline's ``compare:`` names, Holm-corrected over them); empty with fewer than 2 trials."""
-
-    def metrics(self) -> dict[str, Any]:
-        """The content of ``metrics.json``."""
-        return {
-            "pipeline": self.pipeline,
-            "dataset": self.dataset,
-            "sequence": self.sequence,
-            "frames": self.n_frames,
-            "gt_length_m": self.gt_length_m,
-            "gt_missing": self.gt_missing,
-            "image_size": None if self.image_size is None else list(self.image_size),
-            "warnings": dict(self.warnings),
-            "wall_s": self.wall_s,
-            "variants": {k: {"denoiser": v.denoiser, **v.metrics, "trials": v.trials} for k, v in self.variants.items()},
-            "comparisons": [c.to_dict() for c in self.comparisons],
-        }
-
-    def table(self) -> str:
-        from harness.sinks.report import format_table
-
-        return format_table(self)
 
 
 def _open_sequence(seq: str | Sequence | None, dataset: str | None, root: str | Path | None, **opts: Any) -> Sequence:
@@ -216,7 +162,7 @@ def run(
     ``sinks``: True for the pipeline's sinks, False for none, or a list of sink names.
     ``progress``: True for a tqdm bar, or a callable ``(frames_done, total)``.
     ``prefetch``: denoise the next frame on a worker thread while the stages work on this one
-    (same results; about 1.3x the frames/s on 2 cores, bench/README.md).
+    (same results; the denoiser's time overlaps the stages' where a second core is free).
     ``compare``: the reference variants the table compares the others with, or ``"all"`` (default:
     the pipeline's ``compare.references``).
     """
@@ -347,8 +293,8 @@ class FrameStream:
         tm = plan.cfg.tonemap
         self.mapper_noisy = StreamToneMapper(tm)
         # The oracle's clean frames get their own range: the noisy frames carry the sensor's offset
-        # and drift, so their range would clip the clean frames (room/eight: a third of a clean
-        # frame at 0, 25 features a frame and no initialisation). Every clean frame goes through it
+        # and drift, so their range would clip the clean frames (the dark parts of a clean frame at
+        # 0, where the tracker then finds too few features to initialise). Every clean frame goes through it
         # (``FrameData.clean8``, the flicker metric's reference), not only when an oracle runs.
         self.mapper_clean = StreamToneMapper(tm)
         # Right stereo images: own mapper state, the left's fixed range (same 8-bit scale for matching).

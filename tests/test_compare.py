@@ -192,7 +192,8 @@ def test_verdicts_reach_the_table_and_metrics():
     """The run table prints one verdict line per comparison, with p, ratio and interval; no '~'."""
     from types import SimpleNamespace
 
-    from harness.sinks.report import format_table, run_summary
+    from harness.core.run_table import format_table
+    from harness.sinks.report import run_summary
 
     none = [0.15, 0.16, 0.10, 0.17, 0.14, 0.155, 0.165]
     tidy = [0.11, 0.08, 0.13, 0.12, 0.10, 0.09, 0.105]

@@ -13,7 +13,7 @@ from harness.depth import base as depth_base
 from harness.errors import HarnessError
 from harness.pipeline import load_pipeline
 from harness.runner import run
-from harness.sinks.report import DEPTH_COLUMNS
+from harness.core.run_table import DEPTH_COLUMNS
 from harness.stages import registry
 from harness.core.run_types import FrameData
 from harness.stages.base import Stage

@@ -20,7 +20,7 @@ from harness.regress import DEFAULT_TOLERANCES, SuiteResult, compare, compare_ro
 from harness.regress.suite import load_suite
 from harness.runner import run
 from harness.sinks.frame_stats import VariantLogState
-from harness.sinks.report import DEPTH_COLUMNS, TIO_COLUMNS
+from harness.core.run_table import DEPTH_COLUMNS, TIO_COLUMNS
 
 SIGMA = 4.0
 N_FRAMES = 6

@@ -13,7 +13,7 @@ import pytest
 import harness
 from harness.datasets.synthetic import SyntheticSequence, camera_noise
 from harness.eval.trajectory import TrajectoryMetrics
-from harness.sinks.report import format_table
+from harness.core.run_table import format_table
 from harness.eval.trajectory import ate_spread
 
 

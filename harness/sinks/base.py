@@ -9,6 +9,7 @@ from __future__ import annotations
 import abc
 from typing import Any, ClassVar
 
+from harness.core.results import RunResult
 from harness.core.run_types import FrameData, RunContext
 from harness.core.sequence import Frame
 
@@ -27,5 +28,6 @@ class Sink(abc.ABC):
     def observe(self, frame: Frame, per_variant: dict[str, FrameData]) -> None:
         """Record one frame (trial 0 of each variant)."""
 
-    def close(self, result: Any | None = None) -> None:
-        """Flush and close; ``result`` is the RunResult when the run completed, else None."""
+    def close(self, result: RunResult | None = None) -> None:
+        """Flush and close; ``result`` is the run's result when it completed, else None (an
+        interrupted run: the sink leaves nothing that looks complete)."""

@@ -44,6 +44,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from harness.core.results import RunResult
 from harness.core.sequence import Frame
 from harness.errors import HarnessError
 from harness.sinks.frame_stats import FrameStatsConfig, STATUS_COLORS, OnlineAlignment, VariantLogState
@@ -380,7 +381,7 @@ class McapSink(Sink):
         self._write_tf("world", f"{tv}/camera", p, q, t, seq)
 
     # -- end ------------------------------------------------------------------------------------
-    def close(self, result: Any | None = None) -> None:
+    def close(self, result: RunResult | None = None) -> None:
         if self._closed:
             return
         self._closed = True
@@ -395,7 +396,7 @@ class McapSink(Sink):
         finally:
             self._f.close()
 
-    def _write_summary(self, result) -> None:
+    def _write_summary(self, result: RunResult) -> None:
         """``/summary``: per variant the headline metrics, the trials' ATE band, and the comparisons' verdicts."""
         from harness.sinks.report import run_summary
 
@@ -403,7 +404,7 @@ class McapSink(Sink):
         t = int(self._last_t) if self._last_t is not None else 0
         self._t.write_json("/summary", run_summary(result, timing=self.config.log_timing), t)
 
-    def _write_aligned_paths(self, result) -> None:
+    def _write_aligned_paths(self, result: RunResult) -> None:
         from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 
         from harness.sinks.report import aligned_paths

@@ -77,6 +77,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.core.results import RunResult
 from harness.core.sequence import Frame
 from harness.errors import HarnessError
 from harness.sinks.frame_stats import FrameStatsConfig, OnlineAlignment, VariantLogState, status_legend, variant_color
@@ -463,14 +464,15 @@ class RerunSink(Sink):
                                                                radii=rr.Radius.ui_points(2.0), labels=[v], show_labels=True))  # fmt: skip
 
     # -- end ------------------------------------------------------------------------------------
-    def close(self, result: Any | None = None) -> None:
+    def close(self, result: RunResult | None = None) -> None:
         if self._closed:
             return
         self._closed = True
         rr = self._rr
         try:
             if result is not None:
-                from harness.sinks.report import aligned_paths, format_table, has_metrics
+                from harness.core.run_table import format_table
+                from harness.sinks.report import aligned_paths, has_metrics
 
                 if has_metrics(result):  # the run's key columns (median ATE, the trials' band, the verdicts), monospaced
                     table = format_table(result, columns=SUMMARY_COLUMNS)
