@@ -2,7 +2,7 @@
 
 Ray-box intersection per pixel; each of the six faces carries its own smooth random texture
 (blurred noise, ``PX_PER_M`` texels per metre, wrapped). Camera frame is OpenCV's (x right, y
-down, z forward), poses are ``T_world_cam``. Small and deterministic: 320x256 renders in a few ms.
+down, z forward), poses are ``T_world_cam``. Small and deterministic: a 320x256 frame is cheap to render.
 """
 
 from __future__ import annotations

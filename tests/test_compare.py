@@ -50,7 +50,8 @@ def test_ties_are_counted_exactly():
 
 
 def test_overlapping_bands_can_be_a_result():
-    """21 x 21 trials, every pair ordered but the bands touching: the old rule says no result."""
+    """21 x 21 trials, every pair ordered but the bands touching: a rule that needs the
+    bands apart says no result."""
     a = [0.010 + 0.001 * k for k in range(21)]
     b = [0.030 + 0.001 * k for k in range(20)] + [0.011]  # one trial of b inside a's band
     assert _bands_touch(a, b)

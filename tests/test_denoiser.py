@@ -207,7 +207,7 @@ def test_uint16_keep_16bit_local_inverse_close_to_exact_inverse():
     inside = (raw > lo) & (raw < hi)
     err = np.abs(local - exact)[inside]
     change = np.abs(exact - raw)[inside].mean()
-    assert change > 2.0  # the blur removes about 3 counts of noise
+    assert change > 2.0  # the blur removes noise of a few counts: there is something to map back
     assert err.mean() < 0.4 and np.percentile(err, 99) <= 1.5
     # Fieldscale: an unchanged tone value maps back to the same raw count.
     assert np.array_equal(Denoiser(Identity(), keep_16bit=True)(raw), raw)
@@ -367,9 +367,9 @@ def test_shipped_lite_weights_load():
     assert d(np.full((64, 80), 128, np.uint8)).dtype == np.uint8
 
 
-# The quality of shipped weights against the best classical filter on the same held-out images:
-# tests/test_shipped_weights.py (the single-image gain pins that used to be here were passed by a
-# Gaussian blur, so they tested nothing about training).
+# The quality of shipped weights against the best classical filter on the same held-out images is
+# tests/test_shipped_weights.py: a gain over the noisy input alone, which a Gaussian blur also
+# shows, would test nothing about training.
 
 
 @pytest.mark.skipif(not LITE.is_file(), reason="tidy/weights/lite.pt not committed yet (training stream)")
@@ -377,7 +377,7 @@ def test_shipped_lite_removes_dead_and_hot_pixels():
     """Isolated defects are corners a KLT tracker locks onto (static tracks): TIDY must fill them in.
 
     Pins the shipped weights (fine-tuned with dense defects): the median residual error at the
-    defects is 34 % of the noisy error; the first shipped model (no defect training) left 47 %.
+    defects stays under 40 % of the noisy error.
     """
     clean = smooth_thermal_image(256, 320)
     rng = np.random.default_rng(0)

@@ -97,7 +97,7 @@ def test_sgbm_recovers_a_slanted_plane(rng):
     assert depth.shape == left.shape and depth.dtype == np.float32
     assert np.all(depth[:, :32] == 0)  # SGBM cannot match the left border strip
     m = depth_metrics(depth, z, max_depth=10.0)
-    assert m.abs_rel < 0.03 and m.a1 > 0.99  # measured 0.016: SGBM's sub-pixel error is ~0.15 px at 7-13 px
+    assert m.abs_rel < 0.03 and m.a1 > 0.99  # sub-pixel disparity error at 7-13 px: within 3 %
     assert m.density > 0.6
 
 
@@ -114,7 +114,7 @@ def test_sgbm_on_a_clean_synthetic_stereo_frame():
     depth = est.estimate(left, right, seq.camera, seq.stereo)
     assert est.last_num_disparities == 64  # f 210 px, B 0.2 m, 0.8 m -> 52.5 px
     m = depth_metrics(depth, fr.gt_depth, max_depth=10.0)
-    assert m.abs_rel < 0.05 and m.a1 > 0.97 and m.density > 0.6  # measured 0.025, 0.994, 0.78
+    assert m.abs_rel < 0.05 and m.a1 > 0.97 and m.density > 0.6  # noise-free; low-texture holes
 
 
 def test_sgbm_input_errors(rng):

@@ -96,14 +96,14 @@ def test_z_up_ground_truth_reads_z_up_and_its_4dof_ate_is_unchanged(rig):
     gt, imu, est = rig
     g = estimate_gravity(gt, T_IMU_CAM, imu)
     assert g.ok and g.reason == "" and g.n_samples > 3800, g
-    assert g.tilt_deg < 0.1, g  # measured 0.027 deg (a bias of 0.03 m/s^2 could tilt it 0.2 deg)
-    assert abs(g.magnitude - 9.81) < 0.05, g  # measured 9.834 m/s^2
+    assert g.tilt_deg < 0.1, g  # z-up; an accelerometer bias b could tilt it by up to |b| / 9.81 rad
+    assert abs(g.magnitude - 9.81) < 0.05, g  # |g| of the simulated world, to the IMU's noise and bias
     m = evaluate_trajectory(gt, est, align="4dof", gravity=g)
     stated = evaluate_trajectory(gt, est, align="4dof", gravity=GravityEstimate.stated())
     assert not m.failed and m.gt_gravity_tilt_deg == pytest.approx(g.tilt_deg), m
     assert m.ate_rmse == stated.ate_rmse  # below the threshold: not rotated, to the last digit
     assert m.ate_rmse == pytest.approx(_ate_by_hand(gt, est), rel=1e-9)
-    assert m.ate_rmse == pytest.approx(0.0326, abs=0.0005), m  # measured 0.0326 m
+    assert m.ate_rmse == pytest.approx(0.0326, abs=0.0005), m  # pinned on the seeded rig
 
 
 @pytest.mark.parametrize("M, tilt", [(Y_DOWN, 90.0), (TILT_20, 20.0), (NED_LIKE, 180.0)],
@@ -113,14 +113,14 @@ def test_tilted_ground_truth_is_levelled_before_the_4dof_ate(rig, M, tilt):
     base = evaluate_trajectory(gt, est, align="4dof", gravity=GravityEstimate.stated())
     gt_w = _in_world(gt, M)
     g = estimate_gravity(gt_w, T_IMU_CAM, imu)
-    assert g.ok and abs(g.tilt_deg - tilt) < 0.1, g  # the rotation put in: measured within 0.03 deg
+    assert g.ok and abs(g.tilt_deg - tilt) < 0.1, g  # the rotation put in
     m = evaluate_trajectory(gt_w, est, align="4dof", gravity=g)
     assert not m.failed and m.gt_gravity_tilt_deg == pytest.approx(g.tilt_deg), m
-    assert m.ate_rmse == pytest.approx(base.ate_rmse, rel=0.01), (m, base)  # measured +0.56 %
+    assert m.ate_rmse == pytest.approx(base.ate_rmse, rel=0.01), (m, base)  # levelled: the z-up world's ATE again
     assert m.ate_unaligned_rmse == pytest.approx(base.ate_unaligned_rmse, rel=0.05, abs=0.01), (m, base)
     # without the levelling the same ground truth gives a meaningless 4-DoF ATE
     raw = evaluate_trajectory(gt_w, est, align="4dof", gravity=g, level_above_deg=360.0)
-    assert raw.ate_rmse > 10 * base.ate_rmse, raw  # measured 3.06, 0.75, 4.32 m against 0.033 m
+    assert raw.ate_rmse > 10 * base.ate_rmse, raw  # metres against centimetres
     # the transform the table used, back in the ground truth's own world, reproduces its ATE
     p = est.positions @ m.T_align[:3, :3].T + m.T_align[:3, 3]
     assert np.sqrt(np.mean(np.sum((p - gt_w.positions) ** 2, axis=1))) == pytest.approx(m.ate_rmse, rel=1e-9)
@@ -138,7 +138,7 @@ def test_se3_ate_is_evos(rig):
         ape = metrics.APE(metrics.PoseRelation.translation_part)
         ape.process_data((ref, e))
         assert m.ate_se3_rmse == pytest.approx(ape.get_statistic(metrics.StatisticsType.rmse), rel=1e-12)
-        assert m.ate_se3_rmse == pytest.approx(0.0321, abs=0.0005), m  # measured 0.0321 m (<= the 4-DoF's)
+        assert m.ate_se3_rmse == pytest.approx(0.0321, abs=0.0005), m  # pinned; SE(3) fits more than 4-DoF
     assert math.isnan(evaluate_trajectory(gt, est, align="sim3").ate_se3_rmse)  # only beside a 4-DoF ATE
 
 

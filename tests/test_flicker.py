@@ -190,7 +190,7 @@ def test_a_metric_missing_from_the_baseline_is_new_not_a_regression():
 
 
 def test_a_baseline_written_before_flicker_still_passes():
-    """A baseline from before the metric existed (the committed one with its flicker removed)."""
+    """A baseline without the flicker metric (the committed one with its flicker removed)."""
     path = load_suite("default").baseline_path()
     if not path.exists():
         pytest.skip("no committed baseline")

@@ -129,7 +129,7 @@ def test_gyro_prediction_pure_rotation(tex, cam):
 
     b, n0, err = run(True)
     assert b.gyro_used
-    # LK's translational window model is slightly biased under a 9 deg homography: ~0.15-0.2 px
+    # LK's translational window model is slightly biased under a 9 deg homography: a bound above zero
     assert len(err) >= 0.6 * n0 and np.median(err) < 0.3
     b_no, _, err_no = run(False)
     assert not b_no.gyro_used

@@ -258,7 +258,7 @@ def test_strip_context_sees_the_whole_column():
         return float(d[:, 30].mean() / d[:, 10].mean())
 
     assert column_selectivity(False) < 2.0
-    assert column_selectivity(True) > 3.0  # 4.7 here; 0.8 without
+    assert column_selectivity(True) > 3.0  # StripContext carries the change up the whole column
 
 
 def test_v2_options_enter_the_config_only_when_set():

@@ -105,7 +105,8 @@ def test_temporal_std_from_netd_on_flat_scene():
     measured = (a - b).std() / np.sqrt(2)
     expected = 0.050 * counts_per_kelvin(27.0)  # 2.64 counts
     assert expected == pytest.approx(2.64, abs=0.01)
-    # Integer rounding adds 1/12 count^2 of variance (0.6 % here); 5 % tolerance as the issue asks.
+    # Integer rounding adds 1/12 count^2 of variance (0.6 % of the std here); the 5 % tolerance
+    # leaves room for it and for the sampling error of the std.
     assert measured == pytest.approx(expected, rel=0.05)
     # Hotter scenes have more counts per kelvin, so more noise in counts for the same NETD.
     hot = flat(80.0, 256, 320)
@@ -334,5 +335,5 @@ def test_indoor_severe_metrics_inside_real_noisy_range(shared_thermal):
         med = np.median(np.array(sim), axis=0)
         assert real[:, 0].min() <= med[0] <= real[:, 0].max()
         assert real[:, 1].min() <= med[1] <= real[:, 1].max()
-        # and clearly noisier than the clean input (WDSI of clean frames is ~0.25)
+        # and clearly noisier than the clean input
         assert med[1] > 0.35

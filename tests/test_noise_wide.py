@@ -102,7 +102,7 @@ def test_config_overrides_from_plain_data_reach_the_training_stream():
 
     faint, strong = error_ratio({"strength": [0.01, 0.02], "temporal_sigma": [0.001, 0.002]}), error_ratio(
         {"strength": [3.0, 4.0], "temporal_sigma": [0.001, 0.002]})
-    assert faint < 0.1 and strong > 1.0, (faint, strong)  # 0.05 (quantisation, defects) against 1.85
+    assert faint < 0.1 and strong > 1.0, (faint, strong)  # faint: quantisation, defects; strong: above the scene
 
 
 def test_train_config_names_a_bad_wide8_option():

@@ -1,7 +1,7 @@
 """MonoOdometry on rendered corridor sequences (tests/scenes.py) with known trajectories.
 
-Bound: on clean frames the ATE after Sim(3) is under 2 % of the path length (measured: about
-0.2-0.3 %), with every frame located.
+Bound: on clean frames the ATE after Sim(3) is under 2 % of the path length, with every frame
+located.
 """
 
 from __future__ import annotations
@@ -168,7 +168,7 @@ def test_synthetic_sequence_clean_corridor():
     r = odo.result()
     m = evaluate_trajectory(seq.ground_truth(), r.trajectory)
     assert r.reinitialisations == 0 and m.coverage > 0.9
-    assert m.ate_percent < 2.0, m  # measured 0.28 % of 2.15 m
+    assert m.ate_percent < 2.0, m  # the module's bound
 
 
 def _static_pattern_frames(n: int = 300, n_static: int = 120, n_moving: int = 30, seed: int = 0):

@@ -310,7 +310,7 @@ def test_obv_extrinsics_composed_through_the_rgb_camera(tmp_path, monkeypatch):
     # = (0.2, 0.01, 0); plus R^T (0.02, -0.03, -0.01) = (-0.03, -0.02, -0.01): the ~0.2 m lever arm
     np.testing.assert_allclose(seq.T_body_cam[:3, 3], [0.17, -0.01, -0.01], atol=1e-12)
     assert seq.gt_frame == "camera"
-    # the GT now holds camera poses: frame 0's body pose is the identity, so the camera sits at t_bc
+    # the reader's GT holds camera poses: frame 0's body pose is the identity, so the camera sits at t_bc
     np.testing.assert_allclose(seq.ground_truth().positions[0], T_bc[:3, 3], atol=1e-9)
     assert any("RGB camera" in n for n in seq.calibration.notes)
 

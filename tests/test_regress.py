@@ -233,7 +233,7 @@ def test_failed_trials_rank_worst_and_are_not_dropped():
 
 
 def test_the_band_rule_would_pass_what_the_rank_test_catches():
-    """The old band rule: the new median beyond the baseline's min-max widened by a quarter of its
+    """A band rule: the new median beyond the baseline's min-max widened by a quarter of its
     width plus the tolerance. One baseline trial at 3x the median widens that band to hold a 1.5x
     regression whose every trial lies above the other twenty baseline trials; the rank test (a
     failed or wild trial is one rank, not a band edge) catches it."""
@@ -248,7 +248,7 @@ def test_the_band_rule_would_pass_what_the_rank_test_catches():
 
 def test_share_of_working_trials_is_judged_in_every_row():
     # every baseline trial worked: three working of seven now regresses; four of seven does not reach
-    # this level; neither row is Fail, which the old rule needed before it judged the share at all
+    # this level; neither row is Fail, which a rule judging the share only in Fail rows would need
     sv = share_verdict([1] * 21, [1, 1, 1, 0, 0, 0, 0], level=0.01)
     assert sv.status == "regressed" and sv.p == pytest.approx(0.0017094, rel=1e-4)
     assert share_verdict([1] * 21, [1, 1, 1, 1, 0, 0, 0], level=0.01).p == pytest.approx(0.010684, rel=1e-4)
@@ -347,7 +347,7 @@ def test_suite_is_deterministic(tiny_baseline):
 def test_a_check_draws_other_trials_than_the_baseline(tiny_baseline):
     """The baseline records its seeds; a check runs CHECK_SEED_OFFSET above them, so its trials are
     fresh draws: none of its seeds is the baseline's and its first trials are not the baseline's
-    first trials (as they were when both ran at the run's own seed)."""
+    first trials (as they would be if both ran at the run's own seed)."""
     from harness.regress import regress
 
     suite, base = tiny_baseline
@@ -394,8 +394,7 @@ def test_a_weaker_denoiser_under_a_stronger_ones_row_is_caught(tiny_baseline, ca
 def test_a_broken_odometry_is_caught(tiny_baseline, capsys):
     """PnP's inlier threshold three times too loose (outliers enter the poses and stay in the map):
     the ATE moves beyond its margin and the rank test finds it. The gyro prior dropped is not such a
-    break here: on these 30 fps synthetic paths the constant-velocity prior does as well
-    (bench/README.md, "What the gate catches")."""
+    break here: on these 30 fps synthetic paths the constant-velocity prior serves as well."""
     suite, base = tiny_baseline
     rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--param", "odometry.pnp_reproj_px=6",
                "--quiet"])
@@ -456,7 +455,7 @@ def test_default_suite_passes_against_committed_baseline():
 def _tidy_works_more_often_than_the_noisy_input_in_the_vio(rows, seqs):
     """The VIO on TIDY's frames works in at least as many of the check's trials as on the noisy
     input on every sequence, and in more over the three; on the atrium the noisy input fails in
-    most trials (it works in one of the baseline's fifteen)."""
+    most trials."""
     ok = {(s, v): sum(rows[f"{s}/{v}"]["trials"]["success"]) for s in seqs for v in ("none", "tidy")}
     assert all(ok[s, "tidy"] >= ok[s, "none"] for s in seqs), ok
     assert sum(ok[s, "tidy"] for s in seqs) > sum(ok[s, "none"] for s in seqs), ok
@@ -509,13 +508,12 @@ def _trial_vals(row, metric):
 
 
 def _tidy_beats_the_noisy_input(rows):
-    """What holds of "TIDY beats the noisy input" over 7 perturbation trials, on every CPU path tried
-    (bench/README.md, "Numbers that hold on another CPU"): on the corridor TIDY's whole ATE band lies
-    below the noisy input's; on the atrium the noisy input fails (most trials never initialise) and
-    TIDY works in every trial; on the room the rank test leaves the ATE undecided (the baseline's 21
-    trials a side: ratio 0.86, p 0.44, docs/results/baseline_verdicts.md), but TIDY tracks the
-    whole sequence in every trial and the noisy input only about three quarters of it. On all three
-    TIDY's static-feature band (tracks stuck to the fixed pattern) lies below the noisy input's."""
+    """What holds of "TIDY beats the noisy input" over 7 perturbation trials: on the corridor TIDY's
+    whole ATE band lies below the noisy input's; on the atrium the noisy input fails (most trials
+    never initialise) and TIDY does not; on the room the rank test leaves the ATE undecided
+    (docs/results/baseline_verdicts.md), but every TIDY trial covers more than a tenth more of the
+    sequence than the noisy input. On all three TIDY's static-feature band (tracks stuck to the
+    fixed pattern) lies below the noisy input's."""
     c, a, r = ("vo/corridor_circle_320x256_indoor_severe_s0", "vo/atrium_circle_320x256_indoor_severe_s1",
                "vo/room_eight_320x256_indoor_severe_s2")
     assert max(_trial_vals(rows[f"{c}/tidy"], "ate_rmse")) < min(_trial_vals(rows[f"{c}/none"], "ate_rmse"))

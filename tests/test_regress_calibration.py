@@ -1,4 +1,4 @@
-"""The regression gate's error rates, measured (harness.regress.calibration): on synthetic trials
+"""The regression gate's error rates, estimated (harness.regress.calibration): on synthetic trials
 with a known spread, and on the committed baseline's own trials (harness/suites/default.json). No
 pipeline runs here."""
 
@@ -44,9 +44,9 @@ def test_a_split_draw_is_without_replacement_and_rebuilds_the_row():
 
 
 def test_a_known_shift_is_detected_at_the_stated_power():
-    """A 1.5x ATE on rows whose 21 trials spread by a log-sd of 0.1 (the tightest rows of the default
-    suite, e.g. the oracle on the corridor) is caught in every draw; at a log-sd of 0.3 (the wider half
-    of the suite's rows) it is caught rarely: the gate's power depends on the row's spread."""
+    """A 1.5x ATE on rows whose 21 trials spread by a log-sd of 0.1 (a tight row, such as the oracle's)
+    is caught in every draw; at a log-sd of 0.3 (a wide row) it is caught rarely: the gate's power
+    depends on the row's spread."""
     tight = power(_rows(5, 0.1), {"vo": 7}, ATE, factor=1.5, draws=100)
     assert tight.median == 1.0 and tight.range[0] >= 0.98
     wide = power(_rows(5, 0.3), {"vo": 7}, ATE, factor=1.5, draws=100)
@@ -84,9 +84,10 @@ def test_a_bootstrap_would_understate_the_false_alarm_rate():
 # ------------------------------------------------------------------- the committed baseline
 
 STATED_FALSE_ALARMS = 0.015
-"""The bound the suite YAML and the README state for a default-suite run's false-alarm rate."""
+"""The bound on a default-suite run's false-alarm rate (the per-metric level aims at about 1 %)."""
 STATED_POWER_MEDIAN = 0.08
-"""The median power for a 1.5x ATE over the vo rows the README and the suite YAML state."""
+"""The committed baseline's median power for a 1.5x ATE over the vo rows (pinned: rewriting the
+baseline moves it)."""
 
 
 @pytest.fixture(scope="module")
@@ -96,9 +97,9 @@ def committed():
 
 @pytest.mark.slow
 def test_committed_baseline_false_alarm_rate_is_within_the_stated_bound(committed):
-    """The measurement the README and the suite YAML quote, draw for draw (`harness regress
-    --calibrate 2000`): the false-alarm rate per suite run under its stated bound, the median power
-    for a 1.5x ATE over the vo rows as stated."""
+    """What `harness regress --calibrate 2000` gives on the committed baseline, draw for draw: the
+    false-alarm rate per suite run under its bound, the median power for a 1.5x ATE over the vo rows
+    as pinned."""
     suite, doc = committed
     assert check_trials_of(suite) == {"vo": 7, "tio": 5, "depth": 1}
     cal = calibrate(suite, doc, draws=2000, power_draws=400)
@@ -110,7 +111,7 @@ def test_committed_baseline_false_alarm_rate_is_within_the_stated_bound(committe
     for seq in ("vo/corridor_circle_320x256_indoor_severe_s0/clean",
                 "vo/corridor_circle_320x256_indoor_severe_s0/destripe"):
         assert per[seq] >= 0.9, cal.text()
-    # a tio split cannot reach the level: those rows are named, not measured
+    # a tio split cannot reach the level: those rows are named, not estimated
     tio = sorted(k for k in per if k.startswith("tio/"))
     assert cal.power.unreachable == tio == cal.false_alarms.unreachable and len(tio) == 9
     assert max(per[k] for k in tio) <= 0.1 and "cannot reach the level" in cal.text()  # share false alarms only

@@ -26,7 +26,7 @@ def bags(tmp_path_factory):
 
 
 def _metrics(res):
-    """Every metric but the measured times (denoise_ms_mean/median, ...), which differ run to run."""
+    """Every metric but the timings (denoise_ms_mean/median, ...), which differ run to run."""
     return {k: {v: {m: x for m, x in vm.items() if "_ms" not in m and m != "wall_s"}
                 for v, vm in u["metrics"]["variants"].items()} for k, u in res.units.items()}
 

@@ -122,9 +122,9 @@ def _integrate(batches, R, v, p):
 def test_imu_integration_reproduces_gt(imu_noise, rot_tol_deg, pos_tol_m):
     """Integrating 1 s of IMU from the true initial state lands on the GT camera pose.
 
-    Noise off: rotation < 0.01 deg, position < 1 mm (discretisation only; measured 0.0002 deg,
-    0.1 mm). Noise on (OBV-like densities, bias ~0.003 rad/s and ~0.03 m/s^2 per axis): rotation
-    < 1 deg, position < 10 cm (measured 0.36 deg, 2.4 cm with seed 0, mostly the gyro bias).
+    Noise off: rotation < 0.01 deg, position < 1 mm (discretisation only, far inside both). Noise on
+    (OBV-like densities, bias ~0.003 rad/s and ~0.03 m/s^2 per axis): rotation < 1 deg, position
+    < 10 cm, bounds with room for what a second of that bias (mostly the gyro's) adds.
     """
     seq = SyntheticSequence("corridor", "eight", frames=32, noise="clean", width=32, height=24, imu_noise=imu_noise)
     # Only the IMU is needed: use the sequence's own per-frame batches without rendering.
@@ -170,9 +170,9 @@ RIGS = {
 def test_rig_imu_integrates_to_the_trajectory(rig, monkeypatch):
     """Every rig of the matrix (extrinsic, lever arm, rate, time shift as data): 3 s of its ideal IMU
     (1 kHz, so the discretisation stays sub-millimetre) integrated from the true IMU state land on the
-    IMU's true position within 0.5 mm (measured 0.04 mm at most), a check written apart from the
-    estimator (no gtsam, no ImuBuffer). With the lever arm's terms left out of the specific force, the
-    rigs with a lever arm miss by 13-29 mm: the check sees a generator that ignores the lever arm."""
+    IMU's true position within 0.5 mm, a check written apart from the estimator (no gtsam, no
+    ImuBuffer). With the lever arm's terms left out of the specific force, the rigs with a lever arm
+    miss by more than 5 mm: the check sees a generator that ignores the lever arm."""
     params = dict(frames=200, noise="clean", width=32, height=24, imu_noise=False, fps=20.0, imu_rate_hz=1000.0)
     params.update(RIGS[rig])
     seq = SyntheticSequence(scene="corridor", **params)
@@ -390,7 +390,8 @@ def test_box_culling_changes_nothing(scene):
 
 def test_undistort_points_inverts_the_distortion_in_the_corners():
     """Undistorted pixels re-distorted land on the pixels they came from, corners included, to 1e-6 px;
-    OpenCV's default five fixed-point steps miss there by 0.2 px (a radial bias the VIO reads as scale)."""
+    OpenCV's default five fixed-point steps miss there by a fraction of a pixel (a radial bias the VIO
+    reads as scale)."""
     import cv2
 
     cam = synthetic_camera(640, 512, distortion=True)

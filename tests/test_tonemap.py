@@ -232,7 +232,7 @@ def test_fieldscale_local_adaptivity_beats_global():
     assert fieldscale(x)[cool].std() > 3 * minmax(x)[cool].std()
 
 
-# Speed (fieldscale at 640x512, a few ms a frame) is measured by bench/tonemap_speed.py, not asserted here.
+# Speed is timed by bench/tonemap_speed.py, not asserted here.
 
 
 def test_fieldscale_video_smooths_grids():

@@ -119,11 +119,11 @@ def test_without_dither_the_trials_differ_only_in_their_seeds():
 
 def test_oracle_clean_frames_get_their_own_tone_range():
     """The noisy frames' range (sensor offset and drift included) clips the clean ones; the oracle
-    maps its own: room/eight's clean frames used to lose a third of their pixels to 0."""
+    maps its own, and on room/eight its frames keep the texture to track."""
     seq = SyntheticSequence("room", "eight", frames=40, noise="indoor_severe", width=320, height=256, seed=2)
     res = harness.run("tio", seq, variants=["clean"], trials=1, sinks=False)
     m = res.variants["clean"].metrics
-    assert m["features_per_frame"] > 80, m["features_per_frame"]  # was 25 with the shared range
+    assert m["features_per_frame"] > 80, m["features_per_frame"]  # a shared range clips enough to fall far below
 
 
 def test_pattern_gain_scales_the_column_pattern():

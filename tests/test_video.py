@@ -202,7 +202,7 @@ def test_the_registered_fit_learns_column_offsets_wider_than_the_high_pass_filte
         col -= np.polyval(np.polyfit(np.arange(W), col, 1), np.arange(W))  # mean and slope show in no difference
         err[name] = float(col.std())
         assert est.registered > 60
-    # measured: 0.51 against 4.84 (the wide part is 12 grey levels)
+    # the registered profiles recover the wide part of the column pattern the high-pass cannot see
     assert err["profiles"] < 0.25 * err["high-pass only"], err
 
 
@@ -234,7 +234,7 @@ def _opened(frames, cfg: FpnConfig = FpnConfig(), moving=None) -> int:
 
 def test_the_gate_opens_on_a_low_contrast_pan_and_stays_shut_for_a_moving_object():
     pan, still = _low_contrast_pan(40), _low_contrast_pan(40, still=True)
-    # the registered gate: measured 34 of 39 pan frames, 0 of 39 still ones
+    # the registered gate: most pan frames open it, no still one does
     assert _opened(pan) >= 25 and _opened(still) == 0
     # the block gate alone cannot see this pan; a gate always open burns the still scene in
     assert _opened(pan, FpnConfig(register=False, block_gate=True)) <= 5
@@ -268,9 +268,9 @@ def test_an_estimate_that_holds_more_scene_than_pattern_is_not_applied():
         outs = [(v(noisy), noisy) for noisy, _ in frames[120:128]]
         return v.fpn, outs
     faint, outs = after_burn_in(0.1)
-    # measured: ratio 1.49 after 4 checks (the estimate adds energy), 0.18 for the strong pattern
+    # a faint pattern: the burnt-in estimate adds energy (ratio above 1); a strong one: it removes most
     assert faint.checks >= 2 and faint.check_ratio > 1.1 and not faint.converged, (faint.checks, faint.check_ratio)
-    np.testing.assert_array_equal(*outs[-1])  # passed through, not "corrected" with the old scene
+    np.testing.assert_array_equal(*outs[-1])  # passed through, not "corrected" with the burnt-in scene
     strong, outs = after_burn_in(1.0)
     assert strong.checks >= 2 and strong.check_ratio < 0.5 and strong.converged, (strong.checks, strong.check_ratio)
     assert not np.array_equal(*outs[-1])

@@ -43,22 +43,20 @@ def independent():
 
 
 def test_tidy_video_beats_single_frame_methods_and_its_stateless_self(own):
-    # measured (v1 network): AbsRel tidy_video_v1 0.094, tidy_v1 0.126, fpn_video 0.129,
-    # stateless 0.165, destripe 0.319
+    # v1 network: the temporal path beats every single-frame method and its stateless self
     a = {v: m["abs_rel"] for v, m in own.items()}
     for other in ("destripe", "tidy_v1", "fpn_video", "tidy_video_v1_nostate"):
         assert a["tidy_video_v1"] < 0.92 * a[other], (other, a)
     assert own["tidy_video_v1"]["density"] > own["tidy_v1"]["density"]
     assert own["tidy_video_v1"]["flicker"] < own["tidy_v1"]["flicker"]
-    # v2 (shipped lite2.pt, measured): tidy_video 0.098 against its stateless self 0.165.
-    # Single-frame v2 is within 2 % here (0.096): no temporal claim against it on this family.
+    # v2 (shipped lite2.pt): the claim is against its stateless self; single-frame v2 is not part
+    # of it on this family.
     assert a["tidy_video"] < 0.85 * a["tidy_video_nostate"], a
     assert own["tidy_video"]["density"] > own["tidy_video_nostate"]["density"]
 
 
 def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(independent):
-    # measured (v1 network): AbsRel tidy_video_v1 0.093, fpn_video 0.098, tidy_v1 0.147, stateless 0.201,
-    # destripe 0.311
+    # v1 network: the temporal path beats the single-frame methods and its stateless self
     a = {v: m["abs_rel"] for v, m in independent.items()}
     for other in ("destripe", "tidy_v1", "tidy_video_v1_nostate"):
         assert a["tidy_video_v1"] < 0.9 * a[other], (other, a)
@@ -66,18 +64,17 @@ def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(indepen
     assert independent["tidy_video_v1"]["a1"] >= independent["fpn_video"]["a1"]
     assert independent["tidy_video_v1"]["flicker"] < min(independent["tidy_v1"]["flicker"],
                                                          independent["fpn_video"]["flicker"])
-    # v2 (shipped lite2.pt, measured): tidy_video 0.083, fpn_video 0.098, single-frame tidy 0.103,
-    # stateless 0.192. With the registered estimate (tidy.video: the wide column offsets fitted to
-    # registered differences) the temporal path beats single-frame v2 here; the high-pass estimate
-    # alone (tidy_video_hp) gives 0.100 against 0.103, no claim.
+    # v2 (shipped lite2.pt): with the registered estimate (tidy.video: the wide column offsets fitted
+    # to registered differences) the temporal path beats single-frame v2 too; the high-pass estimate
+    # alone (tidy_video_hp) is not part of the claim.
     for other in ("destripe", "fpn_video", "tidy_video_nostate", "tidy"):
         assert a["tidy_video"] < 0.9 * a[other], (other, a)
 
 
 def test_v2_generalises_better_than_v1_on_the_independent_family(independent, own):
     """Single-frame TIDY-lite v2 against v1 on the noise family written apart from both generators:
-    AbsRel 0.103 against 0.147 (stage 3 weights; on the project's own camera model, where v1's
-    training family is, 0.096 against 0.127)."""
+    AbsRel more than 15 % lower and delta1 higher; on the project's own camera model, where v1's
+    training family is, AbsRel more than 15 % lower too."""
     a = {v: m["abs_rel"] for v, m in independent.items()}
     assert a["tidy"] < 0.85 * a["tidy_v1"], a
     assert independent["tidy"]["a1"] > independent["tidy_v1"]["a1"] + 0.02
@@ -182,7 +179,7 @@ def test_the_runner_hands_a_temporal_denoiser_the_gyro_rotation(monkeypatch):
     seq = SyntheticSequence("corridor", "circle", frames=12, noise="indoor_severe", width=160, height=128)
     harness.run("vo", seq, variants=["fpn_video"], sinks=False)
     assert seen[0] is None and all(isinstance(r, float) for r in seen[1:]) and len(seen) == 12
-    # the circle turns the view 0.4-1.2 px a frame at this size
+    # the circle turns the view by about a pixel a frame at this size
     assert 0.2 < min(seen[1:]) and max(seen[1:]) < 5.0, seen
     seen.clear()
     monkeypatch.setattr(SyntheticSequence, "has_imu", False)

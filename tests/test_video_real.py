@@ -50,7 +50,7 @@ def test_on_a_real_pan_the_temporal_path_beats_single_frame_tidy_and_the_estimat
     warm_t, tidy = _scores(den, noisy, clean)
     warm_v, video = _scores(VideoDenoiser(den), noisy, clean)
     _, fpn = _scores(VideoDenoiser(None), noisy, clean)
-    # measured: tidy_video 36.88, tidy 34.36, fpn_video 34.79 dB; warm-up +0.49 dB
+    # a 0.5 dB margin over each part alone: more than a frame-to-frame difference of the mean PSNR
     assert video > tidy + 0.5 and video > fpn + 0.5, (video, tidy, fpn)
     assert warm_v > warm_t - 0.1, (warm_v, warm_t)  # the warm-up costs nothing
 
@@ -60,7 +60,7 @@ def test_the_gate_opens_on_a_real_low_contrast_pan_and_stays_shut_on_real_still_
     est = FpnEstimator()
     for x in pan:
         est.step(x)
-    assert est.updates >= 20, est.updates  # measured 33 of 39 (the block gate alone: 1)
+    assert est.updates >= 20, est.updates  # most of the 39 moving frames (the block gate alone cannot see this pan)
     for name in ("tno_fire", "tno_fire_heli"):
         if not (shared_thermal / "seq" / name).is_dir():
             pytest.skip(f"no seq/{name}")

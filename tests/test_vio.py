@@ -3,10 +3,10 @@
 One clean synthetic corridor (640x512, 300 frames, the simulated IMU with its noise and bias) is
 tracked once; the estimators then run on the same track frames. "Small" is the same criterion for
 every case: an unaligned ATE (first pose on the ground truth's position and heading, nothing
-fitted) under ``UNALIGNED_OK``. The VIO meets it (0.037 m measured over a 7.2 m path); the
-vision-only front-end cannot (its scale is unobservable: 3.59 m), and neither can the VIO without
-the accelerometer (3.62 m), with the accelerometer's sign flipped (never initialises), with its gyro
-zeroed or flipped, or with the camera-IMU rotation 20 degrees off (0.58 m).
+fitted) under ``UNALIGNED_OK``. The VIO meets it; the vision-only front-end cannot (its scale is
+unobservable), and neither can the VIO without the accelerometer, with the accelerometer's sign
+flipped (never initialises), with its gyro zeroed or flipped, or with the camera-IMU rotation 20
+degrees off.
 """
 
 from __future__ import annotations
@@ -76,20 +76,20 @@ def vio_run(corridor):
 def test_vio_observes_scale_and_gravity_the_front_end_does_not(corridor, vio_run):
     res, m = vio_run
     assert res.reinitialisations == 0 and m.coverage > 0.95, m
-    assert _small(m), m  # measured 0.037 m
-    # the smoother's output (0.42 % of 7.2 m); the online output misses (0.51 %)
+    assert _small(m), m  # metric scale from the IMU
+    # the bound lies between the smoother's output and the online output's, which misses it
     assert m.ate_alignment == "4dof" and m.ate_percent < 0.47, m
     assert m.ate_unaligned_rmse > m.ate_rmse, m  # nothing fitted: never below the 4-DoF optimum
-    assert m.rpe_t_rel_pct < 3.0, m  # measured 2.1 % over 10-50 % of the path
+    assert m.rpe_t_rel_pct < 3.0, m  # the relative error over 10-50 % of the path
     _, mono = _run(corridor, mono=True)
-    assert not mono.failed and mono.ate_percent < 0.5, mono  # the front-end is good up to scale (0.10 %)
-    assert not _small(mono) and mono.ate_unaligned_rmse > 1.0, mono  # measured 3.59 m
+    assert not mono.failed and mono.ate_percent < 0.5, mono  # the front-end is good up to scale
+    assert not _small(mono) and mono.ate_unaligned_rmse > 1.0, mono  # no metric scale: metres off
 
 
 @pytest.mark.slow
 def test_vio_without_accelerometer_fails(corridor):
     _, m = _run(corridor, VioConfig(use_accel=False))
-    assert not _small(m), m  # measured 3.62 m: the scale is the front-end's unit baseline
+    assert not _small(m), m  # the scale stays the front-end's unit baseline
 
 
 @pytest.mark.slow
@@ -104,9 +104,9 @@ def test_vio_with_flipped_accelerometer_sign_fails(corridor):
 
 @pytest.mark.slow
 def test_measured_pixel_noise_weighs_clean_tracks_closer(corridor, vio_run):
-    """``pixel_sigma_auto`` reads the tracks' noise off the initial adjustment (clean frames: about
-    0.18 px, against the fixed 1 px) and weighs them by it against the IMU: the 4-DoF ATE falls to
-    under 0.3 % of the path (0.20 %), which the fixed 1 px misses (0.42 %)."""
+    """``pixel_sigma_auto`` reads the tracks' noise off the initial adjustment (on clean frames well
+    under the fixed 1 px) and weighs them by it against the IMU: the 4-DoF ATE falls under 0.3 % of
+    the path, which the fixed 1 px misses."""
     _, fixed = vio_run
     seq, frames = corridor
     est = Vio(VioConfig(pixel_sigma_auto=True), seq.camera, seq.T_imu_cam)
@@ -140,13 +140,13 @@ def test_vio_with_wrong_extrinsic_rotation_fails(corridor):
     T = seq.T_imu_cam.copy()
     T[:3, :3] = T[:3, :3] @ so3_exp(np.radians([20.0, 0.0, 0.0]))
     _, m = _run(corridor, T_imu_cam=T)
-    assert not _small(m), m  # measured 0.58 m
+    assert not _small(m), m  # the gyro's rotations disagree with the camera's
 
 
 @pytest.mark.slow
 def test_time_offset_degrades_and_the_stated_offset_restores(corridor, vio_run):
-    """IMU stamps 30 ms early (``t_stamp = t_true - 0.03``): a 2.3x larger ATE when the estimator is
-    not told; told ``time_offset_s=-0.03`` it integrates the same samples at the same true times."""
+    """IMU stamps 30 ms early (``t_stamp = t_true - 0.03``): a clearly larger ATE when the estimator
+    is not told; told ``time_offset_s=-0.03`` it integrates the same samples at the same true times."""
     _, base = vio_run
 
     def early(b):
@@ -154,7 +154,7 @@ def test_time_offset_degrades_and_the_stated_offset_restores(corridor, vio_run):
 
     _, off = _run(corridor, imu_map=early)
     _, fixed = _run(corridor, VioConfig(time_offset_s=-0.03), imu_map=early)
-    assert off.ate_rmse > 1.5 * base.ate_rmse, (off, base)  # measured 0.071 m against 0.031 m
+    assert off.ate_rmse > 1.5 * base.ate_rmse, (off, base)  # the samples integrated at the wrong times
     assert math.isclose(fixed.ate_rmse, base.ate_rmse, rel_tol=0.05), (fixed, base)
 
 
@@ -271,11 +271,10 @@ def _run_rig(rig, config=None, T_imu_cam=None, mono=False):
 
 @pytest.mark.slow
 def test_vio_on_a_rig_it_was_not_tuned_on(walk_rig):
-    """On the held-out walk rig the VIO stays under 0.6 % of the 9.1 m path (0.38-0.47 % over three
-    trials; the target is 0.5 %) with metres of scale observed (unaligned ATE under 0.2 m). Each simplest
-    wrong alternative misses: the vision-only front-end has no scale (unaligned 21 m), the VIO with the
-    lever arm ignored is 1.3-1.8x worse, and told that the stamps still carry the shift (a wrong sign
-    of the calibration) 2.9-3.6x worse."""
+    """On the held-out walk rig the VIO stays under 0.6 % of the path with metres of scale observed
+    (unaligned ATE under 0.2 m). Each simplest wrong alternative misses: the vision-only front-end has
+    no scale, the VIO with the lever arm ignored is more than 15 % worse, and the VIO told that the
+    stamps still carry the shift (a wrong sign of the calibration) more than 2x worse."""
     m = _run_rig(walk_rig)
     assert not m.failed and m.ate_percent < 0.6 and m.ate_unaligned_rmse < 0.2, m
     mono = _run_rig(walk_rig, mono=True)

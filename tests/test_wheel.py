@@ -85,7 +85,7 @@ def test_harness_run_vo_and_tio_from_the_installed_presets(installed):
     header = lines[1].split()
     assert header[1:4] == ["ATE", "[m]", "ATE"] and "unaligned" in header and "success" in header, lines[1]
     tidy = next(ln.split() for ln in lines if ln.startswith("tidy"))
-    assert float(tidy[1]) < 0.1, proc.stdout  # 4-DoF ATE [m] on a 2.7 m path (measured 0.049)
+    assert float(tidy[1]) < 0.1, proc.stdout  # 4-DoF ATE [m]: within 10 cm on the 120-frame corridor
     assert (installed["tmp"] / "runs" / "tio").is_dir() and (installed["tmp"] / "runs" / "vo").is_dir()
 
 
