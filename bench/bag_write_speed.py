@@ -1,7 +1,7 @@
 """Write speed of the OdomBeyondVision-style ROS1 bag writer, separated from rendering.
 
 Renders ``--frames`` synthetic frames once into memory (noisy + clean mono16, depth 32FC1, IMU,
-ground truth), then times :func:`harness.datasets.obv.write_obv_bag` on them, uncompressed and with
+ground truth), then times :func:`harness.datasets.obv.writer.write_obv_bag` on them, uncompressed and with
 LZ4 chunks; also prints the render time per frame for the same frames.
 
     .venv/bin/python bench/bag_write_speed.py --frames 60
@@ -28,7 +28,7 @@ def main() -> int:
     args = ap.parse_args()
 
     from harness.core.sequence import Sequence
-    from harness.datasets.obv import write_obv_bag
+    from harness.datasets.obv.writer import write_obv_bag
     from harness.datasets.synthetic import SyntheticSequence
 
     syn = SyntheticSequence(scene="corridor", trajectory="circle", frames=args.frames, noise="indoor_severe",

@@ -473,7 +473,7 @@ def _copy_and_denoise(reader, src: Path, out: _Output, wmap: dict, wimg: dict, d
 def _finish(kind: str, src: Path, dst: Path, inner: Path, tmpdir: Path, force: bool) -> None:
     """Put the closed bag in place: ROS1 calibration texts beside OUT first, then the bag itself."""
     if kind == "ros1":
-        from harness.datasets.obv import calibration_beside
+        from harness.datasets.obv.calibration import calibration_beside
 
         for side_src, side_dst in zip(calibration_beside(src), calibration_beside(dst)):
             if side_src.is_file():

@@ -70,7 +70,7 @@ def ros2_image_bag(path: Path, storage: str = "sqlite3", n: int = 5, w: int = 40
 def synthetic_obv_bag(path: Path, frames: int = 90, width: int = 320, height: int = 256, seed: int = 0,
                       noise: str = "indoor_severe") -> Path:
     """A synthetic corridor written as an OdomBeyondVision bag (with calibration text beside it)."""
-    from harness.datasets.obv import write_obv_bag
+    from harness.datasets.obv.writer import write_obv_bag
     from harness.datasets.synthetic import SyntheticSequence
 
     seq = SyntheticSequence("corridor", "circle", frames=frames, width=width, height=height, seed=seed, noise=noise)

@@ -57,7 +57,9 @@ def _tio(variant_params=None):
 
 
 def _obv(bag, image_topic=TOPIC):
-    from harness.datasets.obv import ObvBagSequence, ObvTopics, load_calibration
+    from harness.datasets.obv.bag import ObvBagSequence
+    from harness.datasets.obv.calibration import load_calibration
+    from harness.datasets.obv.topics import ObvTopics
 
     return ObvBagSequence(bag, load_calibration(bag, None, None, None), ObvTopics(image=image_topic),
                           name="corridor", dataset="synthetic", gt_frame="camera")

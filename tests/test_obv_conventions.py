@@ -32,7 +32,10 @@ from fixtures_formats import DT, H, KALIBR_TXT, T0, THERMAL_TXT, W, pattern
 
 from harness.core.sequence import CameraModel, Frame, ImuBatch, Sequence
 from harness.datasets.calib import parse_kalibr_report
-from harness.datasets.obv import ObvBagSequence, ObvExtractedSequence, load_calibration, write_obv_bag
+from harness.datasets.obv.bag import ObvBagSequence
+from harness.datasets.obv.calibration import load_calibration
+from harness.datasets.obv.extracted import ObvExtractedSequence
+from harness.datasets.obv.writer import write_obv_bag
 
 SHIFT_S = -0.0288  # the handheld rig's Kalibr shift (calibration/Handheld_imu_cam.txt, rounded)
 SHIFT_NS = -28_800_000

@@ -37,7 +37,7 @@ def test_obv_handheld_gt_from_the_separate_gt_bag(tmp_path, capsys):
     seq = open_sequence("H_atrium", root=root)
     gt = seq.ground_truth()
     assert len(gt) == 5 and gt.t_ns[0] == T0 and seq.gt_source == str(root / "gt" / "gt_44.bag")
-    from harness.datasets.obv import read_gt_bag
+    from harness.datasets.obv.gt import read_gt_bag
 
     body = read_gt_bag(root / "gt" / "gt_44.bag", "/aft_mapped_to_init")
     np.testing.assert_allclose(body.positions[-1], [0.4, 0.8, 1.2])

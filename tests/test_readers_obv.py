@@ -13,9 +13,11 @@ from fixtures_formats import (
 )
 
 from harness.datasets.calib import parse_kalibr_report, parse_thermal_txt
-from harness.datasets.obv import (
-    ObvBagSequence, ObvExtractedSequence, ObvTopics, load_calibration, topic_csv_name, write_obv_bag,
-)
+from harness.datasets.obv.bag import ObvBagSequence
+from harness.datasets.obv.calibration import load_calibration
+from harness.datasets.obv.extracted import ObvExtractedSequence
+from harness.datasets.obv.topics import ObvTopics, topic_csv_name
+from harness.datasets.obv.writer import write_obv_bag
 from harness.datasets.rosbag import decode_image
 from harness.errors import HarnessError
 

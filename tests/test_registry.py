@@ -194,7 +194,7 @@ def test_synthetic_generated_once_atomically(tmp_path, monkeypatch):
     def boom(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("harness.datasets.obv.write_obv_bag", boom)
+    monkeypatch.setattr("harness.datasets.obv.writer.write_obv_bag", boom)
     with pytest.raises(KeyboardInterrupt):
         open_sequence("tiny", registry=reg)
     assert not list((tmp_path / "cache" / "synthetic").iterdir())  # no half-written cache left

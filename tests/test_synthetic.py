@@ -196,7 +196,10 @@ def test_rig_time_shift_stamps_the_imu_clock_and_survives_the_bag(tmp_path):
     """A rig whose IMU stamps carry a time shift: the IMU samples on its own clock's grid (camera-clock
     stamps + shift are multiples of 1/rate), the values are the true ones at the camera-clock stamps,
     and the OBV bag written from it states the shift and reads back the same camera-clock stamps."""
-    from harness.datasets.obv import ObvBagSequence, ObvTopics, load_calibration, write_obv_bag
+    from harness.datasets.obv.bag import ObvBagSequence
+    from harness.datasets.obv.calibration import load_calibration
+    from harness.datasets.obv.topics import ObvTopics
+    from harness.datasets.obv.writer import write_obv_bag
 
     shift = -0.0288
     seq = SyntheticSequence("corridor", "walk", frames=6, noise="clean", width=32, height=24, imu_noise=False,

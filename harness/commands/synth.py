@@ -70,7 +70,7 @@ def write_sequence(seq, fmt: str, out: Path, name: str, progress=None) -> Path:
 
     out = Path(out)
     if fmt == "obv":
-        from harness.datasets.obv import write_obv_bag
+        from harness.datasets.obv.writer import write_obv_bag
 
         return Path(write_obv_bag(seq, out / f"{name}.bag", progress=progress))
     if fmt == "ms2":

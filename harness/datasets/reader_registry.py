@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 
 #: Path sniffing asks the readers in this order, then the plug-ins in the order installed.
 BUILTIN_READERS: dict[str, str] = {
-    "obv": "harness.datasets.readers.obv:ObvReader",
+    "obv": "harness.datasets.obv.adapter:ObvReader",
     "ms2": "harness.datasets.readers.ms2:MS2Reader",
     "vivid_folder": "harness.datasets.readers.vivid:VividFolderReader",
     "scantir_raw": "harness.datasets.readers.scantir:ScanTirRawReader",

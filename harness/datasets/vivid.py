@@ -387,7 +387,7 @@ class VividBagSequence(BagSequence):
         return Trajectory.from_matrices(traj.t_ns, traj.matrices() @ self.T_body_cam)
 
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
-        from harness.datasets.obv import _check_gt_overlap, interpolate_pose
+        from harness.datasets.poses import check_gt_overlap, interpolate_pose
 
         gt = self.ground_truth()
         hits, t0, t1 = 0, None, None
@@ -399,7 +399,7 @@ class VividBagSequence(BagSequence):
                 hits += fr.gt_pose is not None
             yield fr
         if gt is not None and len(gt) and t0 is not None and hits == 0:
-            _check_gt_overlap(gt, t0, t1, self.gt_csv)
+            check_gt_overlap(gt, t0, t1, self.gt_csv)
 
 
 class ShinVividSequence(Sequence):

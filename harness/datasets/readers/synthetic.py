@@ -1,7 +1,7 @@
 """The synthetic reader: rendered sequences, cached as OBV-style bags and read back through the OBV reader.
 
 A sequence is rendered on first use by :class:`harness.datasets.synthetic.SyntheticSequence` from
-its ``datasets.yaml`` parameters, written with :func:`harness.datasets.obv.write_obv_bag` into
+its ``datasets.yaml`` parameters, written with :func:`harness.datasets.obv.writer.write_obv_bag` into
 ``<root>/<name>-<params hash>/`` (root ``${TIDY_CACHE:-~/.cache/tidy-harness}/synthetic``; built
 in a temporary folder and renamed, so an interrupted first use leaves no broken cache), and then
 read back as an OBV bag, so the real reader path is exercised.
@@ -32,7 +32,9 @@ class SyntheticReader(ReaderBase):
         return bag
 
     def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
-        from harness.datasets.obv import ObvBagSequence, ObvTopics, load_calibration
+        from harness.datasets.obv.bag import ObvBagSequence
+        from harness.datasets.obv.calibration import load_calibration
+        from harness.datasets.obv.topics import ObvTopics
 
         bag = ensure_synthetic(ds, seq, root, progress=options.progress)
         cal = load_calibration(bag, None, None, None)  # the calibration text written beside the bag
@@ -79,7 +81,7 @@ def ensure_synthetic(ds: DatasetConfig, seq: SequenceConfig, root: str | Path | 
                      progress: Callable[[int, int], None] | None = None) -> Path:
     """Render and write the synthetic bag unless cached; returns the bag path. The cache folder
     appears whole or not at all; when two processes render it at once, the first one's is kept."""
-    from harness.datasets.obv import write_obv_bag
+    from harness.datasets.obv.writer import write_obv_bag
     from tidy.fileio import atomic_folder
 
     final = synthetic_dir(ds, seq, root)

@@ -1,4 +1,4 @@
-"""The OdomBeyondVision reader: a sensor bag or the toolkit's extracted folder, with its calibration and GT.
+"""The OdomBeyondVision adapter: a sensor bag or the toolkit's extracted folder, with its calibration and GT.
 
 Registered sequences are found by bag name anywhere under a root, or as an extracted folder
 (``<root>/<folder, sequence or bag stem>/thermal/``). Calibration, first found wins: texts beside
@@ -15,13 +15,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from harness.datasets.locate import bag_index, locate_under_roots, root_of
+from harness.datasets.locate import locate_under_roots, root_of
 from harness.datasets.reader import OpenOptions
 from harness.datasets.schema import expand
 
 if TYPE_CHECKING:
     from harness.core.sequence import Sequence
     from harness.datasets.schema import DatasetConfig, SequenceConfig
+
 
 def _is_bag(path: Path) -> bool:
     return path.is_file() and path.suffix == ".bag" or path.is_dir() and (path / "metadata.yaml").is_file()
@@ -32,7 +33,7 @@ class ObvReader:
 
     def recognise(self, path: Path) -> bool:
         """A bag holding the OBV thermal topic, or a folder with ``thermal/*.png``."""
-        from harness.datasets.obv import ObvTopics
+        from harness.datasets.obv.topics import ObvTopics
         from harness.datasets.rosbag import open_bag
         from harness.errors import HarnessError
 
@@ -55,9 +56,11 @@ class ObvReader:
         return locate_under_roots(ds, seq, root, extracted)
 
     def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
-        from harness.datasets.obv import (
-            ObvBagSequence, ObvExtractedSequence, ObvTopics, body_cam_from_lidar, load_calibration,
-        )
+        from harness.datasets.obv.bag import ObvBagSequence
+        from harness.datasets.obv.calibration import body_cam_from_lidar, load_calibration
+        from harness.datasets.obv.extracted import ObvExtractedSequence
+        from harness.datasets.obv.gt import find_gt_bag
+        from harness.datasets.obv.topics import ObvTopics
 
         loc = self.locate(ds, seq, root)
         base = root_of(ds, loc, root)
@@ -84,7 +87,10 @@ class ObvReader:
     def open_path(self, path: Path, options: OpenOptions, ds: DatasetConfig | None) -> Sequence:
         """With a bag come the calibration texts beside it, its IMU and its GT topic; another image
         topic (``options.image_topic``) reads the bag as a plain one."""
-        from harness.datasets.obv import ObvBagSequence, ObvExtractedSequence, ObvTopics, load_calibration
+        from harness.datasets.obv.bag import ObvBagSequence
+        from harness.datasets.obv.calibration import load_calibration
+        from harness.datasets.obv.extracted import ObvExtractedSequence
+        from harness.datasets.obv.topics import ObvTopics
         from harness.datasets.readers.plain import BagReader, FolderReader
         from harness.datasets.schema import SequenceConfig
 
@@ -135,25 +141,3 @@ def _lidar_file(ds: DatasetConfig, seq: SequenceConfig, loc: Path, root: Path) -
     stem = loc.name if loc.is_dir() else loc.stem
     cands.append(loc.parent / f"{stem}_lidar.txt")
     return next((c for c in cands if c.is_file()), None)
-
-
-def find_gt_bag(rel: str | None, loc: Path, root: Path) -> tuple[Path | None, list[str]]:
-    """A sequence's separate GT bag (``gt/gt_<N>.bag``; OBV handheld), and the places looked.
-
-    Looked for beside the sensor bag (or extracted folder), one folder up (``Rosbags/Handheld/gt/``
-    next to ``Rosbags/Handheld/<platform>/``), under the dataset root, and by file name anywhere
-    under the root.
-    """
-    if not rel:
-        return None, []
-    here = loc.parent
-    cands = [here / rel, here.parent / rel, root / rel]
-    looked = []
-    for c in cands:
-        if str(c) not in looked:
-            looked.append(str(c))
-        if c.is_file():
-            return c, looked
-    hits = bag_index(root).get(Path(rel).name, []) if root.is_dir() else []
-    looked.append(f"{Path(rel).name} anywhere under {root}")
-    return (hits[0] if hits else None), looked
