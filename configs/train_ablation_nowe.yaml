@@ -2,7 +2,7 @@
 # All five ablation configs (train_ablation_*.yaml) share one small, equal budget: the `lite`
 # preset, seed 0, 2000 steps of batch 8 on 96x96 crops, cosine on the step clock, the same data
 # stream (sample i is a function of (seed, i) only) and the same held-out validation. Only the
-# named component differs. About 20-40 min each on one free CPU core (nodwt: ~4x longer).
+# named component differs (nodwt runs the network at full resolution, so it takes longest).
 #   tidy train --config configs/train_ablation_nowe.yaml --out runs/train/ablation_nowe
 name: ablation_nowe
 seed: 0

@@ -1,9 +1,8 @@
 # The shipped CPU model: the `lite` preset trained on a shared 2-core CPU with a wall-clock
 # budget. The cosine schedule runs on the time clock, so it anneals fully by the end of
 # max_minutes whatever speed the machine gives (steps are capped by max_steps).
-# threads: 1 on purpose: on these 2 cores shared with other jobs, torch with 2 threads ran a
-# lite step 15-30x SLOWER than with 1 thread (OpenMP threads spin-waiting on descheduled
-# partners; measured 08:25 UTC, load average ~12); set 2 on a quiet machine (~1.6x faster).
+# threads: 1 on purpose: on 2 cores shared with other jobs, OpenMP threads spin-wait on
+# descheduled partners and 2 threads run a step far slower than 1; set 2 on a quiet machine.
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite.yaml --out /work/train_runs/lite
 # Resume after an interruption (continues the schedule's clock from the checkpoint):
 #   tidy train --config configs/train_lite.yaml --out /work/train_runs/lite --resume /work/train_runs/lite/last.pt

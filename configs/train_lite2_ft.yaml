@@ -1,8 +1,7 @@
 # TIDY-lite v2, training stage 2 (not shipped): a fine-tune of stage 1 with a fresh, lower cosine
 # schedule, another seed, and twice the weight on Gaussian noise (0.25), for 25 minutes on 2 threads.
-# It gained 0.09 dB on Gaussian noise and moved the rest by less than 0.05 dB (tidy/weights/README.md).
-# init_from is where stage 1's command writes its checkpoint (or restore it from the git history:
-# tidy/weights/README.md, "Earlier checkpoints").
+# init_from is where stage 1's command writes its checkpoint (the model card in tidy/weights/ says
+# how to restore it from the git history).
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2_ft.yaml --out runs/train/lite2_ft
 name: lite2_ft
 seed: 1

@@ -1,12 +1,11 @@
 # TIDY-lite v2, training stage 3 (the shipped lite2.pt): a fine-tune of stage 1 aimed at the
-# real stripe-noisy images, where stage 1 leaves WDSI at 0.368 (clean median 0.279). Looking at
-# real_noisy/dls_nuc showed two gaps in the training distribution: column patterns up to about
-# twice to three times the scene's spread (two images), which stage 1's strength range (0.01..2,
-# log-uniform) rarely reached, and stripe structure a few columns wide that a 128-px crop sees
-# over too few rows. So: strength up to 4x the scene, 192-px crops (batch 6, about the same pixels
-# per step x1.7), more weight on wide8. The held-out families (bench/heldout_noise.py) stay unseen.
-# init_from is where stage 1's command writes its checkpoint (or restore it from the git history:
-# tidy/weights/README.md, "Earlier checkpoints"); resume this stage from train_state/lite2_s3/last.pt.
+# real stripe-noisy images (real_noisy/dls_nuc), whose column patterns reach a few times the
+# scene's spread and whose stripes are a few columns wide. So, from stage 1: the wide8 pattern
+# strength up to 4x the scene (stage 1's default range stops at 2x), 192-px crops of batch 6 (a
+# stripe a few columns wide is seen over more rows), more weight on wide8, a lower peak lr for a
+# fine-tune. The held-out families (bench/heldout_noise.py) stay unseen.
+# init_from is where stage 1's command writes its checkpoint (the model card says how to restore
+# it from the git history); resume this stage from train_state/lite2_s3/last.pt.
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2_s3.yaml --out runs/train/lite2_s3
 name: lite2_s3
 seed: 2

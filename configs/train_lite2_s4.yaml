@@ -1,11 +1,10 @@
-# TIDY-lite v2, training stage 4: a fine-tune of stage 3 (the shipped lite2.pt) aimed at the two
-# single-image gaps stage 3 leaves: Gaussian noise (held-out sigma 15: 36.83 dB against BM3D's
-# 37.33) and the real stripe-noisy images (WDSI 0.340; clean images sit near 0.22). So: twice the
-# Gaussian share (0.18 -> 0.35, sigma U(2, 30)), 256-px crops of batch 4 (about 1.2x stage 3's
-# pixels per step; a stripe a few columns wide is seen over more rows), a lower peak lr for a
-# fine-tune. The held-out families (bench/heldout_noise.py) stay unseen; selection is on val_presets.
-# Its final checkpoint is in the git history (train_state/lite2_s4/last.pt at 57e0fa7; tidy/weights/README.md,
-# "Earlier checkpoints"); stage 5 continues from it.
+# TIDY-lite v2, training stage 4 (not shipped): a fine-tune of stage 3 (the shipped lite2.pt) aimed
+# at Gaussian noise and the real stripe-noisy images: from stage 3's mix, twice the Gaussian share
+# (0.18 -> 0.35, sigma U(2, 30)), 256-px crops of batch 4 (a stripe a few columns wide is seen over
+# more rows), a lower peak lr for a fine-tune. The held-out families (bench/heldout_noise.py) stay
+# unseen; selection is on val_presets.
+# Its final checkpoint, train_state/lite2_s4/last.pt, lives in the git history only (the model card
+# says how to restore it); stage 5 continues from it.
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2_s4.yaml --out runs/train/lite2_s4
 name: lite2_s4
 seed: 3

@@ -1,12 +1,11 @@
-# TIDY-lite v2, training stage 5: a fine-tune of stage 4 that keeps its Gaussian gain and wins back
-# the column patterns. Stage 4 (Gaussian share 0.35) gained 0.13 dB on held-out Gaussian sigma 15
-# over stage 3, but its WDSI on the real stripe-noisy images rose (0.356 against 0.344). So: the
-# Gaussian share 0.28, the wide pattern family back to 0.50 and the stripe family 0.07, 256-px crops of
-# batch 4, a gentler peak lr (1.2e-4). The held-out families (bench/heldout_noise.py) stay unseen;
-# selection is on val_presets.
-# init_from is stage 4's checkpoint, in the git history since stage 5 replaced it (restore it with
-# `git show 57e0fa7:train_state/lite2_s4/last.pt > train_state/lite2_s4/last.pt`: tidy/weights/README.md,
-# "Earlier checkpoints"). Resume this stage from train_state/lite2_s5/last.pt (see train_state/README.md).
+# TIDY-lite v2, training stage 5 (not shipped): a fine-tune of stage 4 that balances its Gaussian
+# weight against the column patterns: from stage 4's mix, the Gaussian share down to 0.28, the wide
+# pattern family up to 0.50 and the stripe family to 0.07; 256-px crops of batch 4 as stage 4, a
+# gentler peak lr (1.2e-4). The held-out families (bench/heldout_noise.py) stay unseen; selection
+# is on val_presets.
+# init_from is stage 4's checkpoint, which lives in the git history only; the model card says how
+# to restore it (`git log --all -- train_state/lite2_s4/last.pt` finds its commit).
+# Resume this stage from train_state/lite2_s5/last.pt (see train_state/README.md).
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2_s5.yaml --out runs/train/lite2_s5
 name: lite2_s5
 seed: 4

@@ -1,6 +1,6 @@
 # Stage 2 of the shipped CPU model: fine-tune the stage-1 `lite` run (configs/train_lite.yaml)
-# with a fresh, lower cosine schedule and more weight on Gaussian noise (stage 1 trailed BM3D on
-# gaussian15). Only the network weights are taken from stage 1; a new seed draws new samples.
+# with a fresh, lower cosine schedule and more weight on Gaussian noise (the family where BM3D is
+# the strongest classical alternative). Only the network weights are taken from stage 1; a new seed draws new samples.
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite.yaml --out runs/train/lite
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite_ft.yaml --out runs/train/lite_ft
 # (init_from below names stage 1's checkpoint; edit it if stage 1 wrote elsewhere.)

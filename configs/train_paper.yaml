@@ -3,7 +3,6 @@
 # batch 8, AdamW lr 1e-3, cosine annealing over the first 40k iterations (then held at
 # eta_min), loss = PSNR + 0.2 WE + 0.4 WDSI (J = 3). Unstated in the paper, taken from NAFNet:
 # betas (0.9, 0.9), weight decay 0, eta_min 1e-7, gradient-norm clip 0.01; crop 256 (NAFNet SIDD).
-# About 4 h on one RTX 4090 in the paper.
 #   tidy train --config configs/train_paper.yaml --out runs/train/paper
 #   torchrun --nproc_per_node 4 -m tidy.cli train --config configs/train_paper.yaml   (batch is per GPU)
 name: paper

@@ -1,4 +1,4 @@
-# TIDY-lite v2 design study (bench/README.md "TIDY-lite v2"): level-2 Haar DWT front, width 32.
+# TIDY-lite v2 design study: level-2 Haar DWT front, width 32.
 # Every candidate gets the same short budget: 2500 steps of batch 8 on the v2 noise mix, 1 thread.
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/study_v2/d2.yaml --out runs/study_v2/d2
 name: study_v2_d2

@@ -1,4 +1,4 @@
-# TIDY-lite v2 design study (bench/README.md "TIDY-lite v2"): today's lite architecture.
+# TIDY-lite v2 design study: the lite preset (TIDY-lite v1's architecture), the reference.
 # Every candidate gets the same short budget: 2500 steps of batch 8 on the v2 noise mix, 1 thread.
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/study_v2/lite.yaml --out runs/study_v2/lite
 name: study_v2_lite

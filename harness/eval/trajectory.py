@@ -88,7 +88,7 @@ class TrajectoryMetrics:
 
     @property
     def rpe_rmse(self) -> float:
-        """Alias of ``rpe_trans_rmse`` (the name in the interface note)."""
+        """Alias of ``rpe_trans_rmse``: the translational RPE RMSE under its short name."""
         return self.rpe_trans_rmse
 
     @property
