@@ -97,7 +97,7 @@ datasets:
       image: /thermal/image_raw   # handheld topic name not confirmed: change it here if needed
     # Intrinsics: an inline calibration {K, dist} here wins; else the official calibration_results.zip
     # is read when it lies beside the bags, one folder up, or at the root (member names and keys
-    # assumed, unverified: see harness/datasets/vivid.py); else a nominal pinhole (odometry needs a real one).
+    # assumed, unverified: see harness/datasets/vivid/calibration_zip.py); else a nominal pinhole (odometry needs a real one).
     # GT is Vicon, in the Vicon body frame: give the thermal camera in that frame to get camera poses,
     #   T_body_cam: [[r, r, r, tx], [r, r, r, ty], [r, r, r, tz], [0, 0, 0, 1]]
     # (not known here; without it GT stays body poses, gt_frame "vicon_body").

@@ -8,7 +8,10 @@ import pytest
 from fixtures_formats import DT, H, T0, W, TinySequence, image_msg, pattern, pose_stamped_msg, ros1_store, write_ros1
 
 from harness.datasets.ms2 import MS2Sequence, read_split, write_ms2
-from harness.datasets.vivid import ShinVividSequence, VividBagSequence, read_pose_csv, write_vivid
+from harness.datasets.vivid.bag import VividBagSequence
+from harness.datasets.vivid.pose_csv import read_pose_csv
+from harness.datasets.vivid.shin import ShinVividSequence
+from harness.datasets.vivid.writer import write_vivid
 from harness.errors import HarnessError
 
 SEQ = "_2021-08-06-10-59-33"

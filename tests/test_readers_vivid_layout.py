@@ -15,7 +15,10 @@ from fixtures_formats import image_msg, ros1_store, write_ros1
 
 from harness.core.run_types import FrameData
 from harness.datasets import clear_caches, open_sequence
-from harness.datasets.vivid import ShinVividSequence, VividBagSequence, read_calibration_zip, read_pose_csv
+from harness.datasets.vivid.bag import VividBagSequence
+from harness.datasets.vivid.calibration_zip import read_calibration_zip
+from harness.datasets.vivid.pose_csv import read_pose_csv
+from harness.datasets.vivid.shin import ShinVividSequence
 from harness.depth import base as depth_base
 from harness.errors import HarnessError
 from harness.stages.base import StageContext

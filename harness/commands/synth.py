@@ -79,7 +79,7 @@ def write_sequence(seq, fmt: str, out: Path, name: str, progress=None) -> Path:
         write_ms2(seq, out, name, progress=progress)
         return out / "sync_data" / name
     if fmt == "vivid":
-        from harness.datasets.vivid import write_vivid
+        from harness.datasets.vivid.writer import write_vivid
 
         return Path(write_vivid(seq, out / name, progress=progress))
     if fmt == "pairs":

@@ -27,9 +27,9 @@ if TYPE_CHECKING:
 BUILTIN_READERS: dict[str, str] = {
     "obv": "harness.datasets.obv.adapter:ObvReader",
     "ms2": "harness.datasets.readers.ms2:MS2Reader",
-    "vivid_folder": "harness.datasets.readers.vivid:VividFolderReader",
+    "vivid_folder": "harness.datasets.vivid.adapter:VividFolderReader",
     "scantir_raw": "harness.datasets.readers.scantir:ScanTirRawReader",
-    "vivid_bag": "harness.datasets.readers.vivid:VividBagReader",
+    "vivid_bag": "harness.datasets.vivid.adapter:VividBagReader",
     "synthetic": "harness.datasets.readers.synthetic:SyntheticReader",
 }
 

@@ -1,4 +1,4 @@
-"""The ViViD readers: ViViD++ bags (header stamps, Vicon GT CSV) and Shin et al.'s preprocessed folders.
+"""The ViViD adapters: ViViD++ bags (header stamps, Vicon GT CSV) and Shin et al.'s preprocessed folders.
 
 ViViD++ intrinsics, first found wins: an inline ``calibration: {K, dist}``, the official
 ``calibration_results.zip`` (beside the bag, one folder up or at the root), else a nominal pinhole.
@@ -27,7 +27,8 @@ class VividBagReader(ReaderBase):
     def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
         from harness.core.sequence import CameraModel
         from harness.datasets.rosbag import scan_image_topic
-        from harness.datasets.vivid import VividBagSequence, find_calibration_zip, read_calibration_zip
+        from harness.datasets.vivid.bag import VividBagSequence
+        from harness.datasets.vivid.calibration_zip import find_calibration_zip, read_calibration_zip
 
         loc = self.locate(ds, seq, root)
         topic = options.image_topic or seq.topics.get("image") or ds.topics.get("image")
@@ -65,13 +66,13 @@ class VividFolderReader:
         return locate_under_roots(ds, seq, root, sequence_folder(seq))
 
     def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
-        from harness.datasets.vivid import DEFAULT_FPS, ShinVividSequence
+        from harness.datasets.vivid.shin import DEFAULT_FPS, ShinVividSequence
 
         loc = self.locate(ds, seq, root)
         fps = options.fps or seq.fps or ds.fps or DEFAULT_FPS
         return ShinVividSequence(loc, name=seq.name, dataset=ds.name, fps=fps)
 
     def open_path(self, path: Path, options: OpenOptions, ds: DatasetConfig | None) -> Sequence:
-        from harness.datasets.vivid import DEFAULT_FPS, ShinVividSequence
+        from harness.datasets.vivid.shin import DEFAULT_FPS, ShinVividSequence
 
         return ShinVividSequence(path, fps=options.fps or DEFAULT_FPS)
