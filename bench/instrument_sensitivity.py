@@ -83,6 +83,7 @@ def _ctx(seq, seed: int):
 def run_klt(d: Path, variant: str, tag: str, dither: float, dither_seed: int) -> None:
     """KLT over the saved frames of ``variant`` (in this process's CPU setting) -> ``tracks_<v>_<tag>.pkl``."""
     from harness.core.run_types import FrameData
+    from harness.core.tracks import TrackFrame
     from harness.pipeline import load_pipeline
     from harness.config import from_dict
     from harness.stages.klt_stage import KLTStage, dither_u8
@@ -98,7 +99,7 @@ def run_klt(d: Path, variant: str, tag: str, dither: float, dither_seed: int) ->
     for fr, img in zip(meta["frames"], frames):
         fd = FrameData(frame=fr, input8=img, image8=dither_u8(img, dither, rng))
         st.process(fd)
-        out.append(fd.outputs["klt"])
+        out.append(fd.output("klt", TrackFrame))
     with open(d / f"tracks_{variant}_{tag}.pkl", "wb") as f:
         pickle.dump(out, f)
 
@@ -110,7 +111,7 @@ def run_odo(d: Path, variant: str, tracks_tag: str, tag: str, seeds: list[int], 
     from harness.config import from_dict
     from harness.core.run_types import FrameData
     from harness.pipeline import load_pipeline
-    from harness.stages.odometry_stage import OdometryStage
+    from harness.stages.odometry_stage import OdometryStage, PoseFrame
 
     meta = pickle.load(open(d / "meta.pkl", "rb"))
     seq = _sequence(meta["seq"])
@@ -132,7 +133,7 @@ def run_odo(d: Path, variant: str, tracks_tag: str, tag: str, seeds: list[int], 
             fd = FrameData(frame=fr, input8=None, image8=None)
             fd.outputs["klt"] = tf
             st.process(fd)
-            T = fd.outputs["odometry"]
+            T = fd.output("odometry", PoseFrame).T_world_cam
             poses.append(None if T is None else [float(x) for x in T[:3, 3]])
             kfs.append(st.odo._keyframes)
             n_map.append(len(st.odo._map))

@@ -24,6 +24,9 @@ from scipy.spatial.transform import Rotation
 from harness.core.sequence import CameraModel, Frame, Sequence, Trajectory
 from harness.core.run_types import FrameData, RunContext
 from harness.core.tracks import NEW, OUTLIER, PERSISTENT, TrackFrame
+from harness.eval.depth import DepthMetrics
+from harness.stages.depth_stage import DepthFrame
+from harness.stages.odometry_stage import PoseFrame
 
 W, H = 96, 64
 K = np.array([[80.0, 0.0, W / 2], [0.0, 80.0, H / 2], [0.0, 0.0, 1.0]])
@@ -105,9 +108,14 @@ def fake_frames(n: int, variants: list[str]) -> list[tuple[Frame, dict[str, Fram
             img = fake_image(fr.index, k)
             odo = fake_estimate(fr.gt_pose.matrix()) if fr.index >= INIT_FRAME else None
             per[v] = FrameData(frame=fr, input8=fake_image(fr.index, 0), image8=img, denoise_ms=1.5 + k,
-                               outputs={"klt": fake_track(fr.index, fr.t_ns), "odometry": odo})  # fmt: skip
+                               outputs={"klt": fake_track(fr.index, fr.t_ns), "odometry": PoseFrame(odo)})  # fmt: skip
         out.append((fr, per))
     return out
+
+
+def fake_depth(depth: np.ndarray, abs_rel: float, max_depth: float = 10.0) -> DepthFrame:
+    """A ``depth`` stage's output for ``depth`` (``[H, W]`` float32 metres) scored ``abs_rel``."""
+    return DepthFrame(depth=depth, is_metric=True, max_depth=max_depth, metrics=DepthMetrics(abs_rel=abs_rel), ms=0.0)
 
 
 def fake_context(tmp_path, n: int = 10, variants: list[str] | None = None) -> RunContext:

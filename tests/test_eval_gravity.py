@@ -227,6 +227,7 @@ def _stage_summary(gt: Trajectory, imu: ImuBatch | None, est: Trajectory, **seq_
     """What the ``odometry`` stage (align 4dof) reports after streaming ``gt``'s frames with ``imu``."""
     from harness.core.run_types import FrameData
     from harness.core.sequence import Frame
+    from harness.core.tracks import TrackFrame
     from harness.stages.base import StageContext
     from harness.stages.odometry_stage import OdometryStage, OdometryStageConfig
 
@@ -243,8 +244,10 @@ def _stage_summary(gt: Trajectory, imu: ImuBatch | None, est: Trajectory, **seq_
         if imu is not None:
             k = (imu.t_ns > prev) & (imu.t_ns <= t)
             batch = ImuBatch(imu.t_ns[k], imu.gyro[k], imu.accel[k])
+        no_tracks = TrackFrame(t_ns=int(t), ids=np.zeros(0, np.int64), pts=np.zeros((0, 2)), pts_undist=np.zeros((0, 2)),
+                               status=np.zeros(0, np.int8), track_len=np.zeros(0, np.int32))  # the replay reads none
         st.process(FrameData(frame=Frame(index=i, t_ns=int(t), image=img, imu=batch), input8=img, image8=img,
-                             outputs={"klt": object()}))  # fmt: skip
+                             outputs={"klt": no_tracks}))  # fmt: skip
         prev = t
     return st.summary(), st.artifacts()
 

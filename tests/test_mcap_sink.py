@@ -16,7 +16,7 @@ from harness.errors import HarnessError  # noqa: E402
 from harness.sinks.mcap_sink import McapSink, McapSinkConfig, json_decoder_factory, read_messages  # noqa: E402
 from sink_fakes import (  # noqa: E402
     corridor,
-    EXPECTED_FEATURES, EXPECTED_STATIC, INIT_FRAME, fake_context, fake_estimate, fake_frames, fake_image,
+    EXPECTED_FEATURES, EXPECTED_STATIC, INIT_FRAME, fake_context, fake_depth, fake_estimate, fake_frames, fake_image,
 )
 
 VARIANTS = ["none", "destripe"]
@@ -191,7 +191,7 @@ def test_depth_maps(tmp_path):
         for k, fd in enumerate(per.values()):
             depth = np.full(fd.image8.shape, 1.25 + k, np.float32)
             depth[1, 2] = 0.0
-            fd.outputs["depth"] = SimpleNamespace(depth=depth, max_depth=10.0, metrics=SimpleNamespace(abs_rel=0.2))
+            fd.outputs["depth"] = fake_depth(depth, abs_rel=0.2)
         sink.observe(fr, per)
     sink.close(None)
     _, msgs = seeking_messages(tmp_path / "recording.mcap")

@@ -159,6 +159,21 @@ def test_runner_rejects_bad_arguments(tmp_path):
         run("tio", ToySequence(), variants=["none"], max_frames=0)
 
 
+def test_a_stage_output_is_read_with_its_type():
+    from harness.core.tracks import TrackFrame
+    from harness.stages.odometry_stage import PoseFrame
+
+    img = np.zeros((4, 4), np.uint8)
+    fd = FrameData(frame=Frame(index=0, t_ns=0, image=img), input8=img, image8=img)
+    pose = PoseFrame(T_world_cam=np.eye(4))
+    fd.outputs.update(odometry=pose, mean=1.5)  # a plug-in stage's own output beside a built-in's
+    assert fd.output("odometry", PoseFrame) is pose
+    assert fd.output("mean", float) == 1.5
+    assert fd.output("klt", TrackFrame) is None  # no klt stage ran
+    with pytest.raises(HarnessError, match=r"stage output 'odometry' is a \S*PoseFrame, expected a \S*TrackFrame"):
+        fd.output("odometry", TrackFrame)
+
+
 def test_entry_point_stage_is_found(monkeypatch):
     class EP:
         name, value = "plugin_stage", f"{__name__}:MeanStage"

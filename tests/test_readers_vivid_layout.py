@@ -22,7 +22,7 @@ from harness.datasets.vivid.shin import ShinVividSequence
 from harness.depth import base as depth_base
 from harness.errors import HarnessError
 from harness.stages.base import StageContext
-from harness.stages.depth_stage import DepthStage, DepthStageConfig
+from harness.stages.depth_stage import DepthFrame, DepthStage, DepthStageConfig
 
 H, W = 32, 40  # thermal frames (rows, columns)
 DH, DW = 16, 20  # Depth_T: a different size, as the preparation script leaves it
@@ -151,7 +151,7 @@ def _score(seq, monkeypatch):
     u8 = np.zeros((H, W), np.uint8)
     fd = FrameData(frame=fr, input8=u8, image8=u8)
     stage.process(fd)
-    return fd.outputs["depth"]
+    return fd.output("depth", DepthFrame)
 
 
 def test_vivid_depth_is_scored_at_the_gt_size(tmp_path, monkeypatch):

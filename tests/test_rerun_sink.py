@@ -15,7 +15,7 @@ from harness.sinks.frame_stats import OnlineAlignment  # noqa: E402
 from harness.sinks.rerun_sink import RerunSink, RerunSinkConfig  # noqa: E402
 from sink_fakes import (  # noqa: E402
     corridor,
-    EXPECTED_FEATURES, EXPECTED_STATIC, INIT_FRAME, SIM3, fake_context, fake_estimate, fake_frames,
+    EXPECTED_FEATURES, EXPECTED_STATIC, INIT_FRAME, SIM3, fake_context, fake_depth, fake_estimate, fake_frames,
 )
 
 VARIANTS = ["none", "destripe"]
@@ -240,7 +240,7 @@ def test_depth_maps_get_their_own_views(tmp_path):
         for k, fd in enumerate(per.values()):
             depth = np.full(fd.image8.shape, 2.0 + k, np.float32)
             depth[0, 0] = 0.0  # invalid
-            fd.outputs["depth"] = SimpleNamespace(depth=depth, max_depth=10.0, metrics=SimpleNamespace(abs_rel=0.1 * (k + 1)))
+            fd.outputs["depth"] = fake_depth(depth, abs_rel=0.1 * (k + 1))
         sink.observe(fr, per)
     sink.close(None)
     reader = RrdReader(str(tmp_path / "recording.rrd"))
@@ -265,8 +265,8 @@ def test_depth_views_share_one_range_with_the_ground_truth_and_show_the_error(tm
         fr2 = dataclasses.replace(fr, gt_depth=gt)
         for k, fd in enumerate(per.values()):
             fd.frame = fr2
-            fd.outputs["depth"] = SimpleNamespace(depth=np.full(gt.shape, 2.0 + k, np.float32), max_depth=None,
-                                                  metrics=SimpleNamespace(abs_rel=0.5 * k))  # fmt: skip
+            # no evaluation cap: the range comes from the ground truth
+            fd.outputs["depth"] = fake_depth(np.full(gt.shape, 2.0 + k, np.float32), abs_rel=0.5 * k, max_depth=math.nan)
         sink.observe(fr2, per)
     sink.close(None)
     store = RrdReader(str(tmp_path / "recording.rrd")).store()

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from harness.core.run_types import FrameData
+from harness.core.tracks import NEW, OUTLIER, PERSISTENT, STATUS_NAMES, TrackFrame
 from harness.eval.temporal import FlickerAccumulator
 
 
@@ -30,11 +32,11 @@ class FrameStatsConfig:
     jpeg_quality: int = 75
     """JPEG quality of the logged frames (1-100); ignored when ``lossless``."""
     lossless: bool = False
-    """Log frames losslessly (raw 8-bit) instead of JPEG (about 5-10x larger files)."""
+    """Log frames losslessly (raw 8-bit) instead of JPEG (files several times larger)."""
     track_history: int = 10
     """Positions kept per live feature for the recent-track lines."""
     metrics_every: int = 1
-    """Compute WE/WDSI every Nth frame (each costs a few ms per variant at 640x512)."""
+    """Compute WE/WDSI every Nth frame (each is a wavelet decomposition of every variant's frame)."""
     wavelet_levels: int = 3
     """Haar levels for WE/WDSI (the paper: 3)."""
     align_every: int = 1
@@ -58,8 +60,6 @@ class FrameStatsConfig:
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
 
-from harness.core.tracks import NEW, OUTLIER, PERSISTENT, STATUS_NAMES
-
 #: RGB per feature status (paper Fig. 7).
 STATUS_COLORS: dict[int, tuple[int, int, int]] = {
     PERSISTENT: (0, 200, 0),
@@ -74,6 +74,15 @@ VARIANT_COLORS: tuple[tuple[int, int, int], ...] = (
 )
 
 _METRICS_KEY = "_image_metrics"  # cache in FrameData.outputs so two sinks pay for WE/WDSI once
+
+
+@dataclass
+class ImageMetrics:
+    """WE and WDSI of one variant's frame at ``levels`` wavelet levels (the cache of :func:`image_metrics`)."""
+
+    levels: int
+    we: float
+    wdsi: float
 
 
 def variant_color(i: int) -> tuple[int, int, int]:
@@ -113,15 +122,15 @@ class FrameStats:
         return d
 
 
-def image_metrics(fd, levels: int = 3) -> tuple[float, float]:
+def image_metrics(fd: FrameData, levels: int = 3) -> tuple[float, float]:
     """``(WE, WDSI)`` of ``fd.image8``, computed once per frame and variant (cached in ``fd.outputs``)."""
-    cached = fd.outputs.get(_METRICS_KEY)
-    if cached is not None and cached[0] == levels:
-        return cached[1], cached[2]
+    cached = fd.output(_METRICS_KEY, ImageMetrics)
+    if cached is not None and cached.levels == levels:
+        return cached.we, cached.wdsi
     from tidy.metrics import measure
 
     m = measure(fd.image8, levels=levels)
-    fd.outputs[_METRICS_KEY] = (levels, float(m.we), float(m.wdsi))
+    fd.outputs[_METRICS_KEY] = ImageMetrics(levels=levels, we=float(m.we), wdsi=float(m.wdsi))
     return float(m.we), float(m.wdsi)
 
 
@@ -143,9 +152,9 @@ class VariantLogState:
         self._recent: dict[int, deque] = {}
         self._flicker = FlickerAccumulator()  # keeps the previous frame's error (image8 - clean8)
 
-    def update(self, tf, fd, metrics: bool, levels: int = 3) -> FrameStats:
+    def update(self, tf: TrackFrame | None, fd: FrameData, metrics: bool, levels: int = 3) -> FrameStats:
         """Consume this frame's ``TrackFrame`` (or None without a ``klt`` stage) and ``FrameData``."""
-        fl = self._flicker.update(fd.image8, getattr(fd, "clean8", None))  # every frame, whatever ``metrics``
+        fl = self._flicker.update(fd.image8, fd.clean8)  # every frame, whatever ``metrics``
         flicker = fl if math.isfinite(fl) else None
         if tf is None:
             we, wd = image_metrics(fd, levels) if metrics else (None, None)

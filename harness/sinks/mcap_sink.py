@@ -29,7 +29,7 @@ nothing depends on the wall clock, so two runs with the same input give byte-ide
 (denoiser latency is the one measured number: ``log_timing: false`` leaves it out).
 
 A crash must not lose the recording: the writer closes a chunk after every message by default
-(``chunk_size: 1``; about 150 bytes of indexing per message) and the file is flushed after
+(``chunk_size: 1``, at the price of a chunk index per message) and the file is flushed after
 every frame, so a run stopped half-way leaves every completed frame on disk, readable with
 mcap's streaming reader (:func:`read_messages`). ``close()`` writes the summary and index.
 """
@@ -50,7 +50,9 @@ from harness.errors import HarnessError
 from harness.sinks.frame_stats import FrameStatsConfig, STATUS_COLORS, OnlineAlignment, VariantLogState
 from harness.core.run_types import FrameData, RunContext
 from harness.sinks.base import Sink
-from harness.core.tracks import NEW, OUTLIER, PERSISTENT
+from harness.core.tracks import NEW, OUTLIER, PERSISTENT, TrackFrame
+from harness.stages.depth_stage import DepthFrame
+from harness.stages.odometry_stage import PoseFrame
 
 COMPRESSIONS = ("zstd", "lz4", "none")
 
@@ -263,7 +265,7 @@ class McapSink(Sink):
             self._write_image(f"/{tv}/image", fd.image8, t, seq)
             self._calib.timestamp.CopyFrom(_stamp(t))
             self._t.write(f"/{tv}/calibration", self._calib, t, seq)
-            tf = fd.outputs.get("klt")
+            tf = fd.output("klt", TrackFrame)
             st = self._state[v].update(tf, fd, do_metrics, cfg.wavelet_levels)
             if tf is not None:
                 self._write_features(f"/{tv}/features", tf, self._state[v].strips(), t, seq)
@@ -304,12 +306,11 @@ class McapSink(Sink):
         self._t.write(topic, msg, t, seq)
 
     def _write_depth(self, topic: str, fd: FrameData, metrics: dict, t: int, seq: int) -> None:
-        dep = fd.outputs.get("depth")
-        depth = getattr(dep, "depth", None)
-        if not self.config.log_depth or depth is None:
+        dep = fd.output("depth", DepthFrame)
+        if not self.config.log_depth or dep is None:
             return
-        m = getattr(dep, "metrics", None)
-        if m is not None and np.isfinite(getattr(m, "abs_rel", np.nan)):
+        depth, m = dep.depth, dep.metrics
+        if m is not None and np.isfinite(m.abs_rel):
             metrics["abs_rel"] = float(m.abs_rel)
         if self._n % self.config.depth_every:
             return
@@ -320,7 +321,7 @@ class McapSink(Sink):
                        step=2 * mm.shape[1], data=mm.tobytes())  # fmt: skip
         self._t.write(topic, msg, t, seq)
 
-    def _write_features(self, topic: str, tf, strips: list[np.ndarray], t: int, seq: int) -> None:
+    def _write_features(self, topic: str, tf: TrackFrame, strips: list[np.ndarray], t: int, seq: int) -> None:
         from foxglove_schemas_protobuf.ImageAnnotations_pb2 import ImageAnnotations
         from foxglove_schemas_protobuf.PointsAnnotation_pb2 import PointsAnnotation
 
@@ -328,7 +329,7 @@ class McapSink(Sink):
         pts = np.asarray(tf.pts, dtype=np.float64)
         status = np.asarray(tf.status)
         msg = ImageAnnotations()
-        # repeated-field add() with plain floats: about 2x faster than building Point2 lists
+        # repeated-field add() with plain floats: faster than building Point2 lists
         for k in (PERSISTENT, NEW, OUTLIER):
             c = _color(STATUS_COLORS[k])
             ann = msg.points.add(timestamp=ts, type=PointsAnnotation.Type.POINTS, outline_color=c, fill_color=c,
@@ -360,10 +361,10 @@ class McapSink(Sink):
         self._t.write("/tf", msg, t, seq)
 
     def _write_estimate(self, v: str, tv: str, fd: FrameData, frame: Frame, t: int, seq: int) -> None:
-        T = fd.outputs.get("odometry")
-        if T is None:
+        pose = fd.output("odometry", PoseFrame)
+        if pose is None or pose.T_world_cam is None:
             return
-        T = np.asarray(T, dtype=np.float64)
+        T = np.asarray(pose.T_world_cam, dtype=np.float64)
         if self.ctx.ground_truth is None:
             self._write_pose(f"/{tv}/pose", f"{tv}_odom", T[:3, 3], _quat_wxyz(T[:3, :3]), t, seq)
             return

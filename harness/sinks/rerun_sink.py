@@ -82,7 +82,10 @@ from harness.core.sequence import Frame
 from harness.errors import HarnessError
 from harness.sinks.frame_stats import FrameStatsConfig, OnlineAlignment, VariantLogState, status_legend, variant_color
 from harness.core.run_types import FrameData, RunContext
+from harness.core.tracks import TrackFrame
 from harness.sinks.base import Sink
+from harness.stages.depth_stage import DepthFrame
+from harness.stages.odometry_stage import PoseFrame
 
 METRIC_SERIES: tuple[tuple[str, str], ...] = (
     ("features", "features [count]"),
@@ -330,7 +333,7 @@ class RerunSink(Sink):
             img = np.ascontiguousarray(fd.image8)
             image = rr.Image(img) if cfg.lossless or img.dtype != np.uint8 else rr.Image(img).compress(jpeg_quality=cfg.jpeg_quality)
             rec.log(f"/{e}/image", image)
-            tf = fd.outputs.get("klt")
+            tf = fd.output("klt", TrackFrame)
             st = self._state[v].update(tf, fd, do_metrics, cfg.wavelet_levels)
             if tf is not None:
                 rec.log(f"/{e}/image/features", rr.Points2D(np.asarray(tf.pts, dtype=np.float32),
@@ -351,7 +354,7 @@ class RerunSink(Sink):
 
     def _check_clean(self, per_variant: dict[str, FrameData]) -> None:
         """Without clean frames there is no flicker: the flicker cell says so instead of staying empty."""
-        clean = any(getattr(fd, "clean8", None) is not None for fd in per_variant.values())
+        clean = any(fd.clean8 is not None for fd in per_variant.values())
         if clean == self._clean_seen or (self._clean_seen and not clean):
             return  # a sequence with clean frames keeps its plot (a frame without one breaks its line)
         self._clean_seen = clean
@@ -377,10 +380,10 @@ class RerunSink(Sink):
     def _log_depth(self, v: str, e: str, i: int, fd: FrameData, frame: Frame) -> None:
         """Depth maps with one colour map and one range for every variant and the ground truth, and
         beside them each variant's relative error ``|pred - gt| / gt`` (0 black .. 0.5 and above white-yellow)."""
-        dep = fd.outputs.get("depth")
-        depth = getattr(dep, "depth", None)
-        if not self.config.log_depth or depth is None:
+        dep = fd.output("depth", DepthFrame)
+        if not self.config.log_depth or dep is None:
             return
+        depth, m = dep.depth, dep.metrics
         rr = self._rr
         if not self._depth_seen:  # the layout gains rows of depth views
             self._depth_seen = True
@@ -388,15 +391,14 @@ class RerunSink(Sink):
             for k, name in enumerate(self.ctx.variants):
                 self.rec.log(f"/metrics/{DEPTH_SERIES[0]}/{self._ents[name]}",
                              rr.SeriesLines(colors=[variant_color(k)], names=[name]), static=True)  # fmt: skip
-        m = getattr(dep, "metrics", None)
-        if m is not None and np.isfinite(getattr(m, "abs_rel", np.nan)):
+        if m is not None and np.isfinite(m.abs_rel):
             self.rec.log(f"/metrics/{DEPTH_SERIES[0]}/{e}", rr.Scalars(float(m.abs_rel)))
         if self._n % self.config.depth_every:
             return
         pred = np.nan_to_num(np.asarray(depth, dtype=np.float64))
         gt = None if frame.gt_depth is None else np.nan_to_num(np.asarray(frame.gt_depth, dtype=np.float64))
         if self._depth_range is None:  # fixed once, shared by every view and frame
-            cap = getattr(dep, "max_depth", None)
+            cap = dep.max_depth
             ref = gt if gt is not None and (gt > 0).any() else pred
             top = float(cap) if cap and np.isfinite(cap) else 1.1 * float(np.percentile(ref[ref > 0], 99)) if (ref > 0).any() else 10.0
             self._depth_range = [0.0, 1000.0 * top]  # in the image's units (mm)
@@ -420,11 +422,12 @@ class RerunSink(Sink):
         self.rec.log(f"/{e}/depth_error", rr.Image(rgb))
 
     def _log_estimate(self, v: str, e: str, i: int, fd: FrameData, frame: Frame) -> None:
-        T = fd.outputs.get("odometry")
+        pose = fd.output("odometry", PoseFrame)
         rr = self._rr
-        if "odometry" not in fd.outputs:  # no odometry stage in this pipeline (depth)
+        if pose is None:  # no odometry stage in this pipeline (depth)
             self._status[v] = "no odometry in this pipeline"
             return
+        T = pose.T_world_cam
         if T is None:  # no pose this frame: say so in the status panel and at the camera in 3D
             self._status[v] = "lost" if self._status[v].startswith("tracking") or self._status[v] == "lost" else "not initialised"
             if frame.gt_pose is not None:  # stacked above the camera, one step per variant, so labels do not overlap

@@ -1,8 +1,9 @@
 """What a pipeline stage is: plain data in, plain data out.
 
 A :class:`Stage` runs inside one variant's branch (after that variant's denoiser), once per
-trial: it reads and writes :class:`~harness.core.run_types.FrameData` (``klt`` writes
-``outputs["klt"]``, ``odometry`` reads it). ``summary()`` returns the plain metrics the stage
+trial: it reads and writes :class:`~harness.core.run_types.FrameData` (``klt`` writes a
+:class:`~harness.core.tracks.TrackFrame` to ``outputs["klt"]``, ``odometry`` reads it with
+``fd.output("klt", TrackFrame)``). ``summary()`` returns the plain metrics the stage
 contributes to ``metrics.json``. The other kind of component, which sees every variant of a frame
 at once, is a sink (:mod:`harness.sinks.base`).
 
@@ -93,7 +94,8 @@ class Stage(abc.ABC):
 
     @abc.abstractmethod
     def process(self, fd: FrameData) -> None:
-        """Consume one frame; write this stage's output into ``fd.outputs[self.name]``."""
+        """Consume one frame; write this stage's output (a dataclass) into ``fd.outputs[self.name]``,
+        where later stages and the sinks read it with :meth:`FrameData.output`."""
 
     def summary(self) -> dict[str, Any]:
         """Plain metrics for ``metrics.json`` (numbers, strings, lists)."""

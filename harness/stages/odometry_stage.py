@@ -1,7 +1,8 @@
 """The ``odometry`` stage (:class:`OdometryStage`): the monocular odometry (:mod:`harness.vo.odometry`) in a pipeline.
 
 It feeds the track frames of the ``klt`` stage to :class:`~harness.vo.odometry.MonoOdometry` (never
-ground truth), and at the end evaluates the estimate against the sequence's ground truth with
+ground truth), leaves each frame's :class:`PoseFrame` in ``fd.outputs["odometry"]``, and at the end
+evaluates the estimate against the sequence's ground truth with
 :func:`harness.eval.trajectory.evaluate_trajectory`; trials combine with
 :func:`~harness.eval.trajectory.median_of_trials` (a variant that fails in most trials is ``Fail``).
 """
@@ -19,7 +20,18 @@ from harness.eval.gravity import GravityEstimate, concat_imu, estimate_gravity
 from harness.eval.trajectory import TrajectoryMetrics, ate_spread, evaluate_trajectory, median_of_trials
 from harness.stages.base import Stage, StageContext
 from harness.core.run_types import FrameData
+from harness.core.tracks import TrackFrame
 from harness.vo.odometry import MonoOdometry, OdometryConfig
+
+
+@dataclass
+class PoseFrame:
+    """What the ``odometry`` stage (and the ``vio`` stage, under the same name) leaves in
+    ``fd.outputs["odometry"]`` for every frame it processed."""
+
+    T_world_cam: np.ndarray | None
+    """The camera's pose in the estimate's own world, ``[4, 4]`` float64; None while the estimator
+    is not initialised or is lost."""
 
 
 @dataclass
@@ -93,13 +105,13 @@ class OdometryStage(Stage):
         return MonoOdometry(front_end_config(config, ctx), ctx.sequence.camera, T_imu_cam=ctx.sequence.T_imu_cam)
 
     def process(self, fd: FrameData) -> None:
-        tf = fd.outputs.get("klt")
+        tf = fd.output("klt", TrackFrame)
         if tf is None:
             from harness.errors import HarnessError
 
             raise HarnessError(f"stage {self.name!r} needs the 'klt' stage before it in the pipeline")
-        # the frame's T_world_cam (or None) under the key the sinks read, whichever estimator made it
-        fd.outputs["odometry"] = self.odo.step(tf, fd.frame.imu)
+        # under the name the sinks read, whichever estimator made it
+        fd.outputs["odometry"] = PoseFrame(T_world_cam=self.odo.step(tf, fd.frame.imu))
         if self.config.align == "4dof" and fd.frame.imu is not None and len(fd.frame.imu):
             self._imu.append(fd.frame.imu)
         t = int(fd.frame.t_ns)
