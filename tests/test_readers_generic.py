@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 from fixtures_formats import DT, H, T0, W, TinySequence, header, pattern
 
-from harness.datasets.folder import FolderSequence
+from harness.datasets.plain.folder import FolderSequence
 from harness.datasets.rosbag import BagSequence
-from harness.datasets.scantir import PairDataset, ScanTirRawSequence, to_8bit_pair, write_pairs
+from harness.datasets.scantir.pairs import PairDataset
+from harness.datasets.scantir.raw import ScanTirRawSequence
+from harness.datasets.scantir.writer import to_8bit_pair, write_pairs
 from harness.errors import HarnessError
 
 

@@ -125,7 +125,8 @@ def _scantir_seq(folder, n=3):
 
 def test_scantir_sequence_layout(tmp_path, capsys):
     from harness.cli import main
-    from harness.datasets.scantir import PairDataset, ScanTirRawSequence
+    from harness.datasets.scantir.pairs import PairDataset
+    from harness.datasets.scantir.raw import ScanTirRawSequence
 
     root = tmp_path / "DIR"
     _scantir_seq(root / "303_floor7", n=3)
@@ -153,7 +154,8 @@ def test_scantir_sequence_layout(tmp_path, capsys):
 def test_ms2_writer_writes_integer_nanoseconds_like_the_real_files(tmp_path):
     from fixtures_formats import TinySequence
 
-    from harness.datasets.ms2 import MS2Sequence, write_ms2
+    from harness.datasets.ms2.reader import MS2Sequence
+    from harness.datasets.ms2.writer import write_ms2
 
     write_ms2(TinySequence(3), tmp_path, "_synth")
     lines = (tmp_path / "sync_data" / "_synth" / "thr" / "img_left_timestamp.txt").read_text().split()
@@ -162,7 +164,7 @@ def test_ms2_writer_writes_integer_nanoseconds_like_the_real_files(tmp_path):
 
 
 def test_stamp_files_counted_from_zero_in_nanoseconds_and_in_seconds(tmp_path):
-    from harness.datasets.folder import read_timestamps
+    from harness.datasets.stamps import read_timestamps
 
     p = tmp_path / "t.txt"
     p.write_text("0\n50000000\n100000000\n")  # ns from 0 (a synthetic sequence)
@@ -214,7 +216,7 @@ def test_a_bag_written_by_synth_is_read_by_path_with_its_calibration_imu_and_gt(
 def test_folder_trees_are_recognised(tmp_path):
     from fixtures_formats import TinySequence
 
-    from harness.datasets.ms2 import write_ms2
+    from harness.datasets.ms2.writer import write_ms2
     from harness.datasets import recognise_layout
 
     write_ms2(TinySequence(3, stereo=True), tmp_path / "ms2", "_s")

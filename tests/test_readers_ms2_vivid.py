@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from fixtures_formats import DT, H, T0, W, TinySequence, image_msg, pattern, pose_stamped_msg, ros1_store, write_ros1
 
-from harness.datasets.ms2 import MS2Sequence, read_split, write_ms2
+from harness.datasets.ms2.reader import MS2Sequence, read_split
+from harness.datasets.ms2.writer import write_ms2
 from harness.datasets.vivid.bag import VividBagSequence
 from harness.datasets.vivid.pose_csv import read_pose_csv
 from harness.datasets.vivid.shin import ShinVividSequence

@@ -74,7 +74,7 @@ def write_sequence(seq, fmt: str, out: Path, name: str, progress=None) -> Path:
 
         return Path(write_obv_bag(seq, out / f"{name}.bag", progress=progress))
     if fmt == "ms2":
-        from harness.datasets.ms2 import write_ms2
+        from harness.datasets.ms2.writer import write_ms2
 
         write_ms2(seq, out, name, progress=progress)
         return out / "sync_data" / name
@@ -83,7 +83,7 @@ def write_sequence(seq, fmt: str, out: Path, name: str, progress=None) -> Path:
 
         return Path(write_vivid(seq, out / name, progress=progress))
     if fmt == "pairs":
-        from harness.datasets.scantir import write_pairs
+        from harness.datasets.scantir.writer import write_pairs
 
         return Path(write_pairs(seq, out / name, progress=progress))
     raise HarnessError(f"synth: unknown format {fmt!r}; choose one of {list(FORMATS)}")

@@ -26,17 +26,17 @@ if TYPE_CHECKING:
 #: Path sniffing asks the readers in this order, then the plug-ins in the order installed.
 BUILTIN_READERS: dict[str, str] = {
     "obv": "harness.datasets.obv.adapter:ObvReader",
-    "ms2": "harness.datasets.readers.ms2:MS2Reader",
+    "ms2": "harness.datasets.ms2.adapter:MS2Reader",
     "vivid_folder": "harness.datasets.vivid.adapter:VividFolderReader",
-    "scantir_raw": "harness.datasets.readers.scantir:ScanTirRawReader",
+    "scantir_raw": "harness.datasets.scantir.adapter:ScanTirRawReader",
     "vivid_bag": "harness.datasets.vivid.adapter:VividBagReader",
     "synthetic": "harness.datasets.readers.synthetic:SyntheticReader",
 }
 
 #: Tried in this order after every registered reader declined a path.
 PLAIN_READERS: dict[str, str] = {
-    "rosbag": "harness.datasets.readers.plain:BagReader",
-    "folder": "harness.datasets.readers.plain:FolderReader",
+    "rosbag": "harness.datasets.plain.adapter:BagReader",
+    "folder": "harness.datasets.plain.adapter:FolderReader",
 }
 
 ENTRY_POINT_GROUP = "harness.readers"

@@ -91,7 +91,7 @@ class ObvReader:
         from harness.datasets.obv.calibration import load_calibration
         from harness.datasets.obv.extracted import ObvExtractedSequence
         from harness.datasets.obv.topics import ObvTopics
-        from harness.datasets.readers.plain import BagReader, FolderReader
+        from harness.datasets.plain.adapter import BagReader, FolderReader
         from harness.datasets.schema import SequenceConfig
 
         if options.image_topic and options.image_topic != ObvTopics().image:

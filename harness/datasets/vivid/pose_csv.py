@@ -71,7 +71,7 @@ def read_pose_csv(path: str | Path) -> Trajectory:
     column order shows there) and are normalised; times must not decrease. Every problem is one
     :class:`HarnessError` naming the file (and the line and column where there is one).
     """
-    from harness.datasets.folder import stamp_to_ns
+    from harness.datasets.stamps import stamp_to_ns
 
     path = Path(path)
     try:

@@ -1,4 +1,4 @@
-"""The SCaN-TIR raw reader: ``<seq>/thermal_14bit_{left,right}_image_raw/`` 14-bit frames."""
+"""The SCaN-TIR raw adapter: ``<seq>/thermal_14bit_{left,right}_image_raw/`` 14-bit frames."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ class ScanTirRawReader:
     """Intrinsics from an inline ``calibration: {K, dist}`` when given, else the folder reader's nominal ones."""
 
     def recognise(self, path: Path) -> bool:
-        from harness.datasets.scantir import RAW_DIRS
+        from harness.datasets.scantir.raw import RAW_DIRS
 
         return path.is_dir() and (path / RAW_DIRS["left"]).is_dir()
 
@@ -27,7 +27,7 @@ class ScanTirRawReader:
         return locate_under_roots(ds, seq, root, sequence_folder(seq))
 
     def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
-        from harness.datasets.scantir import ScanTirRawSequence
+        from harness.datasets.scantir.raw import ScanTirRawSequence
 
         loc = self.locate(ds, seq, root)
         s = ScanTirRawSequence(loc, name=seq.name, fps=options.fps or seq.fps or ds.fps or DEFAULT_FPS)
@@ -38,6 +38,6 @@ class ScanTirRawReader:
         return s
 
     def open_path(self, path: Path, options: OpenOptions, ds: DatasetConfig | None) -> Sequence:
-        from harness.datasets.scantir import ScanTirRawSequence
+        from harness.datasets.scantir.raw import ScanTirRawSequence
 
         return ScanTirRawSequence(path, fps=options.fps or DEFAULT_FPS)

@@ -1,4 +1,4 @@
-"""The MS2 reader: ``<root>/sync_data/<seq>/thr/img_left`` with its depth, odometry and calibration trees."""
+"""The MS2 adapter: ``<root>/sync_data/<seq>/thr/img_left`` with its depth, odometry and calibration trees."""
 
 from __future__ import annotations
 
@@ -29,12 +29,12 @@ class MS2Reader:
         return locate_under_roots(ds, seq, root, sync)
 
     def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
-        from harness.datasets.ms2 import MS2Sequence
+        from harness.datasets.ms2.reader import MS2Sequence
 
         loc = self.locate(ds, seq, root)
         return MS2Sequence(loc, seq.name, dataset=ds.name, fps=options.fps or seq.fps or ds.fps or DEFAULT_FPS)
 
     def open_path(self, path: Path, options: OpenOptions, ds: DatasetConfig | None) -> Sequence:
-        from harness.datasets.ms2 import MS2Sequence
+        from harness.datasets.ms2.reader import MS2Sequence
 
         return MS2Sequence(path.parent.parent, path.name, fps=options.fps or DEFAULT_FPS)

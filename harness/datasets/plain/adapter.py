@@ -1,4 +1,4 @@
-"""The plain readers: any ROS bag (one image topic) and any image folder, for paths no format recognises.
+"""The plain adapters: any ROS bag (one image topic) and any image folder, for paths no format recognises.
 
 They open paths only (:data:`harness.datasets.reader_registry.PLAIN_READERS`); a dataset in
 ``datasets.yaml`` names one of the format readers instead.
@@ -45,6 +45,6 @@ class FolderReader:
         return path.is_dir()
 
     def open_path(self, path: Path, options: OpenOptions, ds: DatasetConfig | None = None) -> Sequence:
-        from harness.datasets.folder import FolderSequence
+        from harness.datasets.plain.folder import FolderSequence
 
         return FolderSequence(path, timestamps=options.timestamps, fps=options.fps or DEFAULT_FPS)
