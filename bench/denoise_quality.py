@@ -13,11 +13,11 @@ stream's validation set), seeded by file name, so every run and machine sees the
 * ``indoor_severe``: the 16-bit microbolometer model (:class:`tidy.noise.SimulatedCamera`, preset
   ``indoor_severe``, 3 h after the last NUC) on a 20-26 C scene, then one linear tone map for the
   clean and the noisy frame;
-* ``wide8``: one fixed draw of the v2 training family (:mod:`tidy.noise_wide`), a training family;
-* ``heldout_readout``, ``heldout_lowcontrast``: the families of ``bench/heldout_noise.py``, written
+* ``wide8``: one fixed draw of the v2 training family (:mod:`tidy.noise.wide`), a training family;
+* ``heldout_readout``, ``heldout_lowcontrast``: the families of :mod:`tidy.noise.heldout`, written
   apart from every training generator and never trained on (the leave-one-family-out rows);
 * ``realpattern``: the column patterns of the real stripe-noisy images (``real_noisy/dls_nuc``)
-  on the clean held-out images (``bench/real_pattern.py``): real spectra and amplitudes, with a
+  on the clean held-out images (:mod:`tidy.noise.real_pattern`): real spectra and amplitudes, with a
   reference;
 * ``gaussian2``: sigma 2/255, the nearly clean frames that follow the temporal correction.
 
@@ -137,8 +137,8 @@ def main() -> int:
     ap.add_argument("--max-images", type=int, default=8, help="held-out images, evenly spaced (default 8; 0 = all)")
     ap.add_argument("--crop", type=int, default=256, help="centre crop side in pixels (default 256; 0 = full frame)")
     ap.add_argument("--presets", default="gaussian15,stripes,indoor_severe,wide8,heldout_readout,heldout_lowcontrast",
-                    help="noise presets: tidy.data.VALIDATION_PRESETS, heldout_<family> of bench/heldout_noise.py "
-                         "and realpattern (bench/real_pattern.py)")
+                    help="noise presets: tidy.data.VALIDATION_PRESETS, heldout_<family> of tidy.noise.heldout "
+                         "and realpattern (tidy.noise.real_pattern)")
     ap.add_argument("--methods", default=None,
                     help="comma-separated subset of " + ",".join(frame_denoisers()) + ",tidy (noisy is always there)")
     ap.add_argument("--max-real", type=int, default=12, help="real noisy images (default 12 = all)")
@@ -167,14 +167,14 @@ def main() -> int:
     heldout = [p for p in presets if p.startswith("heldout_") or p == "realpattern"]
     vs = ValidationSet(held, [p for p in presets if p not in heldout], crop=args.crop or None,
                        max_files=args.max_images or None)
-    if heldout:  # the families written apart from the training generators (bench/heldout_noise.py)
-        from heldout_noise import FAMILIES, heldout_pair
+    if heldout:  # the families written apart from the training generators
+        from tidy.noise.heldout import FAMILIES, heldout_pair
 
         from tidy.data import ValidationItem
 
         for p in heldout:
             if p == "realpattern":  # real stripe patterns on the clean held-out images
-                from real_pattern import realpattern_pairs
+                from tidy.noise.real_pattern import realpattern_pairs
 
                 real = data / REAL_FOLDER
                 if not real.is_dir():

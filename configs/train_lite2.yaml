@@ -1,7 +1,7 @@
 # TIDY-lite v2, training stage 1 (the model card in tidy/weights/ has every stage's command).
 # The lite2 preset (the design study: configs/study_v2/), trained from scratch on the wide v2
 # noise mix; model selection by the held-out *files* of the training families
-# (val_presets); the held-out *families* (bench/heldout_noise.py) are never seen here.
+# (val_presets); the held-out *families* (tidy/noise/heldout.py) are never seen here.
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2.yaml --out runs/train/lite2
 # A run cut short (a session ends) resumes from its last checkpoint:
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2.yaml --out runs/train/lite2 \

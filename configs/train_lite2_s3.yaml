@@ -3,7 +3,7 @@
 # scene's spread and whose stripes are a few columns wide. So, from stage 1: the wide8 pattern
 # strength up to 4x the scene (stage 1's default range stops at 2x), 192-px crops of batch 6 (a
 # stripe a few columns wide is seen over more rows), more weight on wide8, a lower peak lr for a
-# fine-tune. The held-out families (bench/heldout_noise.py) stay unseen.
+# fine-tune. The held-out families (tidy/noise/heldout.py) stay unseen.
 # init_from is where stage 1's command writes its checkpoint (the model card says how to restore
 # it from the git history); resume this stage from train_state/lite2_s3/last.pt.
 #   OMP_WAIT_POLICY=PASSIVE tidy train --config configs/train_lite2_s3.yaml --out runs/train/lite2_s3

@@ -1,7 +1,7 @@
 # TIDY-lite v2, training stage 4 (not shipped): a fine-tune of stage 3 (the shipped lite2.pt) aimed
 # at Gaussian noise and the real stripe-noisy images: from stage 3's mix, twice the Gaussian share
 # (0.18 -> 0.35, sigma U(2, 30)), 256-px crops of batch 4 (a stripe a few columns wide is seen over
-# more rows), a lower peak lr for a fine-tune. The held-out families (bench/heldout_noise.py) stay
+# more rows), a lower peak lr for a fine-tune. The held-out families (tidy/noise/heldout.py) stay
 # unseen; selection is on val_presets.
 # Its final checkpoint, train_state/lite2_s4/last.pt, lives in the git history only (the model card
 # says how to restore it); stage 5 continues from it.

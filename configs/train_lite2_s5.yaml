@@ -1,7 +1,7 @@
 # TIDY-lite v2, training stage 5 (not shipped): a fine-tune of stage 4 that balances its Gaussian
 # weight against the column patterns: from stage 4's mix, the Gaussian share down to 0.28, the wide
 # pattern family up to 0.50 and the stripe family to 0.07; 256-px crops of batch 4 as stage 4, a
-# gentler peak lr (1.2e-4). The held-out families (bench/heldout_noise.py) stay unseen; selection
+# gentler peak lr (1.2e-4). The held-out families (tidy/noise/heldout.py) stay unseen; selection
 # is on val_presets.
 # init_from is stage 4's checkpoint, which lives in the git history only; the model card says how
 # to restore it (`git log --all -- train_state/lite2_s4/last.pt` finds its commit).

@@ -209,7 +209,7 @@ datasets:
       corridor_linear: {scene: corridor, trajectory: linear, noise: indoor_severe, frames: 300, seed: 3}
       corridor_circle_mild: {scene: corridor, trajectory: circle, noise: mild, frames: 300, seed: 0}
       corridor_circle_stereo: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 300, seed: 0, stereo: true}
-      # independent camera noise family (harness.datasets.indep_camera, written apart from tidy.noise):
+      # independent camera noise family (tidy.noise.independent, written apart from the training families):
       # held-out evidence for denoiser claims; _nuc has flat-field jumps at 4 s and 8 s
       corridor_circle_indep: {scene: corridor, trajectory: circle, noise: indep_v1, frames: 300, seed: 0}
       atrium_eight_indep_320: {scene: atrium, trajectory: eight, noise: indep_v1_nuc, frames: 300, seed: 3, width: 320, height: 256}

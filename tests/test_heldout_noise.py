@@ -1,16 +1,11 @@
-"""bench/heldout_noise.py: the held-out (never trained on) noise families for the quality benchmark."""
+"""tidy.noise.heldout: the held-out (never trained on) noise families for the quality benchmark."""
 
 from __future__ import annotations
-
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
-
-from heldout_noise import FAMILIES, heldout_noisy, heldout_pair  # noqa: E402
+from tidy.noise.heldout import FAMILIES, heldout_noisy, heldout_pair
 
 
 def _scene(h: int = 64, w: int = 80) -> np.ndarray:

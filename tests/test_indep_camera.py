@@ -1,4 +1,4 @@
-"""The independent camera noise family (harness.datasets.indep_camera) and its synthetic wiring.
+"""The independent camera noise family (tidy.noise.independent) and its synthetic wiring.
 
 Small frames and few calls keep the file fast.
 """
@@ -8,8 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from harness.datasets.indep_camera import INDEP_PRESETS, IndepCameraConfig, IndependentCamera
 from harness.errors import HarnessError
+from tidy.errors import TidyError
+from tidy.noise.independent import INDEP_PRESETS, IndepCameraConfig, IndependentCamera
 
 H, W = 48, 160
 
@@ -35,11 +36,11 @@ def test_presets_and_config_by_name():
     assert 15 <= c.col_offset_std <= 25 and 5 <= c.temporal_std <= 8
     cam = IndependentCamera(H, W, seed=1, config="indep_v1_nuc")
     assert cam.config is INDEP_PRESETS["indep_v1_nuc"]
-    with pytest.raises(HarnessError, match="unknown preset 'nope'"):
+    with pytest.raises(TidyError, match="unknown preset 'nope'"):
         IndependentCamera(H, W, config="nope")
-    with pytest.raises(HarnessError, match="nuc_times_s"):
+    with pytest.raises(TidyError, match="nuc_times_s"):
         IndepCameraConfig(nuc_times_s=(5.0, 4.0))
-    with pytest.raises(HarnessError, match="fpa_knots_s"):
+    with pytest.raises(TidyError, match="fpa_knots_s"):
         IndepCameraConfig(fpa_knots_s=(0.0, 1.0), fpa_knots_k=(0.0,))
 
 
@@ -62,10 +63,10 @@ def test_output_shape_dtype_and_input_checks():
     y = cam.apply(_clean(), 1.0)
     assert y.shape == (H, W) and y.dtype == np.uint16
     for bad in (np.zeros((H, W + 1), np.uint16), np.zeros((H, W), np.float32), [[0] * W] * H):
-        with pytest.raises(HarnessError, match=r"needs a uint16 \[48, 160\] frame") as ei:
+        with pytest.raises(TidyError, match=r"needs a uint16 \[48, 160\] frame") as ei:
             cam.apply(bad, 2.0)
         assert "\n" not in str(ei.value)
-    with pytest.raises(HarnessError, match="backwards"):
+    with pytest.raises(TidyError, match="backwards"):
         cam.apply(_clean(), 0.5)
     cam.apply(_clean(), 1.0)  # equal times are fine
 

@@ -1,4 +1,4 @@
-"""The wide v2 training family (tidy.noise_wide): deterministic, and as wide as it says."""
+"""The wide training family (tidy.noise.wide): deterministic, and as wide as it says."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tidy.errors import TidyError
-from tidy.noise_wide import COLUMN_SPECTRA, WideNoiseConfig, column_profile, synth_wide8
+from tidy.noise.wide import COLUMN_SPECTRA, WideNoiseConfig, column_profile, synth_wide8
 
 
 def _scene(h=96, w=128) -> np.ndarray:
@@ -83,7 +83,7 @@ def test_wide8_is_a_training_kind_and_a_validation_preset():
 def test_config_overrides_from_plain_data_reach_the_training_stream():
     """``data.wide8`` in a train config (stage 3: ``strength: [0.01, 4.0]``) changes what the stream draws."""
     from tidy.data import PairSource, TrainingPairs
-    from tidy.noise_wide import wide_noise_config
+    from tidy.noise.wide import wide_noise_config
 
     assert wide_noise_config({"strength": [0.5, 4.0]}).strength == (0.5, 4.0)
     with pytest.raises(TidyError, match="unknown wide8 option.*strenght"):

@@ -1,16 +1,11 @@
-"""bench/real_pattern.py: real column patterns, moved onto clean images, stay what they were."""
+"""tidy.noise.real_pattern: real column patterns, moved onto clean images, stay what they were."""
 
 from __future__ import annotations
-
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
-
-from real_pattern import column_pattern, load_patterns, realpattern_pair  # noqa: E402
+from tidy.noise.real_pattern import column_pattern, load_patterns, realpattern_pair
 
 
 def _scene(h=64, w=96):

@@ -8,8 +8,8 @@ model beats it by a margin. The panel: identity, Gaussian blur (sigma 0.5-1.5), 
 destripe, destripe + blur, and BM3D / destripe + BM3D where they are affordable.
 
 Families: ``gaussian15`` and ``stripes`` (training families), ``heldout_readout`` (written apart
-from every training generator, ``bench/heldout_noise.py``; never trained on), ``realpattern``
-(the column patterns of the real stripe-noisy images on clean images, ``bench/real_pattern.py``);
+from every training generator, :mod:`tidy.noise.heldout`; never trained on), ``realpattern``
+(the column patterns of the real stripe-noisy images on clean images, :mod:`tidy.noise.real_pattern`);
 and ``gaussian2`` (nearly clean frames: a guard that the model does not make them worse than
 leaving them alone by more than a few tenths of a dB).
 
@@ -18,7 +18,6 @@ The real images come from ``../shared/data/thermal`` and the tests skip without 
 
 from __future__ import annotations
 
-import sys
 from functools import lru_cache
 from pathlib import Path
 
@@ -27,7 +26,6 @@ import pytest
 
 from tidy import weights as W
 
-ROOT = Path(__file__).resolve().parents[1]
 MODEL = "lite2"
 pytestmark = pytest.mark.skipif(not W.pretrained_path(MODEL).is_file(), reason=f"tidy/weights/{MODEL}.pt not committed")
 
@@ -46,9 +44,8 @@ def _pairs(shared_thermal: Path, preset: str) -> list[tuple[np.ndarray, np.ndarr
     from tidy.data import ValidationItem, ValidationSet, held_out_files
 
     files = held_out_files([shared_thermal / "clean" / "roadscene", shared_thermal / "clean" / "infrared100"])
-    if preset == "realpattern":  # the column patterns of the real stripe-noisy images (bench/real_pattern.py)
-        sys.path.insert(0, str(ROOT / "bench"))
-        from real_pattern import realpattern_pairs
+    if preset == "realpattern":  # the column patterns of the real stripe-noisy images
+        from tidy.noise.real_pattern import realpattern_pairs
 
         real = shared_thermal / "real_noisy" / "dls_nuc"
         if not real.is_dir():
@@ -56,8 +53,7 @@ def _pairs(shared_thermal: Path, preset: str) -> list[tuple[np.ndarray, np.ndarr
         vs = ValidationSet(files, [], crop=CROP, max_files=N_IMAGES)
         return realpattern_pairs(vs.images, [f.name for f in vs.files], real)
     if preset.startswith("heldout_"):
-        sys.path.insert(0, str(ROOT / "bench"))
-        from heldout_noise import heldout_pair
+        from tidy.noise.heldout import heldout_pair
 
         vs = ValidationSet(files, [], crop=CROP, max_files=N_IMAGES)
         items = [ValidationItem(f.name, preset, *heldout_pair(img, preset[8:], f.name))

@@ -1,6 +1,6 @@
 """The temporal-TIDY claim downstream, on stereo depth (deterministic: no RANSAC seeds, so no trial
 spread to hide behind), on the project's own camera model and on the independent family
-(harness.datasets.indep_camera, written apart from tidy/noise.py, never trained on).
+(tidy.noise.independent, written apart from the training families, never trained on).
 
 Each comparison includes the same variant with its temporal state disabled (the pattern estimate
 re-learnt from every single frame: ``time_constant = pixel_time_constant = 1``), so a single-frame

@@ -35,7 +35,7 @@ Noise kinds (one per training sample, drawn with the probabilities of ``noise_mi
     ``stripe8``  the 8-bit destriping-paper models (:func:`tidy.noise.stripe_noise_8bit`, kinds
                  column_offset, column_gain_offset, periodic, mixed) on [0, 1], then weak row
                  offsets (p = 0.5) and Gaussian pixel noise with sigma ~ U(0, 0.03).
-    ``wide8``    the wide family of TIDY-lite v2 (:mod:`tidy.noise_wide`): low contrast, pattern
+    ``wide8``    the wide family of TIDY-lite v2 (:mod:`tidy.noise.wide`): low contrast, pattern
                  strength from 1 % to 2x the scene's spread, five column-offset spectra, column and
                  pixel gain, row offsets, shading, defects, Gaussian or Poisson-Gaussian noise.
     ``gaussian`` additive Gaussian noise, sigma ~ U(2, 30) / 255.
@@ -88,7 +88,7 @@ BENCHMARK_PRESETS = ("gaussian15", "stripes", "indoor_severe")
 VALIDATION_PRESETS = BENCHMARK_PRESETS + ("gaussian2", "wide8")
 """Every preset :func:`benchmark_pair` knows: the three benchmarks, ``gaussian2`` (sigma 2/255, the
 nearly clean frames the network sees after the temporal correction of :mod:`tidy.video`) and
-``wide8`` (one fixed draw of :mod:`tidy.noise_wide` per image, the v2 training family)."""
+``wide8`` (one fixed draw of :mod:`tidy.noise.wide` per image, the v2 training family)."""
 STRIPE_KINDS = ("column_offset", "column_gain_offset", "periodic", "mixed")
 SPLIT_FILE = Path(__file__).with_name("data_split.json")
 
@@ -314,7 +314,7 @@ def benchmark_pair(clean: np.ndarray, preset: str, seed: int | str) -> tuple[np.
     if preset == "gaussian2":
         return clean, to_u8(x + rng.normal(0.0, 2.0 / 255.0, size=x.shape))
     if preset == "wide8":
-        from tidy.noise_wide import synth_wide8
+        from tidy.noise.wide import synth_wide8
 
         return synth_wide8(clean, rng)
     raise TidyError(f"tidy/data.py: unknown benchmark preset {preset!r}; choose one of {list(VALIDATION_PRESETS)}")
@@ -460,7 +460,7 @@ class TrainingPairs(Dataset):
         if tone_source not in ("noisy", "clean"):
             raise TidyError(f"tidy/data.py: tone_source must be 'noisy' or 'clean', got {tone_source!r}")
         self.source, self.crop, self.flips, self.seed, self.tone_source = source, crop, flips, seed, tone_source
-        from tidy.noise_wide import wide_noise_config
+        from tidy.noise.wide import wide_noise_config
 
         self.wide8 = wide_noise_config(wide8)
         self.kinds = [k for k in NOISE_KINDS if mix.get(k, 0) > 0]
@@ -489,7 +489,7 @@ class TrainingPairs(Dataset):
             if kind == "stripe8":
                 clean, noisy = synth_stripe8(crop, rng)
             elif kind == "wide8":
-                from tidy.noise_wide import synth_wide8
+                from tidy.noise.wide import synth_wide8
 
                 clean, noisy = synth_wide8(crop, rng, self.wide8)
             elif kind == "gaussian":

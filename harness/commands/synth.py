@@ -35,7 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames", type=int, default=300, help="number of frames (default: 300)")
     p.add_argument("--noise", default="indoor_severe",
                    help="camera noise preset: tidy.noise's clean, mild, outdoor, indoor_severe, ..., or the independent "
-                        "family (harness.datasets.indep_camera, written apart from the training generator): indep_v1, "
+                        "family (tidy.noise.independent, written apart from the training generator): indep_v1, "
                         "indep_v1_nuc (NUC jumps at 4 s and 8 s) (default: indoor_severe)")
     p.add_argument("--format", required=True, choices=FORMATS, help="output dataset format")
     p.add_argument("--out", required=True, type=Path, help="output directory")

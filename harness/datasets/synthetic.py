@@ -4,8 +4,8 @@
 :class:`~harness.core.sequence.Frame` objects rendered on the fly (never holding more than one
 frame): ``image`` is the noisy raw uint16 frame from a :class:`tidy.noise.SimulatedCamera`
 (one camera per sequence, so its fixed pattern is constant across frames; with a ``noise`` key of
-:data:`harness.datasets.indep_camera.INDEP_PRESETS` it is an
-:class:`~harness.datasets.indep_camera.IndependentCamera` instead, a noise family written apart
+:data:`tidy.noise.independent.INDEP_PRESETS` it is an
+:class:`~tidy.noise.independent.IndependentCamera` instead, a noise family written apart
 from the training generator for held-out evidence), ``clean`` the
 noise-free raw frame of the same instant, ``gt_depth`` the z-depth in metres from the same ray
 cast, ``gt_pose`` ``T_world_cam``, ``imu`` the IMU samples in ``(previous frame t, this frame t]``
@@ -47,7 +47,7 @@ class SyntheticConfig:
     """Number of frames."""
     noise: str = "indoor_severe"
     """A preset of tidy.noise.NOISE_PRESETS ("clean" gives image == clean), or of
-    harness.datasets.indep_camera.INDEP_PRESETS (indep_v1, indep_v1_nuc: the independent camera
+    tidy.noise.independent.INDEP_PRESETS (indep_v1, indep_v1_nuc: the independent camera
     family, written apart from the training generator)."""
     seed: int = 0
     """Seeds scene textures, camera fixed pattern, temporal noise and IMU noise."""
@@ -105,8 +105,8 @@ class SyntheticConfig:
             self.world_config()  # scene, trajectory and image size
         except TidyError as exc:
             raise HarnessError(str(exc)) from None
-        from harness.datasets.indep_camera import INDEP_PRESETS
         from tidy.noise import NOISE_PRESETS
+        from tidy.noise.independent import INDEP_PRESETS
 
         if self.noise not in NOISE_PRESETS and self.noise not in INDEP_PRESETS:
             raise HarnessError(f"synthetic: unknown noise preset {self.noise!r}; choose one of tidy.noise "
@@ -260,8 +260,8 @@ class SyntheticSequence(Sequence):
 
     # -- streaming --------------------------------------------------------------------------------
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
-        from harness.datasets.indep_camera import INDEP_PRESETS, IndependentCamera
         from tidy.noise import NOISE_PRESETS, SimulatedCamera
+        from tidy.noise.independent import INDEP_PRESETS, IndependentCamera
 
         c = self.config
         n = c.frames if max_frames is None else min(c.frames, int(max_frames))

@@ -54,7 +54,7 @@ class DataConfig:
     )
     """Relative weights of the noise kinds (raw16, stripe8, gaussian, clean, paired); see tidy/data.py."""
     wide8: dict[str, Any] = field(default_factory=dict)
-    """Overrides of the ``wide8`` family's ranges (fields of tidy.noise_wide.WideNoiseConfig,
+    """Overrides of the ``wide8`` family's ranges (fields of tidy.noise.wide.WideNoiseConfig,
     e.g. ``strength: [0.01, 4.0]``); empty: the defaults."""
     flips: bool = True
     """Random horizontal and vertical flips (no rotations: stripes stay column-oriented)."""
@@ -146,7 +146,7 @@ class TrainConfig:
         from tidy.data import NOISE_KINDS, VALIDATION_PRESETS
         from tidy.losses import MODES
         from tidy.model import PRESETS
-        from tidy.noise_wide import wide_noise_config
+        from tidy.noise.wide import wide_noise_config
 
         def need(ok: bool, msg: str) -> None:
             if not ok:

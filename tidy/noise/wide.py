@@ -1,8 +1,8 @@
-"""The wide 8-bit training noise of TIDY-lite v2 (``noise_mix`` kind ``wide8``).
+"""The wide 8-bit training noise family (``noise_mix`` kind ``wide8``).
 
-The v1 model fitted this project's own noise generator (:mod:`tidy.noise`) and lost to
-destripe + BM3D on stripe models it had not seen. ``wide8`` draws every sample from a broad
-family instead, so that stripe models written elsewhere fall inside it:
+A model fitted to one noise generator learns that generator and falls behind classical filters
+on stripe models it has not seen. ``wide8`` draws every sample from a broad family instead, so
+that stripe models written elsewhere fall inside it:
 
 * **scene contrast** (p = ``low_contrast_p``): the clean crop is squeezed to a fraction
   ``c ~ logU(contrast)`` of its grey range around its mean (an indoor scene a few kelvin wide);
@@ -25,8 +25,9 @@ family instead, so that stripe models written elsewhere fall inside it:
 
 Everything is on [0, 1] floats; ``synth_wide8`` takes and returns uint8 ``[H, W]`` arrays and a
 ``numpy`` Generator, so a sample is a pure function of the generator's state (the trainer seeds it
-by ``(seed, index)``). This module shares no code and no statistics with the held-out benchmark
-families (``bench/heldout_noise.py``, ``harness.datasets.indep_camera``); those are never trained on.
+by ``(seed, index)``). This module shares no code and no statistics with the evidence families
+(:mod:`tidy.noise.heldout`, :mod:`tidy.noise.independent`, :mod:`tidy.noise.real_pattern`); those
+are never trained on.
 """
 
 from __future__ import annotations
@@ -65,10 +66,10 @@ class WideNoiseConfig:
         for name in ("contrast", "strength", "col_gain", "row_fraction", "defect_density", "temporal_sigma"):
             lo, hi = getattr(self, name)
             if not 0 < lo <= hi:
-                raise TidyError(f"tidy/noise_wide.py: {name} must be 0 < lo <= hi, got {(lo, hi)}")
+                raise TidyError(f"tidy/noise/wide.py: {name} must be 0 < lo <= hi, got {(lo, hi)}")
         for name in ("low_contrast_p", "component_p", "defect_p", "poisson_p"):
             if not 0.0 <= getattr(self, name) <= 1.0:
-                raise TidyError(f"tidy/noise_wide.py: {name} must be in [0, 1], got {getattr(self, name)}")
+                raise TidyError(f"tidy/noise/wide.py: {name} must be in [0, 1], got {getattr(self, name)}")
 
 
 def wide_noise_config(overrides: dict | None = None) -> WideNoiseConfig:
@@ -78,12 +79,12 @@ def wide_noise_config(overrides: dict | None = None) -> WideNoiseConfig:
     names = {f.name for f in fields(WideNoiseConfig)}
     bad = sorted(set(overrides) - names)
     if bad:
-        raise TidyError(f"tidy/noise_wide.py: unknown wide8 option(s) {bad}; valid: {sorted(names)}")
+        raise TidyError(f"tidy/noise/wide.py: unknown wide8 option(s) {bad}; valid: {sorted(names)}")
     try:
         return WideNoiseConfig(**{k: tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else float(v)
                                   for k, v in overrides.items()})
     except (TypeError, ValueError) as e:
-        raise TidyError(f"tidy/noise_wide.py: bad wide8 option value in {overrides}: {e}") from None
+        raise TidyError(f"tidy/noise/wide.py: bad wide8 option value in {overrides}: {e}") from None
 
 
 def _logu(rng: np.random.Generator, lo_hi: tuple[float, float]) -> float:
@@ -118,7 +119,7 @@ def column_profile(w: int, spectrum: str, rng: np.random.Generator) -> np.ndarra
         period = int(rng.integers(2, 9))
         v = np.tile(rng.normal(size=period), w // period + 1)[:w] + 0.3 * rng.normal(size=w)
     else:
-        raise TidyError(f"tidy/noise_wide.py: unknown column spectrum {spectrum!r}; choose from {COLUMN_SPECTRA}")
+        raise TidyError(f"tidy/noise/wide.py: unknown column spectrum {spectrum!r}; choose from {COLUMN_SPECTRA}")
     return _unit_std(v)
 
 
@@ -149,7 +150,7 @@ def synth_wide8(clean_u8: np.ndarray, rng: np.random.Generator,
                 config: WideNoiseConfig = WideNoiseConfig()) -> tuple[np.ndarray, np.ndarray]:
     """One ``wide8`` pair: ``(clean_target_u8, noisy_u8)``, both uint8 ``[H, W]`` (see the module doc)."""
     if clean_u8.ndim != 2 or clean_u8.dtype != np.uint8:
-        raise TidyError(f"tidy/noise_wide.py: expected a uint8 [H, W] image, got {clean_u8.dtype} {clean_u8.shape}")
+        raise TidyError(f"tidy/noise/wide.py: expected a uint8 [H, W] image, got {clean_u8.dtype} {clean_u8.shape}")
     cfg = config
     h, w = clean_u8.shape
     x = clean_u8.astype(np.float64) / 255.0

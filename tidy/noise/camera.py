@@ -1,4 +1,4 @@
-"""Uncooled microbolometer noise model on raw counts, plus 8-bit stripe models for training.
+"""Uncooled microbolometer noise model on raw counts: one seeded camera whose fixed pattern stays and whose drift evolves.
 
 Raw-count model (per frame at sensor time ``t``; all terms in counts)::
 
@@ -6,8 +6,8 @@ Raw-count model (per frame at sensor time ``t``; all terms in counts)::
 
 * ``g``: per-pixel gain (responsivity) non-uniformity, ``1 + N(0, gain_sigma)`` times a per-column
   gain ``1 + N(0, col_gain_sigma)``. It acts around the reference level ``x_ref`` (the counts at
-  ``gain_ref_celsius``, where the factory two-point calibration is exact), so a 1 % gain error does
-  not turn into a 30-count offset at 3000 counts; this is the issue's ``g * x + o`` with
+  ``gain_ref_celsius``, where the factory two-point calibration is exact), so a small gain error
+  does not turn into a large offset at high counts; written as ``g * x + o`` it has
   ``(1 - g) * x_ref`` folded into ``o``.
 * ``o``: per-pixel offset, ``N(0, offset_sigma)``.
 * ``c_col``, ``r_row``: column (readout amplifier) offsets ``N(0, col_offset_sigma)`` and weaker
@@ -20,8 +20,8 @@ Raw-count model (per frame at sensor time ``t``; all terms in counts)::
   processes weighting smooth random cosine fields (low-frequency spatial drift); plus a linear term
   ``(t - t_nuc) * (drift_rate + drift_rate_col_j)`` with a fixed random per-column rate.
 * ``n(t)``: temporal white noise with std ``NETD * dcounts/dT`` at each pixel's own scene
-  temperature (:func:`tidy.radiometry.counts_per_kelvin_at_raw`; 50 mK is about 2.6 counts at
-  27 C), plus optional temporal row noise ``N(0, row_temporal_sigma)`` per row and frame.
+  temperature (:func:`tidy.radiometry.counts_per_kelvin_at_raw`), plus optional temporal row noise
+  ``N(0, row_temporal_sigma)`` per row and frame.
 * dead pixels (gain 0: stuck at ``x_ref + o``) and hot pixels (offset +300..3000 counts).
 
 The fixed pattern (``g``, ``o``, ``c_col``, ``r_row``, ``v``, defects, the drift's spatial maps)
@@ -55,12 +55,9 @@ from tidy.errors import TidyError
 from tidy.radiometry import celsius_to_raw, counts_per_kelvin_at_raw
 
 DriftModel = Literal["gauss_markov", "random_walk"]
-StripeKind = Literal["column_offset", "column_gain_offset", "periodic", "mixed"]
 
 LOWFREQ_MODES = 6
 """Number of smooth random cosine fields carrying the low-frequency part of the drift."""
-
-STRIPE_KINDS: tuple[str, ...] = ("column_offset", "column_gain_offset", "periodic", "mixed")
 
 
 @dataclass(frozen=True)
@@ -155,11 +152,10 @@ NOISE_PRESETS: dict[str, NoiseConfig] = {
         drift_rate=0.01, drift_rate_col=0.002, initial_time_since_nuc_s=120.0, nuc_period_s=300.0,
     ),  # fmt: skip
     # Hours with the NUC off indoors: strong column FPN and drift over a low-contrast scene.
-    # Calibrated with bench/calibrate_noise.py: after Fieldscale or percentile tone mapping, WE and
-    # WDSI of simulated frames (8-bit clean frames with their 1..99 % range mapped to 20..28 C,
-    # plus MS2 raw16) fall in the range of the real NUC-less DLS-NUC images for 41 of 44 inputs
-    # (both tone maps), medians within 0.025 of the real medians; 36/44 and 33/44 when 8-bit
-    # 0..255 is mapped to 20..28 C instead (low-contrast scenes then over-stripe).
+    # Calibrated with bench/calibrate_noise.py: after Fieldscale or percentile tone mapping, the
+    # wavelet entropy and WDSI of simulated frames (8-bit clean frames with their 1..99 % range
+    # mapped to 20..28 C, plus MS2 raw16) fall in the range of the real NUC-less DLS-NUC images.
+    # Mapping the full 8-bit range to 20..28 C instead over-stripes low-contrast scenes.
     "indoor_severe": NoiseConfig(
         netd_mk=60.0, row_temporal_sigma=1.0, gain_sigma=0.01, col_gain_sigma=0.004, offset_sigma=4.0,
         col_offset_sigma=14.0, row_offset_sigma=2.5, vignette_counts=-40.0, dead_fraction=1e-4,
@@ -242,8 +238,8 @@ _CPK_TABLE: np.ndarray | None = None
 def _cpk_table() -> np.ndarray:
     """Counts per kelvin for every integer count 0..65535 (A65 constants), float32; built once.
 
-    A table lookup is ~10x faster than evaluating the log/exp per pixel and per frame; sensitivity
-    changes by far less than 0.1 % between neighbouring counts.
+    A table lookup replaces evaluating the log/exp per pixel and per frame; the sensitivity barely
+    changes between neighbouring counts.
     """
     global _CPK_TABLE
     if _CPK_TABLE is None:
@@ -402,100 +398,3 @@ class SimulatedCamera:
             y += (c.row_temporal_sigma * self._rng.standard_normal(self.height, dtype=np.float32))[:, None]
         hi = float(2**c.bit_depth - 1)
         return np.clip(np.rint(y), 0.0, hi).astype(np.uint16)
-
-
-# --------------------------------------------------------------------------------------------------
-# Training-time sampling
-
-
-DEFECT_TRAIN_DENSITY = (5e-4, 5e-3)
-"""Range (log-uniform) of the dead + hot pixel density :func:`random_noise_config` draws for training."""
-
-
-def random_noise_config(rng: np.random.Generator, presets: tuple[str, ...] | None = None,
-                        defect_probability: float = 0.5) -> NoiseConfig:
-    """A random camera for training diversity: a noisy preset, strength x0.3..3 (log-uniform),
-    NETD 30..80 mK, drift model and NUC period varied; with ``defect_probability`` dense dead/hot
-    pixels (density :data:`DEFECT_TRAIN_DENSITY`, 5-50x the presets').
-
-    Args:
-        rng: source of randomness.
-        presets: names to sample from (default: every preset but 'clean', indoor_severe twice as
-            likely as each of the others).
-    """
-    names = presets or ("mild", "outdoor", "indoor_severe", "indoor_severe")
-    cfg = get_noise_config(str(rng.choice(names)))
-    cfg = cfg.scaled(float(np.exp(rng.uniform(np.log(0.3), np.log(3.0)))))
-    changes: dict = {"netd_mk": float(rng.uniform(30.0, 80.0))}
-    if rng.random() < 0.3:
-        changes["drift_model"] = "random_walk"
-        # Same spread after tau seconds: sigma_rw = sigma_gm / sqrt(tau).
-        for k in ("drift_global", "drift_column", "drift_lowfreq"):
-            changes[k] = float(getattr(cfg, k) / np.sqrt(cfg.drift_tau_s))
-    changes["initial_time_since_nuc_s"] = float(rng.uniform(0.0, 3.0) * cfg.drift_tau_s)
-    if cfg.nuc_period_s is not None and rng.random() < 0.5:
-        changes["nuc_period_s"] = None
-    if rng.random() < defect_probability:
-        # Dense pixel defects. At the presets' real densities (~1e-4) a 128x128 crop has one or
-        # two, far too few for the PSNR loss to teach their removal, yet each defect is a corner
-        # that a KLT tracker locks onto and keeps while the camera moves (a static track).
-        density = float(np.exp(rng.uniform(np.log(DEFECT_TRAIN_DENSITY[0]), np.log(DEFECT_TRAIN_DENSITY[1]))))
-        hot_share = float(rng.uniform(0.2, 0.8))
-        changes["dead_fraction"] = density * (1.0 - hot_share)
-        changes["hot_fraction"] = density * hot_share
-    return dataclasses.replace(cfg, **changes)
-
-
-# --------------------------------------------------------------------------------------------------
-# 8-bit stripe models of the destriping literature (on [0, 1] images)
-
-
-def stripe_noise_8bit(img01: np.ndarray, kind: StripeKind, rng: np.random.Generator) -> np.ndarray:
-    """Add a synthetic stripe pattern to a [0, 1] image (column vectors tiled down the rows).
-
-    Kinds (parameters drawn from ``rng`` as in the papers):
-
-    * ``"column_offset"``: y = x + s_j with Gaussian s_j ~ N(0, beta), beta ~ U(0.02, 0.08)
-      (SNRCNN / ASCNet) or, half the time, uniform s_j ~ U(-beta, beta), beta ~ U(0.04, 0.10).
-    * ``"column_gain_offset"``: y = x + A1_j + A2_j x + A3_j x^2 + A4_j x^3 with
-      A_k,j ~ N(0, beta_k), beta_k ~ U(0.02, 0.12) (DestripeCycleGAN's polynomial column response).
-    * ``"periodic"``: a random column profile repeating every 6..8 columns, amplitude
-      beta ~ U(0.02, 0.08), plus weak random column offsets (ASCNet periodic stripes).
-    * ``"mixed"``: column offsets N(0, beta), beta ~ U(0, 0.08), plus pixel noise
-      sigma ~ U(0.02, 0.04) (ASCNet mixed noise).
-
-    Args:
-        img01: float [H, W] in [0, 1].
-        kind: one of :data:`STRIPE_KINDS`.
-        rng: source of randomness.
-
-    Returns:
-        float32 [H, W], clipped to [0, 1].
-    """
-    x = np.asarray(img01, dtype=np.float32)
-    if x.ndim != 2:
-        raise TidyError(f"noise: stripe_noise_8bit expects a 2-D [H, W] image, got shape {x.shape}")
-    w = x.shape[1]
-    if kind == "column_offset":
-        if rng.random() < 0.5:
-            s = rng.normal(0.0, rng.uniform(0.02, 0.08), w)
-        else:
-            b = rng.uniform(0.04, 0.10)
-            s = rng.uniform(-b, b, w)
-        y = x + s[None, :].astype(np.float32)
-    elif kind == "column_gain_offset":
-        a = [rng.normal(0.0, rng.uniform(0.02, 0.12), w).astype(np.float32)[None, :] for _ in range(4)]
-        y = x + a[0] + a[1] * x + a[2] * x * x + a[3] * x * x * x
-    elif kind == "periodic":
-        period = int(rng.integers(6, 9))
-        prof = rng.standard_normal(period)
-        prof = (prof - prof.mean()) / max(prof.std(), 1e-6) * rng.uniform(0.02, 0.08)
-        s = np.resize(prof, w) + rng.normal(0.0, 0.005, w)
-        y = x + s[None, :].astype(np.float32)
-    elif kind == "mixed":
-        s = rng.normal(0.0, rng.uniform(0.0, 0.08), w)
-        y = x + s[None, :].astype(np.float32)
-        y = y + rng.normal(0.0, rng.uniform(0.02, 0.04), x.shape).astype(np.float32)
-    else:
-        raise TidyError(f"noise: unknown stripe kind {kind!r}; choose one of {list(STRIPE_KINDS)}")
-    return np.clip(y, 0.0, 1.0).astype(np.float32)

@@ -3,12 +3,14 @@
 Independence
 ------------
 This module was written WITHOUT reading the project's training noise generators
-(``tidy/noise.py``, ``tidy/data.py``) or the harness's independent camera
-(``harness/datasets/indep_camera.py``), and without copying any statistics from them. It is
-built from general knowledge of uncooled microbolometer focal-plane arrays (FPAs) and their
-readout electronics. It exists so that the quality benchmark can score denoisers on a noise
-family they were never trained on. **It must never be used to make training data** (nor to
-tune a model's training noise); doing so would void its use as a held-out family.
+(:mod:`tidy.noise.camera`, :mod:`tidy.noise.stripes`, :mod:`tidy.noise.wide`, :mod:`tidy.data`)
+or the independent camera (:mod:`tidy.noise.independent`), and without copying any statistics
+from them. It is built from general knowledge of uncooled microbolometer focal-plane arrays
+(FPAs) and their readout electronics. It exists so that the quality benchmark can score
+denoisers on a noise family they were never trained on. **It must never be used to make
+training data** (nor to tune a model's training noise); doing so would void its use as a
+held-out family. An import-linter contract in ``pyproject.toml`` keeps it apart from the
+training side in both directions.
 
 Conventions
 -----------

@@ -12,7 +12,9 @@ it on clean held-out images, where PSNR can be measured:
   the same digest; the sum is rounded and clipped to 8 bits; the target is the clean image.
 
 Written from the real images alone: no code, statistics or ranges of the training generators
-(``tidy/noise.py``, ``tidy/noise_wide.py``) went into it, and it must never make training data.
+(:mod:`tidy.noise.camera`, :mod:`tidy.noise.stripes`, :mod:`tidy.noise.wide`) went into it, and it
+must never make training data (an import-linter contract in ``pyproject.toml`` keeps it apart from
+the training side).
 
 Limits: the column mean of a real image also holds some of its scene (a tall warm object adds to
 its columns), and the smoothing keeps only periods below about 60 columns; rows, gain stripes and

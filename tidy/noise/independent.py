@@ -1,14 +1,15 @@
-"""An independent uncooled-microbolometer noise family, written apart from :mod:`tidy.noise` on purpose.
+"""An independent uncooled-microbolometer noise family, written apart from the training families on purpose.
 
-Evidence rule: the denoiser was trained on :class:`tidy.noise.SimulatedCamera`, so a claim about it
-needs test data from a noise family that was *not* written from that generator. This module was
-written from general knowledge of microbolometer fixed-pattern noise (FPN), without reading
-``tidy/noise.py`` beyond its public interface, and it uses its own pattern statistics, drift law,
-temporal noise and random streams. Keep it that way: do not "align" it with tidy's generator.
+Evidence rule: the denoiser was trained on :class:`tidy.noise.camera.SimulatedCamera`, so a claim
+about it needs test data from a noise family that was *not* written from that generator. This
+module was written from general knowledge of microbolometer fixed-pattern noise (FPN), without
+reading the training generator beyond its public interface, and it uses its own pattern
+statistics, drift law, temporal noise and random streams. Keep it that way: do not "align" it with
+the training generator (an import-linter contract in ``pyproject.toml`` forbids importing it).
 
-The model (all strengths in raw counts of the uint16 frame; clean synthetic indoor frames sit around
-3000-3500 counts with a few hundred counts of scene contrast). One frame at time ``t`` (seconds on
-the camera clock, power-on at ``t = 0``)::
+The model (all strengths in raw counts of the uint16 frame; the defaults suit clean indoor frames
+of a few thousand counts with a few hundred counts of scene contrast). One frame at time ``t``
+(seconds on the camera clock, power-on at ``t = 0``)::
 
     noisy = clip(round(ref + G * (clean - ref) + s(t) * O + b(t) + row(t) + col(t) + w(t)))
 
@@ -50,7 +51,7 @@ with defect pixels then overwritten, where
   from their own random stream, so they depend on the seed and the NUC's index only.
 
 * Temporal noise, redrawn every frame: white per-pixel noise (``temporal_std``; exact Gaussian
-  quantiles at 2^16 levels via a lookup table, which is what keeps a 640x512 frame near 2 ms),
+  quantiles at 2^16 levels via a lookup table, cheaper than drawing normals per pixel),
   white per-row flicker (``row_flicker_std``), and 1/f flicker, global (``flicker_global_std``)
   and per column (``flicker_col_std``): each a sum of ``flicker_poles`` equal-variance first-order
   processes with time constants log-spaced in ``[flicker_tau_min_s, flicker_tau_max_s]`` (which has a
@@ -72,7 +73,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.errors import HarnessError
+from tidy.errors import TidyError
 
 _SEED_TAG = 0x1DE9  # mixed into every seed so this family's streams differ from anything else's
 
@@ -170,27 +171,27 @@ class IndepCameraConfig:
         for name in nonneg:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
-                raise HarnessError(f"indep camera: {name} must be a finite number >= 0, got {v!r}")
+                raise TidyError(f"indep camera: {name} must be a finite number >= 0, got {v!r}")
         for name in ("col_white_share", "hot_share", "nuc_redraw"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
-                raise HarnessError(f"indep camera: {name} must be in [0, 1], got {v!r}")
+                raise TidyError(f"indep camera: {name} must be in [0, 1], got {v!r}")
         if self.col_cluster_max_width < 1 or self.shading_modes < 1 or self.flicker_poles < 1:
-            raise HarnessError("indep camera: col_cluster_max_width, shading_modes and flicker_poles must be >= 1")
+            raise TidyError("indep camera: col_cluster_max_width, shading_modes and flicker_poles must be >= 1")
         if self.defect_cluster_mean < 1:
-            raise HarnessError(f"indep camera: defect_cluster_mean must be >= 1, got {self.defect_cluster_mean}")
+            raise TidyError(f"indep camera: defect_cluster_mean must be >= 1, got {self.defect_cluster_mean}")
         if not 0 < self.flicker_tau_min_s <= self.flicker_tau_max_s:
-            raise HarnessError("indep camera: need 0 < flicker_tau_min_s <= flicker_tau_max_s")
+            raise TidyError("indep camera: need 0 < flicker_tau_min_s <= flicker_tau_max_s")
         if not self.fpa_sine_period_s > 0:
-            raise HarnessError(f"indep camera: fpa_sine_period_s must be > 0, got {self.fpa_sine_period_s}")
+            raise TidyError(f"indep camera: fpa_sine_period_s must be > 0, got {self.fpa_sine_period_s}")
         ks, kk = tuple(self.fpa_knots_s), tuple(self.fpa_knots_k)
         if len(ks) < 1 or len(ks) != len(kk) or any(b <= a for a, b in zip(ks, ks[1:])):
-            raise HarnessError("indep camera: fpa_knots_s must be increasing and as long as fpa_knots_k (>= 1 knot)")
+            raise TidyError("indep camera: fpa_knots_s must be increasing and as long as fpa_knots_k (>= 1 knot)")
         nt = tuple(self.nuc_times_s)
         if any(not math.isfinite(t) for t in nt) or any(b < a for a, b in zip(nt, nt[1:])):
-            raise HarnessError(f"indep camera: nuc_times_s must be finite and non-decreasing, got {nt}")
+            raise TidyError(f"indep camera: nuc_times_s must be finite and non-decreasing, got {nt}")
         if not 1 <= int(self.adc_max_counts) <= 65535:
-            raise HarnessError(f"indep camera: adc_max_counts must be in [1, 65535], got {self.adc_max_counts}")
+            raise TidyError(f"indep camera: adc_max_counts must be in [1, 65535], got {self.adc_max_counts}")
 
 
 INDEP_PRESETS: dict[str, IndepCameraConfig] = {
@@ -208,7 +209,7 @@ def _unit(x: np.ndarray) -> np.ndarray:
 
 
 # Gaussian quantiles at 2^16 equally likely levels: a 16-bit uniform index gives an exact (quantised)
-# standard normal sample, ~4x faster than numpy's generator for a full frame.
+# standard normal sample, cheaper for a full frame than numpy's normal generator.
 _NORMAL_LUT: np.ndarray | None = None
 
 
@@ -234,13 +235,13 @@ class IndependentCamera:
     def __init__(self, height: int, width: int, seed: int = 0, config: IndepCameraConfig | str = IndepCameraConfig()):
         if isinstance(config, str):
             if config not in INDEP_PRESETS:
-                raise HarnessError(f"indep camera: unknown preset {config!r}; choose one of {sorted(INDEP_PRESETS)}")
+                raise TidyError(f"indep camera: unknown preset {config!r}; choose one of {sorted(INDEP_PRESETS)}")
             config = INDEP_PRESETS[config]
         if not isinstance(config, IndepCameraConfig):
-            raise HarnessError(f"indep camera: config must be an IndepCameraConfig, got {type(config).__name__}")
+            raise TidyError(f"indep camera: config must be an IndepCameraConfig, got {type(config).__name__}")
         self.height, self.width = h, w = int(height), int(width)
         if h < 2 or w < 2:
-            raise HarnessError(f"indep camera: frame size {w}x{h} is too small")
+            raise TidyError(f"indep camera: frame size {w}x{h} is too small")
         self.config = c = config
         self.seed = int(seed)
         ss_static, ss_nuc, ss_temporal = np.random.SeedSequence([self.seed, _SEED_TAG]).spawn(3)
@@ -435,12 +436,12 @@ class IndependentCamera:
         h, w, c = self.height, self.width, self.config
         if not isinstance(clean_raw, np.ndarray) or clean_raw.dtype != np.uint16 or clean_raw.shape != (h, w):
             got = f"{clean_raw.dtype} {clean_raw.shape}" if isinstance(clean_raw, np.ndarray) else type(clean_raw).__name__
-            raise HarnessError(f"indep camera: apply() needs a uint16 [{h}, {w}] frame, got {got}")
+            raise TidyError(f"indep camera: apply() needs a uint16 [{h}, {w}] frame, got {got}")
         t = float(t_s)
         if not math.isfinite(t):
-            raise HarnessError(f"indep camera: time must be finite, got {t_s!r}")
+            raise TidyError(f"indep camera: time must be finite, got {t_s!r}")
         if self._t_last is not None and t < self._t_last:
-            raise HarnessError(f"indep camera: time went backwards ({t:g} s after {self._t_last:g} s)")
+            raise TidyError(f"indep camera: time went backwards ({t:g} s after {self._t_last:g} s)")
         nt = c.nuc_times_s
         while self._nuc_done < len(nt) and nt[self._nuc_done] <= t:
             self._nuc()
