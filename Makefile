@@ -1,16 +1,19 @@
 # Two entry points (see README): `make demo` and `make test`. Both create .venv on first use.
+# `make test-fast` is the fast tier (no `slow` test: no pipeline run, no regression suite, no wheel);
+# `make test` runs every tier. `make results` renders docs/results/*.md from their JSON.
 # torch==2.13.0 is installed first, alone: that is the CPU build on this machine's disk, and
 # installing it before the rest keeps pip from resolving a multi-GB CUDA build.
 # Every install is constrained to constraints.txt: the versions CI tested (`make constraints` rewrites it).
-# `make test` first checks the import layers (import-linter contracts in pyproject.toml), runs the
-# suite, then the regression suite again with OpenCV's AVX2/FMA3 paths off (what another CPU does)
-# inside pytest (tests/test_regress_cross_cpu.py).
+# `make test` first checks the import layers (import-linter contracts in pyproject.toml), then runs
+# the suite; the regression suite runs twice inside it, plainly (tests/test_regress_default.py) and
+# with OpenCV's AVX2/FMA3 paths off (tests/test_regress_cross_cpu.py), first, one on each worker
+# (tests/conftest.py orders them; --no-loadscope-reorder keeps that order).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test bench clean constraints
+.PHONY: setup demo test test-fast results bench clean constraints
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -24,9 +27,18 @@ setup: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/harness run tio
 
+PYTEST := $(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder --durations=25
+
 test: $(STAMP)
 	$(BIN)/lint-imports --no-cache
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(PYTEST)
+
+test-fast: $(STAMP)
+	$(BIN)/lint-imports --no-cache
+	$(PYTEST) -m "not slow"
+
+results: $(STAMP)
+	$(BIN)/python bench/report.py
 
 bench: $(STAMP)
 	$(BIN)/python bench/model_speed.py

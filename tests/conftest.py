@@ -21,6 +21,18 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 # ../shared/data/thermal beside the checkout (CI lays shared/ next to the clone).
 _ROOT = Path(__file__).resolve().parents[1]
 SHARED_THERMAL = Path(os.environ.get("TIDY_SHARED_THERMAL", _ROOT.parent / "shared" / "data" / "thermal"))
+# Set by .ci/run: a test whose real data or committed artefact is missing fails instead of skipping,
+# so a CI that lost ../shared cannot stay green.
+REQUIRE_DATA = os.environ.get("TIDY_REQUIRE_DATA", "") not in ("", "0")
+
+
+def missing_data(reason: str) -> None:
+    """Skip the calling test for want of real data or a committed artefact, or fail under
+    ``TIDY_REQUIRE_DATA=1``."""
+    if REQUIRE_DATA:
+        pytest.fail(f"{reason}; TIDY_REQUIRE_DATA is set, so the test must run (lay ../shared beside the "
+                    "clone, or point TIDY_SHARED_THERMAL at its data/thermal)", pytrace=False)
+    pytest.skip(reason)
 
 
 @pytest.fixture
@@ -32,7 +44,7 @@ def rng() -> np.random.Generator:
 def shared_thermal() -> Path:
     """The real-image folder; tests that take this fixture skip cleanly when it is absent."""
     if not SHARED_THERMAL.is_dir():
-        pytest.skip(f"real thermal data not found at {SHARED_THERMAL}")
+        missing_data(f"real thermal data not found at {SHARED_THERMAL}")
     return SHARED_THERMAL
 
 
@@ -43,7 +55,7 @@ def real_clean_image(shared_thermal: Path) -> np.ndarray:
 
     files = sorted((shared_thermal / "clean" / "roadscene").glob("*.png"))
     if not files:
-        pytest.skip("no clean/roadscene images")
+        missing_data("no clean/roadscene images")
     img = cv2.imread(str(files[0]), cv2.IMREAD_UNCHANGED)
     if img.ndim == 3:
         img = img[..., 0]
@@ -76,3 +88,14 @@ def isolated_registry(tmp_path, monkeypatch):
     monkeypatch.setenv("TIDY_DATA", str(tmp_path / "data"))
     monkeypatch.setenv("TIDY_CACHE", str(tmp_path / "cache"))
     clear_caches()
+
+
+# The two longest tests (the default regression suite, plainly and on the SSE4 code paths) start
+# first, one on each xdist worker (`--dist loadfile --no-loadscope-reorder` keeps this order), so
+# the rest of the suite fills the cores around them instead of waiting for them at the end.
+FIRST_FILES = ("test_regress_default.py", "test_regress_cross_cpu.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(FIRST_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: the rest keep their order

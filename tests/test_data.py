@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from conftest import smooth_thermal_image
+from conftest import missing_data, smooth_thermal_image
 from tidy.data import (
     BENCHMARK_PRESETS,
     PairedFolderDataset,
@@ -186,7 +186,7 @@ def test_committed_split_matches_rule(shared_thermal):
     for folder, entry in split["folders"].items():
         d = shared_thermal / folder
         if not d.is_dir():
-            pytest.skip(f"{d} absent")
+            missing_data(f"{d} absent")
         files = list_images([d])
         assert len(files) == entry["files_total"]
         assert [p.name for p in split_files(files)[1]] == entry["held_out"]

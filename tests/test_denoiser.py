@@ -15,7 +15,7 @@ import pytest
 import torch
 from torch import nn
 
-from conftest import smooth_thermal_image
+from conftest import REQUIRE_DATA, smooth_thermal_image
 from tidy import weights as W
 from tidy.denoiser import MIN_SIDE, Denoiser
 from tidy.errors import TidyError
@@ -359,7 +359,7 @@ def test_weights_written_by_tidy_train_load(tmp_path, den):
 LITE = W.WEIGHTS_DIR / "lite.pt"
 
 
-@pytest.mark.skipif(not LITE.is_file(), reason="tidy/weights/lite.pt not committed yet (training stream)")
+@pytest.mark.skipif(not LITE.is_file() and not REQUIRE_DATA, reason="tidy/weights/lite.pt not committed")
 def test_shipped_lite_weights_load():
     assert W.PRETRAINED["lite"]["sha256"] == W.sha256_file(LITE), "update PRETRAINED['lite']['sha256']"
     d = Denoiser.from_pretrained("lite", backend="torch")
@@ -372,7 +372,7 @@ def test_shipped_lite_weights_load():
 # shows, would test nothing about training.
 
 
-@pytest.mark.skipif(not LITE.is_file(), reason="tidy/weights/lite.pt not committed yet (training stream)")
+@pytest.mark.skipif(not LITE.is_file() and not REQUIRE_DATA, reason="tidy/weights/lite.pt not committed")
 def test_shipped_lite_removes_dead_and_hot_pixels():
     """Isolated defects are corners a KLT tracker locks onto (static tracks): TIDY must fill them in.
 

@@ -9,6 +9,7 @@ import re
 
 import numpy as np
 import pytest
+from conftest import missing_data
 
 from harness.core.run_types import FrameData
 from harness.core.sequence import Frame
@@ -193,7 +194,7 @@ def test_a_baseline_written_before_flicker_still_passes():
     """A baseline without the flicker metric (the committed one with its flicker removed)."""
     path = load_suite("default").baseline_path()
     if not path.exists():
-        pytest.skip("no committed baseline")
+        missing_data("no committed baseline")
     base = load_baseline(path)
     base["rows"] = {k: {m: x for m, x in v.items() if m != "flicker"} for k, v in base["rows"].items()}
     rows = {k: dict(v, flicker=1.0) for k, v in base["rows"].items()}

@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import missing_data
 
 from tidy.errors import TidyError
 from tidy.noise import (
@@ -322,7 +323,7 @@ def test_indoor_severe_metrics_inside_real_noisy_range(shared_thermal):
     real_files = sorted((shared_thermal / "real_noisy" / "dls_nuc").glob("*.png"))
     clean_files = sorted((shared_thermal / "clean" / "roadscene").glob("*.png"))[::40][:5]
     if not real_files or not clean_files:
-        pytest.skip("real_noisy/dls_nuc or clean/roadscene missing")
+        missing_data("real_noisy/dls_nuc or clean/roadscene missing")
     real = np.array([(wavelet_entropy(im), wdsi(im)) for im in (cv2.imread(str(f), 0) for f in real_files)])
     for tm in (fieldscale, percentile):
         sim = []

@@ -23,11 +23,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import REQUIRE_DATA, missing_data
 
 from tidy import weights as W
 
 MODEL = "lite2"
-pytestmark = pytest.mark.skipif(not W.pretrained_path(MODEL).is_file(), reason=f"tidy/weights/{MODEL}.pt not committed")
+pytestmark = pytest.mark.skipif(not W.pretrained_path(MODEL).is_file() and not REQUIRE_DATA, reason=f"tidy/weights/{MODEL}.pt not committed")
 
 N_IMAGES = 4
 CROP = 192
@@ -49,7 +50,7 @@ def _pairs(shared_thermal: Path, preset: str) -> list[tuple[np.ndarray, np.ndarr
 
         real = shared_thermal / "real_noisy" / "dls_nuc"
         if not real.is_dir():
-            pytest.skip(f"{real} not found")
+            missing_data(f"{real} not found")
         vs = ValidationSet(files, [], crop=CROP, max_files=N_IMAGES)
         return realpattern_pairs(vs.images, [f.name for f in vs.files], real)
     if preset.startswith("heldout_"):
@@ -138,7 +139,7 @@ def _ms2(shared_thermal: Path) -> list[np.ndarray]:
 
     files = sorted((shared_thermal / "raw16" / "ms2_sample").glob("*.png"))
     if not files:
-        pytest.skip("raw16/ms2_sample not found")
+        missing_data("raw16/ms2_sample not found")
     return [load_image(f) for f in files]
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import missing_data
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 
@@ -34,7 +35,7 @@ def _frame(shared_thermal: Path, folder: str, index: int = 0) -> np.ndarray:
 
     files = sorted((shared_thermal / "clean" / folder).glob("*.png"))
     if len(files) <= index:
-        pytest.skip(f"no clean/{folder} images")
+        missing_data(f"no clean/{folder} images")
     return cv2.imread(str(files[index]), cv2.IMREAD_GRAYSCALE)
 
 
@@ -63,7 +64,7 @@ def test_the_gate_opens_on_a_real_low_contrast_pan_and_stays_shut_on_real_still_
     assert est.updates >= 20, est.updates  # most of the 39 moving frames (the block gate alone cannot see this pan)
     for name in ("tno_fire", "tno_fire_heli"):
         if not (shared_thermal / "seq" / name).is_dir():
-            pytest.skip(f"no seq/{name}")
+            missing_data(f"no seq/{name}")
         frames = add_noise(still_frames(shared_thermal, name), seed=100, sigma=4.0)
         v, opened = VideoDenoiser(den), 0
         for x in frames[:-2]:
