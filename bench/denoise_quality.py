@@ -54,6 +54,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
+from result import Table, write_result  # noqa: E402
 
 CLEAN_FOLDERS = ["clean/roadscene", "clean/infrared100"]
 REAL_FOLDER = "real_noisy/dls_nuc"
@@ -145,6 +146,7 @@ def main() -> int:
     ap.add_argument("--no-real", action="store_true", help="skip the no-reference part")
     ap.add_argument("--levels", type=int, default=3, help="Haar levels of WE and WDSI (default 3)")
     ap.add_argument("--json", default=None, help="also write all numbers (per image too) to this JSON file")
+    ap.add_argument("--no-result", action="store_true", help="do not write docs/results/denoise_quality.json")
     args = ap.parse_args()
     from tidy.weights import DEFAULT_MODEL
 
@@ -218,6 +220,8 @@ def main() -> int:
     print("held-out files: " + ", ".join(f.name for f in vs.files))
     for n in notes:
         print(f"- {n}")
+    tables: list[Table] = []
+    digits = {"PSNR dB": 2, "SSIM": 4, "WE": 4, "WDSI": 4, "s/img": 3}
     for preset in presets:
         print(f"\n## {preset}\n")
         rows = []
@@ -226,6 +230,9 @@ def main() -> int:
         c = clean_scores[preset]
         rows.append(["clean reference", "-", "-", f"{c['we']:.4f}", f"{c['wdsi']:.4f}", "-"])
         print(fmt_table(["method", "PSNR dB", "SSIM", "WE", "WDSI", "s/img"], rows))
+        tables.append(Table(f"{preset} (mean over {len(vs.files)} images)", ["method", "PSNR dB", "SSIM", "WE", "WDSI", "s/img"],
+                            [[m, r["psnr"], r["ssim"], r["we"], r["wdsi"], r["sec"]] for m, r in results[preset].items()]
+                            + [["clean reference", None, None, c["we"], c["wdsi"], None]], digits=digits))
 
     # Targets: TIDY above BM3D on Gaussian noise; >= +1 dB above destripe + BM3D on
     # every stripe family, the held-out ones included.
@@ -247,6 +254,9 @@ def main() -> int:
         print("\n## TIDY minus baseline (targets: above BM3D on Gaussian noise; >= +1 dB above destripe+BM3D "
               "on every stripe family)\n")
         print(fmt_table(["model", "preset", "baseline", "dPSNR dB", "dSSIM", "target", ""], checks))
+        tables.append(Table("TIDY minus the baseline (targets: above BM3D on Gaussian noise; at least +1 dB above "
+                            "destripe + BM3D on every stripe family)",
+                            ["model", "preset", "baseline", "dPSNR dB", "dSSIM", "target", "verdict"], checks))
 
     real_doc = None
     real_dir = data / REAL_FOLDER
@@ -300,6 +310,8 @@ def main() -> int:
                          f"{q['we'][0]:.4f}..{q['we'][2]:.4f}", f"{q['we'][1]:.4f}",
                          f"{q['wdsi'][0]:.4f}..{q['wdsi'][2]:.4f}", f"{q['wdsi'][1]:.4f}", "-"])
         print(fmt_table(["method", "WE mean", "WE median", "WDSI mean", "WDSI median", "s/img"], rows))
+        tables.append(Table(f"Real stripe-noisy images ({real_dir.name}: {len(files)} images, no reference)",
+                            ["method", "WE mean", "WE median", "WDSI mean", "WDSI median", "s/img"], rows))
     elif not args.no_real:
         print(f"\n(no {real_dir}: no-reference part skipped)")
 
@@ -310,6 +322,14 @@ def main() -> int:
                "presets": presets, "models": notes, "backend": args.backend, "results": results,
                "clean": clean_scores, "per_image": per_image, "real": real_doc, "seconds": total}
         Path(args.json).write_text(json.dumps(doc, indent=1) + "\n")
+    if not args.no_result:
+        write_result("denoise_quality", "How well does each denoiser restore a single image?", tables,
+                     threads=args.threads, notes=[f"held-out files: {', '.join(f.name for f in vs.files)}", *notes],
+                     method=(f"PSNR and SSIM against the clean image, WE and WDSI (Haar levels {args.levels}) of the "
+                             f"output, on {len(vs.files)} held-out clean images ({crop_txt}) of the fixed file-name "
+                             "split (never trained on), each with the benchmark presets' noise seeded by file name; "
+                             "`heldout_*` and `realpattern` are families written apart from every training generator. "
+                             "The last table scores the real stripe-noisy images, which have no reference."))
     return 0
 
 

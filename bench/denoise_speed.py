@@ -36,6 +36,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from machine import machine_info as _machine_info  # bench/machine.py (bench/ is on sys.path when run as a script)
+from result import Table, write_result  # noqa: E402
 
 SLOW = {"bm3d", "destripe_bm3d"}
 H, W = 512, 640
@@ -106,10 +107,12 @@ def main() -> int:
     ap.add_argument("--max-seconds", type=float, default=5.0,
                     help="after a warm-up call slower than this, time one call only (default 5)")
     ap.add_argument("--threads", type=int, default=2, help="threads for OpenCV, torch and onnxruntime (default 2)")
-    ap.add_argument("--model", default="lite", help="TIDY weights for the lite rows: lite or a checkpoint path")
+    ap.add_argument("--model", default="lite2", help="TIDY weights of the fast rows: a preset with shipped weights "
+                    "(default lite2, the shipped default) or a checkpoint path")
     ap.add_argument("--skip-big", action="store_true", help="skip the base and paper presets")
     ap.add_argument("--methods", default=None, help="comma-separated subset (names as in the table)")
     ap.add_argument("--json", default=None, help="also write the results to this JSON file")
+    ap.add_argument("--no-result", action="store_true", help="do not write docs/results/denoise_speed.json")
     args = ap.parse_args()
 
     import cv2
@@ -123,8 +126,9 @@ def main() -> int:
     img, source = test_frame()
     frame_denoisers = [*classical_denoisers(), *plugin_denoisers()]
     methods: list[tuple[str, object, str]] = [(m, make_denoiser(m), "") for m in frame_denoisers]
-    tidy_rows = [("tidy-lite torch", args.model, "torch"), ("tidy-lite onnx", args.model, "onnx"),
-                 ("tidy-lite onnx no-spin", args.model, "onnx-nospin")]
+    label = f"tidy-{Path(args.model).stem}"
+    tidy_rows = [(f"{label} torch", args.model, "torch"), (f"{label} onnx", args.model, "onnx"),
+                 (f"{label} onnx no-spin", args.model, "onnx-nospin")]
     if not args.skip_big:
         tidy_rows += [("tidy-base torch", "base", "torch"), ("tidy-base onnx", "base", "onnx"),
                       ("tidy-paper torch", "paper", "torch")]
@@ -159,6 +163,19 @@ def main() -> int:
     if args.json:
         Path(args.json).write_text(json.dumps({"machine": info, "frame": source, "size": [H, W], "results": rows},
                                               indent=2) + "\n")
+    if not args.no_result:
+        table = Table(f"{W}x{H}, one frame a call ({source})",
+                      ["method", "ms/frame (median)", "frames/s", "x BM3D rate", "runs", "note"],
+                      [[r["method"], r["ms"], r["fps"], r["x_bm3d"], r["runs"], r["note"]] for r in rows],
+                      digits={"ms/frame (median)": 1, "frames/s": 2, "x BM3D rate": 0})
+        write_result("denoise_speed", f"How fast is each denoiser on one {W}x{H} frame?", [table], threads=args.threads,
+                     method=("Every method gets the same noisy 8-bit frame and is timed as the median over "
+                             "`--repeats` calls after one warm-up call (BM3D-based methods: `--slow-repeats`). "
+                             "OpenCV, torch and onnxruntime use `--threads` threads. TIDY rows run `tidy.Denoiser` "
+                             "as shipped (the dead/hot pixel fill included); `no-spin`: onnxruntime's threads do not "
+                             "busy-wait. A preset without shipped weights is timed with random weights (its note says so)."),
+                     notes=["the load average says whether the machine was quiet: timings taken while other jobs "
+                            "share the cores are inflated"])
     return 0
 
 

@@ -1,7 +1,7 @@
 """Milliseconds per 640x512 frame for each TIDY preset, torch eager and onnxruntime, on this CPU.
 
 Usage:
-    .venv/bin/python bench/model_speed.py                      # all presets, table for bench/README.md
+    .venv/bin/python bench/model_speed.py                      # all presets; writes docs/results/model_speed.json
     .venv/bin/python bench/model_speed.py --presets lite tiny  # a subset
     .venv/bin/python bench/model_speed.py --lite-candidates    # the lite design study (onnxruntime)
 
@@ -29,8 +29,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from machine import machine_line  # bench/machine.py (bench/ is on sys.path when run as a script)
+from result import Table, write_result  # noqa: E402
 
-# name -> TIDY kwargs: the candidates measured for the lite preset (bench/README.md).
+# name -> TIDY kwargs: the design candidates for the lite preset.
 _B3 = dict(enc_blocks=[1, 1, 2], middle_blocks=2, dec_blocks=[1, 1, 1])
 LITE_CANDIDATES: dict[str, dict] = {
     "probe w16 [1,1,2]/2/[1,1,1], LN everywhere": dict(width=16, **_B3),
@@ -111,6 +112,7 @@ def bench_presets(args) -> None:
           f"({args.big_runs} runs for paper/base)\n")
     print("| preset | params | GMAC | torch eager ms | onnxruntime ms | runs |")
     print("|---|---:|---:|---:|---:|---:|")
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.presets:
             torch.manual_seed(0)
@@ -119,21 +121,39 @@ def bench_presets(args) -> None:
             runs = args.big_runs if name in ("paper", "base") else args.runs
             warm = 1 if name in ("paper", "base") else args.warmup
             t_torch = t_ort = "-"
+            row = [name, cx["params"], cx["macs"] / 1e9, None, None, None, None, runs]
             if not args.no_torch:
                 with torch.inference_mode():
                     med, mn = _time(lambda: model(x), runs, warm)
                 t_torch = f"{med:.1f} ({mn:.1f})"
+                row[3:5] = [med, mn]
             if not args.no_ort:
                 try:
                     sess = ort_session(model, tmp, args.threads, name)
                     med, mn = _time(lambda: sess.run(None, {"image": xn}), runs, warm)
                     t_ort = f"{med:.1f} ({mn:.1f})"
+                    row[5:7] = [med, mn]
                     del sess
                 except Exception as exc:  # report, keep going with the other presets
                     t_ort = f"failed: {str(exc).splitlines()[0][:60]}"
+                    row[5] = t_ort
+            rows.append(row)
             print(f"| {name} | {cx['params']:,} | {cx['macs'] / 1e9:.2f} | {t_torch} | {t_ort} | {runs} |", flush=True)
             del model
     _ = np  # numpy is used through torch's .numpy()
+    if not args.no_result:
+        cols = ["preset", "params", "GMAC", "torch eager ms", "torch min ms", "onnxruntime ms", "onnxruntime min ms", "runs"]
+        write_result("model_speed", f"How fast is each TIDY network on one {args.width}x{args.height} frame?",
+                     [Table(f"{args.width}x{args.height}, one image a call", cols, rows,
+                            digits={"GMAC": 2, "torch eager ms": 1, "torch min ms": 1, "onnxruntime ms": 1,
+                                    "onnxruntime min ms": 1})],
+                     threads=args.threads,
+                     method=(f"The network alone (no tone map, no pixel fill; `bench/denoise_speed.py` times the "
+                             f"shipped `tidy.Denoiser`), randomly initialised (speed does not depend on the weights), "
+                             f"input [1, 1, {args.height}, {args.width}]: the median and minimum over `--runs` runs "
+                             f"after `--warmup` warm-up runs ({args.big_runs} runs for paper and base), torch eager "
+                             f"and onnxruntime on the graph `tidy.export.export_onnx` writes, {args.threads} threads."),
+                     notes=["30 frames/s is 33.3 ms a frame; the load average says whether the machine was quiet"])
 
 
 def bench_candidates(args) -> None:
@@ -206,6 +226,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--passes", type=int, default=3, help="candidates: passes over all of them (default 3)")
     p.add_argument("--v2-candidates", action="store_true", help="time the TIDY-lite v2 candidates instead")
     p.add_argument("--cpu-time", action="store_true", help="candidates: 1 thread, process CPU time")
+    p.add_argument("--no-result", action="store_true", help="do not write docs/results/model_speed.json")
     args = p.parse_args(argv)
     import warnings
 

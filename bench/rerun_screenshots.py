@@ -8,7 +8,7 @@ the layout changes). ``--demo`` runs each pipeline several times with ``--max-fr
 screenshots show the same run at several instants (k = 30, 90, 150 for tio; 20, 40 for depth). The
 demo runs log lossless images (``--lossless``): the viewer decodes JPEG frames asynchronously, and
 on a busy machine the screenshot came before the last frame's images were decoded (empty views).
-``--thumb W`` also writes a JPEG of width W (for README and bench/README).
+``--thumb W`` also writes a JPEG of width W (for the README and docs/screenshots).
 
 Needs an X server and a Vulkan driver (the GL backend fails on these machines)::
 
@@ -51,12 +51,12 @@ def start_display() -> subprocess.Popen | None:
 
 def following_blueprint(rrd: Path, folder: Path) -> Path:
     """A blueprint file (.rbl) with the recording's own layout and the time panel following the
-    latest frame, rebuilt with :func:`harness.sinks.rerun_sink.build_blueprint` from the run folder."""
+    latest frame, rebuilt with :func:`harness.sinks.rerun_blueprint.build_blueprint` from the run folder."""
     import json
 
     import numpy as np
 
-    from harness.sinks.rerun_sink import build_blueprint
+    from harness.sinks.rerun_blueprint import build_blueprint
 
     run = rrd.parent
     metrics = json.loads((run / "metrics.json").read_text())

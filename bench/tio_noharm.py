@@ -1,6 +1,6 @@
 """Does what follows the pattern correction cost the tracker? tio bands over perturbation trials.
 
-Three cases (bench/README.md, "No harm after the pattern correction"):
+Three cases:
 
 * ``faint``: a camera whose static stripes dominate and whose temporal noise is a quarter of the
   preset's (atrium, figure-eight, 640x512, 200 frames at 20 Hz, distorted, ``pattern_gain`` 3,
