@@ -20,6 +20,10 @@ ROOT = Path(__file__).resolve().parents[1]
 LINT_IMPORTS = Path(sys.executable).with_name("lint-imports")
 LAYERS = "harness layers: data flows one way, the shared run types at the bottom"
 TIDY_ALONE = "tidy (the denoiser library) never imports the harness"
+EVIDENCE_APART = "the evidence noise families never import the training side"
+TRAINING_APART = "the training side never imports the evidence noise families"
+EVIDENCE_EACH = "the evidence noise families are written apart from each other"
+NOISE_CONTRACTS = (EVIDENCE_APART, TRAINING_APART, EVIDENCE_EACH)
 
 pytestmark = pytest.mark.skipif(not LINT_IMPORTS.exists(), reason="lint-imports is not installed next to python")
 
@@ -47,7 +51,8 @@ def test_the_contracts_hold(tmp_path):
     res = _lint(_copy(tmp_path))
     assert res.returncode == 0, res.stdout + res.stderr
     assert f"{LAYERS} KEPT" in res.stdout and f"{TIDY_ALONE} KEPT" in res.stdout
-    assert "2 kept, 0 broken" in res.stdout
+    assert all(f"{name} KEPT" in res.stdout for name in NOISE_CONTRACTS)
+    assert "5 kept, 0 broken" in res.stdout
 
 
 @pytest.mark.parametrize(
@@ -69,6 +74,34 @@ def test_an_import_across_a_layer_breaks_the_contract(tmp_path, module, imported
     assert f"{LAYERS} BROKEN" in res.stdout and f"{TIDY_ALONE} KEPT" in res.stdout
     assert message in res.stdout
     assert f"{module} -> {imported}" in res.stdout
+
+
+@pytest.mark.parametrize(
+    ("module", "imported", "contract", "message"),
+    [
+        ("tidy.noise.heldout", "tidy.noise.camera", EVIDENCE_APART,
+         "tidy.noise.heldout is not allowed to import tidy.noise.camera"),
+        # through the package's own namespace, which re-exports the camera model
+        ("tidy.noise.real_pattern", "tidy.noise", EVIDENCE_APART,
+         "tidy.noise.real_pattern is not allowed to import tidy.noise.camera"),
+        ("tidy.noise.independent", "tidy.train.config", EVIDENCE_APART,
+         "tidy.noise.independent is not allowed to import tidy.train"),
+        ("tidy.noise.wide", "tidy.noise.heldout", TRAINING_APART,
+         "tidy.noise.wide is not allowed to import tidy.noise.heldout"),
+        ("tidy.train.loop", "tidy.noise.independent", TRAINING_APART,
+         "tidy.train is not allowed to import tidy.noise.independent"),
+        ("tidy.noise.heldout", "tidy.noise.real_pattern", EVIDENCE_EACH,
+         "tidy.noise.heldout is not allowed to import tidy.noise.real_pattern"),
+    ],
+)
+def test_an_import_between_training_and_evidence_noise_breaks_its_contract(tmp_path, module, imported, contract,
+                                                                           message):
+    root = _copy(tmp_path)
+    _append_import(root, module, imported)
+    res = _lint(root)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert f"{contract} BROKEN" in res.stdout and f"{TIDY_ALONE} KEPT" in res.stdout, res.stdout
+    assert message in res.stdout, res.stdout
 
 
 def test_tidy_importing_the_harness_breaks_its_contract(tmp_path):
