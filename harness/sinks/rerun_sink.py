@@ -40,72 +40,54 @@ any ground truth the raw estimate is logged instead.
 
 Timelines: ``frame`` (the frame index) and ``sensor_time``: the frame's ``t_ns`` as a date for
 real epochs, as seconds since the first frame for stamps from an arbitrary zero (synthetic data,
-:data:`REAL_EPOCH_NS`). The default blueprint (:func:`build_blueprint`) puts the variants' 2D views
-side by side in one row with identical fixed bounds, the 3D view (framed on the ground truth), a
-3x2 grid of plots and the status/results text below. The plots carry no legends (a legend inside a
-plot covers its lines): the status panel names each variant's colour. On a sequence without clean
-frames (a real recording) the flicker plot is replaced by a text saying why there is none.
+:data:`REAL_EPOCH_NS`). The recording carries the default layout of
+:func:`harness.sinks.rerun_blueprint.build_blueprint`, sent again when what it shows changes (the
+depth rows on the first depth map, the flicker note on a sequence without clean frames).
 
 In 3D each variant's name hangs on a flag above its latest position (``/world/<v>/head``), the
-flag's height a step per variant (12 % of the ground truth's extent: a line of text as the 3D
-view's eye, framed on that path, sees it from above), so variants whose estimates coincide (they all
+flag's height a step per variant (a fixed share of the ground truth's extent: a line of text as
+the 3D view's eye, framed on that path, sees it from above), so variants whose estimates coincide (they all
 start at the first ground-truth pose) still have apart labels; the markers of variants without a
 pose are stacked the same way above the camera.
 
 Memory and the file. Data reaches the file as it is logged: the recording stream's batcher writes
-a chunk at least every 200 ms (rerun's default ``flush_tick``; flushing after every frame instead
-made files about 1.7x larger, each chunk carries its own Arrow schema), so a run stopped half-way
-leaves a file that ``rerun.chunk.RrdReader(path).stream()`` reads, missing at most the last 200 ms.
-The file is streamed **without** rerun's footer: a footer makes the file sink keep every chunk's
-manifest entry in memory for the whole run (about 6 kB per chunk, some 30 chunks a second: the
-sink's memory grew with the run). ``close()`` (also called when a run is interrupted) then adds
-the footer that ``store()`` and ``rerun rrd verify`` need by one streaming pass
-(:func:`compact_with_footer`, in a child process: :func:`compact_in_child`): it copies every chunk, merging consecutive chunks of an entity up to
-:data:`COMPACT_MAX_BYTES` / :data:`COMPACT_MAX_ROWS` (tens instead of thousands of chunks, a file
-several times smaller), and renames the copy over the original; memory in that pass is bounded by
-one pending chunk per entity. With ``spawn`` the live viewer's stream keeps rerun's own footer.
-A file cut inside a message (a kill during a write) fails to load in rerun 0.41.
+a chunk at every ``flush_tick`` (rerun's default; flushing after every frame instead makes the file
+larger, each chunk carrying its own Arrow schema), so a run stopped half-way leaves a file that
+``rerun.chunk.RrdReader(path).stream()`` reads, missing at most the last tick. The file is
+streamed **without** rerun's footer: with one, the file sink keeps every chunk's manifest entry in
+memory for the whole run, so the sink's memory would grow with the run. ``close()`` (also called
+when a run is interrupted) then adds the footer that ``store()`` and ``rerun rrd verify`` need, in
+one streaming pass in a child process that also merges the chunks
+(:func:`harness.sinks.rrd_compact.compact_in_child`). With ``spawn`` the live viewer's stream keeps
+rerun's own footer. A file cut inside a message (a kill during a write) fails to load in rerun 0.41.
 """
 
 from __future__ import annotations
 
 import os
-import re
 import sys
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from harness.core.results import RunResult
-from harness.core.sequence import Frame
-from harness.errors import HarnessError
-from harness.sinks.frame_stats import FrameStatsConfig, OnlineAlignment, VariantLogState, status_legend, variant_color
 from harness.core.run_types import FrameData, RunContext
+from harness.core.sequence import Frame
 from harness.core.tracks import TrackFrame
+from harness.errors import HarnessError
 from harness.sinks.base import Sink
+from harness.sinks.frame_stats import FrameStatsConfig, OnlineAlignment, VariantLogState, status_legend, variant_color
+from harness.sinks.rerun_blueprint import DEPTH_SERIES, METRIC_SERIES, build_blueprint, entity_name
+from harness.sinks.rrd_compact import QUIET_FOOTER_LOG, compact_in_child
 from harness.stages.depth_stage import DepthFrame
 from harness.stages.odometry_stage import PoseFrame
 
-METRIC_SERIES: tuple[tuple[str, str], ...] = (
-    ("features", "features [count]"),
-    ("static_ratio", "static ratio"),
-    ("we", "WE (random noise)"),
-    ("wdsi", "WDSI (stripes)"),
-    ("flicker", "flicker [grey]"),
-    ("denoise_ms", "denoise [ms]"),
-)
-DEPTH_SERIES = ("abs_rel", "depth AbsRel")
-TRACK_SERIES = ("features", "static_ratio")
 SUMMARY_COLUMNS = [("ate_rmse", "ATE [m]", 3), ("init_frame", "init", 0), ("n_lost", "lost", 0),
                    ("static_ratio", "static", 3), ("abs_rel", "AbsRel", 3), ("a1", "d<1.25", 3),
                    ("density", "density", 2), ("flicker", "flicker", 2)]
 """The results panel's columns (narrow enough for a third of a 1920-px screen); absent ones drop out."""
 COLOR_NAMES = ("orange", "blue", "green", "red", "purple", "brown", "pink", "grey")
 """How :func:`harness.sinks.frame_stats.variant_color` reads to a person (the key in the status panel)."""
-COMPACT_MAX_BYTES = 4 << 20
-COMPACT_MAX_ROWS = 4096
-"""Limits of a merged chunk in the footer pass (:func:`compact_with_footer`)."""
 NO_FLICKER_TEXT = ("**No flicker plot.** This sequence has no clean (noise-free) frames, and the flicker "
                    "metric compares each variant's frame-to-frame change of error against them: it is "
                    "defined on synthetic data only (`harness.eval.temporal`).")
@@ -135,10 +117,6 @@ class RerunSinkConfig(FrameStatsConfig):
     _POSITIVE = FrameStatsConfig._POSITIVE + ("trajectory_every", "trajectory_points")
 
 
-_QUIET_FOOTER_LOG = "warn,re_log_encoding::rrd::file_sink=error"
-"""``RUST_LOG`` that keeps rerun quiet about the footer-less file the sink streams."""
-
-
 def decimate(points: np.ndarray, most: int) -> np.ndarray:
     """At most ``most`` of ``points`` (float32), evenly spaced, the first and the latest always kept."""
     n = len(points)
@@ -146,80 +124,6 @@ def decimate(points: np.ndarray, most: int) -> np.ndarray:
         return np.asarray(points, dtype=np.float32)
     idx = np.unique(np.round(np.linspace(0, n - 1, most)).astype(int))
     return np.asarray(points, dtype=np.float32)[idx]
-
-
-def entity_name(name: str) -> str:
-    """A variant name as one entity-path part (letters, digits, ``_ - .``)."""
-    return re.sub(r"[^A-Za-z0-9_.\-]", "_", str(name)) or "_"
-
-
-def _eye(positions: np.ndarray | None):
-    """A 3D camera that frames the ground-truth path: above and behind its centre, looking at it."""
-    import rerun.blueprint as rrb
-
-    if positions is None or len(positions) < 2:
-        return None
-    p = np.asarray(positions, dtype=np.float64)
-    lo, hi = p.min(axis=0), p.max(axis=0)
-    c = 0.5 * (lo + hi)
-    r = max(float(np.linalg.norm(hi - lo)), 1.0)
-    return rrb.EyeControls3D(position=(c + np.array([-0.6, -0.9, 0.8]) * r).tolist(), look_target=c.tolist(),
-                             eye_up=[0.0, 0.0, 1.0])  # fmt: skip
-
-
-def build_blueprint(variants: list[str], depth: bool = False, size: tuple[int, int] | None = None,
-                    gt_positions: np.ndarray | None = None, play_state: str | None = None, flicker: bool = True):
-    """The default layout, readable at 1920x1080.
-
-    - One row of 2D views, one per variant (the noisy input first), every one with the same fixed
-      visual bounds, the image's ``size`` (W, H), so the frames are pixel-comparable at any instant.
-    - With depth, a second row: each variant's depth map (one colour map and range) and, beside
-      the row, the ground-truth depth.
-    - Below: the 3D view framed on the ground-truth path, the metrics as a 3x2 grid of plots
-      (short titles with units, no legends: a legend inside a plot covers data, and the status
-      panel beside the grid names each variant's colour), and the status and results text.
-    - ``flicker=False`` (a sequence without clean frames): the flicker cell of the grid shows the
-      text ``/metrics/flicker_note`` (why there is no flicker) instead of an empty plot.
-
-    ``play_state`` (e.g. ``"following"``: the time cursor on the latest frame) sets the time panel;
-    None leaves the viewer's default.
-    """
-    import rerun.blueprint as rrb
-
-    bounds = None if size is None else rrb.VisualBounds2D(x_range=[0.0, float(size[0])], y_range=[0.0, float(size[1])])
-    views2d = [rrb.Spatial2DView(origin=f"/{entity_name(v)}/image", name=v, visual_bounds=bounds) for v in variants]
-    # a depth run tracks no features: its plots are the image metrics and AbsRel
-    keyed = [ks for ks in METRIC_SERIES if not depth or ks[0] not in TRACK_SERIES] + ([DEPTH_SERIES] if depth else [])
-    series = [rrb.TimeSeriesView(origin=f"/metrics/{key}", name=title, plot_legend=rrb.PlotLegend(visible=False))
-              if flicker or key != "flicker" else rrb.TextDocumentView(origin="/metrics/flicker_note", name=title)
-              for key, title in keyed]  # fmt: skip
-    rows = [rrb.Horizontal(*views2d, name="frames")]
-    if depth:
-        dviews = [rrb.Spatial2DView(origin=f"/{entity_name(v)}/depth", name=f"{v} depth", visual_bounds=bounds)
-                  for v in variants]  # fmt: skip
-        dviews.append(rrb.Spatial2DView(origin="/depth_gt", name="ground-truth depth", visual_bounds=bounds))
-        rows.append(rrb.Horizontal(*dviews, name="depth"))
-        rows.append(rrb.Horizontal(*[rrb.Spatial2DView(origin=f"/{entity_name(v)}/depth_error",
-                                                       name=f"{v} |error|/depth", visual_bounds=bounds)
-                                     for v in variants], name="depth error"))  # fmt: skip
-    eye = _eye(gt_positions)
-    view3d = rrb.Spatial3DView(origin="/world", name="trajectories", eye_controls=eye) if eye is not None else \
-        rrb.Spatial3DView(origin="/world", name="trajectories")
-    return rrb.Blueprint(
-        rrb.Vertical(
-            *rows,
-            rrb.Horizontal(
-                view3d,
-                rrb.Grid(*series, name="metrics", grid_columns=3),
-                rrb.Vertical(rrb.TextDocumentView(origin="/status", name="status"),
-                             rrb.TextDocumentView(origin="/summary", name="results"), row_shares=[1, 1]),
-                column_shares=[2, 4, 3],
-            ),
-            row_shares=([3] if not depth else [3, 2, 2]) + [3],
-        ),
-        *([rrb.TimePanel(state="collapsed", play_state=play_state)] if play_state else []),
-        collapse_panels=True,
-    )
 
 
 class RerunSink(Sink):
@@ -231,7 +135,7 @@ class RerunSink(Sink):
         if "rerun" not in sys.modules and "RUST_LOG" not in os.environ:
             # rerun warns on every footer-less file sink; close() adds the footer, so say nothing
             # (read when rerun loads: a process that imported it earlier still sees the warning)
-            os.environ["RUST_LOG"] = _QUIET_FOOTER_LOG
+            os.environ["RUST_LOG"] = QUIET_FOOTER_LOG
         import rerun as rr
 
         self._rr = rr
@@ -506,97 +410,3 @@ class RerunSink(Sink):
 
                     warnings.warn(f"rerun sink: {self.path}: could not add the footer ({problem}); "
                                   "the file streams but store() and `rerun rrd verify` need the footer", stacklevel=2)  # fmt: skip
-
-
-def compact_in_child(path, blueprint_args: dict, application_id: str, recording_id: str) -> str | None:
-    """:func:`compact_with_footer` in a child process (this Python, this ``sys.path``), so the run's
-    own memory never holds the pass (its peak is then the streaming run's). Returns ``None`` on
-    success, else what went wrong in one line."""
-    import pickle
-    import subprocess
-
-    job = pickle.dumps((str(path), blueprint_args, application_id, recording_id))
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
-    env.setdefault("RUST_LOG", _QUIET_FOOTER_LOG)
-    try:
-        proc = subprocess.run([sys.executable, "-c", "from harness.sinks.rerun_sink import _compact_job; _compact_job()"],
-                              input=job, env=env, capture_output=True, timeout=3600)  # fmt: skip
-    except (OSError, subprocess.SubprocessError) as exc:
-        return f"{type(exc).__name__}: {exc}"
-    if proc.returncode != 0:
-        lines = proc.stderr.decode(errors="replace").strip().splitlines()
-        return lines[-1] if lines else f"exit status {proc.returncode}"
-    return None
-
-
-def _compact_job() -> None:
-    """The child of :func:`compact_in_child`: the job from stdin (pickled by the parent)."""
-    import pickle
-
-    path, blueprint_args, application_id, recording_id = pickle.loads(sys.stdin.buffer.read())
-    compact_with_footer(path, build_blueprint(**blueprint_args), application_id, recording_id)
-
-
-def compact_with_footer(path, blueprint, application_id: str, recording_id: str,
-                        max_bytes: int = COMPACT_MAX_BYTES, max_rows: int = COMPACT_MAX_ROWS) -> None:
-    """Rewrite the footer-less recording at ``path`` with rerun's footer and ``blueprint`` as its
-    default, in one streaming pass; the copy is renamed over ``path`` only when complete.
-
-    Every chunk is copied; consecutive chunks of one entity with one schema are merged (rows in
-    their order) up to ``max_bytes`` / ``max_rows``, so the footer's manifest (and its memory while
-    written) has tens of entries instead of one per batcher tick and entity. Static chunks and the
-    recording's properties pass through as they are. Memory: one pending chunk per entity, and
-    at most ``4 * max_bytes`` queued for the writer (it is flushed as the pass goes).
-    """
-    import warnings
-
-    import pyarrow as pa
-    import rerun as rr
-    from rerun.chunk import Chunk, RrdReader
-
-    from tidy.fileio import atomic_path
-
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*no footer.*")  # the file being mended has none, by design
-        reader = RrdReader(str(path))
-        entry = next(iter(reader.recordings()), None)
-        if entry is None:
-            raise HarnessError(f"{path}: no recording in the file")
-        with atomic_path(path) as tmp:
-            out = rr.RecordingStream(application_id, recording_id=recording_id, send_properties=False)
-            out.save(str(tmp), default_blueprint=blueprint)
-            pending: dict[tuple, list] = {}  # key -> [record batches, bytes, rows]
-            queued = [0]  # bytes handed to the writer since its last flush
-
-            def send(key: tuple) -> None:
-                rbs = pending.pop(key)[0]
-                for c in Chunk.from_record_batch(rbs[0] if len(rbs) == 1 else pa.concat_batches(rbs)):
-                    rr.send_chunks(c, recording=out)
-                queued[0] += sum(rb.nbytes for rb in rbs)
-                if queued[0] > 4 * max_bytes:  # the writer's queue is unbounded: let it catch up
-                    out.flush()
-                    queued[0] = 0
-
-            for chunk in reader.stream(store=entry):
-                if chunk.is_static:
-                    rr.send_chunks(chunk, recording=out)
-                    continue
-                rb = chunk.to_record_batch()
-                # without its chunk id the batch gets a fresh one (and fresh row ids in the same order)
-                rb = rb.replace_schema_metadata({k: v for k, v in (rb.schema.metadata or {}).items() if k != b"rerun:id"})
-                key = (chunk.entity_path, tuple((f.name, str(f.type), tuple(sorted((f.metadata or {}).items())))
-                                                for f in rb.schema))  # fmt: skip
-                held = pending.get(key)
-                if held is not None and (held[1] + rb.nbytes > max_bytes or held[2] + rb.num_rows > max_rows):
-                    send(key)
-                    held = None
-                if held is None:
-                    pending[key] = [[rb], rb.nbytes, rb.num_rows]
-                else:  # the same fields in another metadata order: the first batch's schema
-                    held[0].append(pa.RecordBatch.from_arrays(rb.columns, schema=held[0][0].schema))
-                    held[1] += rb.nbytes
-                    held[2] += rb.num_rows
-            for key in list(pending):
-                send(key)
-            out.flush()
-            out.disconnect()
