@@ -29,7 +29,7 @@ def main() -> int:
 
     from harness.core.sequence import Sequence
     from harness.datasets.obv.writer import write_obv_bag
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
 
     syn = SyntheticSequence(scene="corridor", trajectory="circle", frames=args.frames, noise="indoor_severe",
                             seed=0, width=args.width, height=args.height)

@@ -42,7 +42,7 @@ CPUS = {"plain": "", "avx2": "AVX512-SKX,AVX512-CLX", "sse4": "AVX2,FMA3"}  # OP
 
 
 def _sequence(spec: dict):
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
 
     return SyntheticSequence(**spec)
 

@@ -69,7 +69,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=2)
     args = ap.parse_args()
 
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
     from harness.runner import run
     from harness.sinks.mcap_sink import McapSink, McapSinkConfig
     from harness.sinks.rerun_sink import RerunSink, RerunSinkConfig

@@ -41,7 +41,7 @@ def _time_per_frame(fn, n: int) -> tuple[float, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="corridor")

@@ -52,7 +52,7 @@ def main() -> int:
     args = ap.parse_args()
 
     import harness
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
     from harness.pipeline import load_pipeline
 
     kw = dict(CASES[args.case])

@@ -27,7 +27,7 @@ from machine import machine_info  # bench/machine.py (bench/ is on sys.path when
 
 def frames8(noise: str, n: int, width: int = 640, height: int = 512, scene: str = "corridor"):
     """(noisy uint8, clean uint8, t_s) of a synthetic sequence, both with the noisy first frame's range."""
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
     from tidy.tonemap import fixed_range
 
     seq = SyntheticSequence(scene, "circle", frames=n, noise=noise, width=width, height=height)

@@ -1,6 +1,6 @@
 """The VIO on a rig matrix: noise-free frames of simulated camera/IMU rigs, several trials per cell.
 
-Each cell is a :class:`harness.datasets.synthetic.SyntheticConfig` (scene, motion, camera and IMU
+Each cell is a :class:`harness.datasets.synthetic.sequence.SyntheticConfig` (scene, motion, camera and IMU
 rates, distortion, camera-IMU rotation and lever arm, the time shift its IMU stamps carry, IMU
 biases), rendered once with ``noise="clean"`` into ``--cache`` (8-bit frames after the tio
 pipeline's fixed tone map, the IMU as the sequence delivers it, the ground truth). A trial is what
@@ -60,7 +60,7 @@ def render(name: str, params: dict, cache: Path) -> dict:
     """The cell's frames (8-bit, tone-mapped), IMU batches, ground truth, camera and extrinsic."""
     import pickle
 
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
     from tidy.tonemap import fixed_range
 
     path = cache / f"{name}-{_key(params)}.pkl"

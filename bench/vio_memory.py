@@ -36,8 +36,8 @@ def main() -> int:
     ap.add_argument("--trajectory", default="eight")
     args = ap.parse_args()
 
-    from harness.datasets.imu_sim import ImuNoiseConfig, stated_noise
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.imu_sim import ImuNoiseConfig, stated_noise
+    from harness.datasets.synthetic.sequence import SyntheticSequence
     from harness.vo.klt import KLTConfig, KLTTracker
     from harness.vo.odometry import OdometryConfig
     from harness.vo.vio import Vio, VioConfig

@@ -71,7 +71,7 @@ def synthetic_obv_bag(path: Path, frames: int = 90, width: int = 320, height: in
                       noise: str = "indoor_severe") -> Path:
     """A synthetic corridor written as an OdomBeyondVision bag (with calibration text beside it)."""
     from harness.datasets.obv.writer import write_obv_bag
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
 
     seq = SyntheticSequence("corridor", "circle", frames=frames, width=width, height=height, seed=seed, noise=noise)
     return write_obv_bag(seq, path, compression="lz4")

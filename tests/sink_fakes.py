@@ -66,7 +66,7 @@ class FakeSequence(Sequence):
 def corridor(frames: int = 8):
     """The small synthetic sequence of the run-level sink tests, built once per test session
     (building the scene takes seconds; ``frames()`` streams afresh on every call)."""
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
 
     return SyntheticSequence(scene="corridor", trajectory="circle", frames=frames, width=160, height=128,
                              noise="indoor_severe")  # fmt: skip

@@ -52,7 +52,7 @@ def test_a_classical_filter_is_tidys_function_with_its_params():
 
 
 def test_plugin_from_entry_point_runs_as_a_pipeline_variant(invert_plugin, tmp_path):
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
     from harness.runner import run
 
     assert R.plugin_denoisers() == {"invert": f"{__name__}:make_invert"}

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from harness.datasets.synthetic import SyntheticSequence
+from harness.datasets.synthetic.sequence import SyntheticSequence
 from harness.depth import base as depth_base
 from harness.errors import HarnessError
 from harness.pipeline import load_pipeline

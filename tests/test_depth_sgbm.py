@@ -103,7 +103,7 @@ def test_sgbm_recovers_a_slanted_plane(rng):
 
 def test_sgbm_on_a_clean_synthetic_stereo_frame():
     """A rendered corridor frame (noise-free, 320x256): metric depth with AbsRel < 0.05, delta1 > 0.97."""
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
     from tidy.tonemap import fixed_range
 
     seq = SyntheticSequence(frames=1, noise="clean", stereo=True, width=320, height=256)

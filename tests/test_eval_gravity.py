@@ -27,7 +27,7 @@ from harness.eval.trajectory import evaluate_trajectory
 T0_NS = 1_000_000_000
 RADIUS, LAP_S, DURATION_S = 3.0, 20.0, 20.0
 G_W = np.array([0.0, 0.0, -9.81])
-# camera -> IMU of the simulated OdomBeyondVision-like rig (harness.datasets.imu_sim.T_IMU_CAM)
+# camera -> IMU of the simulated OdomBeyondVision-like rig (harness.datasets.synthetic.imu_sim.T_IMU_CAM)
 T_IMU_CAM = np.array([[-1.0, 0.0, 0.0, 0.02803435], [0.0, 0.0, -1.0, -0.06177305],
                       [0.0, -1.0, 0.0, -0.09881003], [0.0, 0.0, 0.0, 1.0]])  # fmt: skip
 # worlds the same ground truth may be given in: x' = M x + c (z-up -> ...)

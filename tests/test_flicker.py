@@ -13,7 +13,7 @@ from conftest import missing_data
 
 from harness.core.run_types import FrameData
 from harness.core.sequence import Frame
-from harness.datasets.synthetic import SyntheticSequence
+from harness.datasets.synthetic.sequence import SyntheticSequence
 from harness.errors import HarnessError
 from harness.eval.temporal import FlickerAccumulator
 from harness.pipeline import VariantSpec, load_pipeline

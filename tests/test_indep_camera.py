@@ -151,7 +151,7 @@ def test_defects_are_clustered_and_stuck():
 
 
 def test_synthetic_sequence_with_indep_noise():
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
 
     kw = dict(scene="corridor", trajectory="circle", frames=3, width=80, height=64, seed=0)
     noisy = list(SyntheticSequence(noise="indep_v1", stereo=True, **kw).frames())
@@ -168,7 +168,7 @@ def test_synthetic_sequence_with_indep_noise():
 
 
 def test_synthetic_noise_errors_list_both_families():
-    from harness.datasets.synthetic import SyntheticConfig
+    from harness.datasets.synthetic.sequence import SyntheticConfig
 
     with pytest.raises(HarnessError) as ei:
         SyntheticConfig(noise="awful")

@@ -73,7 +73,7 @@ def test_mcap_schemas_topics_counts(tio_runs):
     img = next(d for t, _, _, d in msgs if t == "/none/image")
     assert img.format == "jpeg" and img.data[:2] == b"\xff\xd8" and img.frame_id == "camera"
     cal = next(d for t, _, _, d in msgs if t == "/none/calibration")
-    from harness.datasets.synthetic import synthetic_camera
+    from harness.datasets.synthetic.sequence import synthetic_camera
 
     assert (cal.width, cal.height) == (160, 128) and cal.distortion_model == "plumb_bob"
     np.testing.assert_allclose(np.reshape(cal.K, (3, 3)), synthetic_camera(160, 128).K)

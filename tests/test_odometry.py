@@ -151,8 +151,8 @@ def test_reference_moves_on_while_camera_waits(orbit):
 
 @pytest.mark.slow
 def test_synthetic_sequence_clean_corridor():
-    """The real synthetic world (harness.datasets.synthetic) at 320x256, fixed tone-map range, IMU on."""
-    from harness.datasets import synthetic
+    """The real synthetic world (harness.datasets.synthetic.sequence) at 320x256, fixed tone-map range, IMU on."""
+    from harness.datasets.synthetic import sequence as synthetic
     from tidy.tonemap import fixed_range
 
     seq = synthetic.SyntheticSequence(scene="corridor", trajectory="circle", frames=90, noise="clean",

@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from harness.datasets.synthetic import SyntheticSequence
+from harness.datasets.synthetic.sequence import SyntheticSequence
 from harness.pipeline import available_pipelines, load_pipeline
 from harness.runner import run
 from tidy.weights import pretrained_path

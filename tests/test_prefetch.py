@@ -88,7 +88,7 @@ def test_closing_early_stops_the_work():
 
 
 def test_runner_same_results_with_and_without_prefetch():
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
     from harness.runner import run
 
     res = {}

@@ -327,7 +327,7 @@ def test_aux_topics_matched_by_stamp_in_any_order(tmp_path, calib):
 
 
 def test_synthetic_stereo_round_trip(tmp_path):
-    from harness.datasets import synthetic
+    from harness.datasets.synthetic import sequence as synthetic
 
     src = synthetic.SyntheticSequence(frames=2, stereo=True, width=64, height=48, seed=5)
     bag = write_obv_bag(src, tmp_path / "s.bag")

@@ -186,7 +186,7 @@ datasets:
 
 
 def test_synthetic_generated_once_atomically(tmp_path, monkeypatch):
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
 
     reg = load_registry(write_yaml(tmp_path / "r.yaml", SYNTH))
     calls = []
@@ -265,7 +265,7 @@ def test_synthetic_sequence_and_its_cached_bag_give_the_same_tio_trial(tmp_path,
     reads) must give the same trial to the last digit: the same frames, IMU samples and the same
     stated IMU noise, which the VIO weighs its IMU factors with."""
     import harness
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
     from harness.pipeline import load_pipeline
 
     monkeypatch.setenv("TIDY_DATASETS", str(tmp_path / "no-user-file.yaml"))

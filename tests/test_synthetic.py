@@ -10,7 +10,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from harness.core.sequence import Trajectory
-from harness.datasets.synthetic import SyntheticConfig, SyntheticSequence, synthetic_camera
+from harness.datasets.synthetic.sequence import SyntheticConfig, SyntheticSequence, synthetic_camera
 from tidy.sim.trajectories import GRAVITY_W, TRAJECTORIES, make_path
 from harness.errors import HarnessError
 
@@ -181,7 +181,7 @@ def test_rig_imu_integrates_to_the_trajectory(rig, monkeypatch):
     assert err < 5e-4, err
     lever = np.linalg.norm(seq.T_imu_cam[:3, 3])
     if lever > 0:
-        from harness.datasets import imu_sim
+        from harness.datasets.synthetic import imu_sim
 
         def no_lever(self, t):
             s = self.path.state(t)

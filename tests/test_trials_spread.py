@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import harness
-from harness.datasets.synthetic import SyntheticSequence, camera_noise
+from harness.datasets.synthetic.sequence import SyntheticSequence, camera_noise
 from harness.eval.trajectory import TrajectoryMetrics
 from harness.core.run_table import format_table
 from harness.eval.trajectory import ate_spread

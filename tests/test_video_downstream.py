@@ -12,7 +12,7 @@ from __future__ import annotations
 import pytest
 
 import harness
-from harness.datasets.synthetic import SyntheticSequence
+from harness.datasets.synthetic.sequence import SyntheticSequence
 from harness.pipeline import VariantSpec, load_pipeline
 
 # Both network generations: TIDY-lite v1 (variants tidy_v1 / tidy_video_v1, weights lite.pt) and

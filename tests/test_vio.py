@@ -31,7 +31,7 @@ UNALIGNED_OK = 0.1  # m
 
 @pytest.fixture(scope="module")
 def corridor():
-    from harness.datasets import synthetic
+    from harness.datasets.synthetic import sequence as synthetic
     from harness.vo.klt import KLTConfig, KLTTracker
 
     seq = synthetic.SyntheticSequence(scene="corridor", trajectory="circle", frames=300, noise="clean", seed=0)
@@ -240,7 +240,7 @@ def walk_rig():
     """A rig the back-end was never tuned on (bench/vio_matrix.py's obv_walk at 320x256): 20 fps, a
     100 Hz IMU, strong barrel distortion, the unrounded Kalibr rotation, IMU stamps carrying -0.0288 s
     (stated as the calibration), a 0.9 m/s forward walk down the corridor, clean frames."""
-    from harness.datasets import synthetic
+    from harness.datasets.synthetic import sequence as synthetic
     from harness.vo.klt import KLTConfig, KLTTracker
 
     seq = synthetic.SyntheticSequence(scene="corridor", trajectory="walk", frames=200, noise="clean", width=320,

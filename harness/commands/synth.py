@@ -26,7 +26,7 @@ from pathlib import Path
 FORMATS = ("obv", "ms2", "vivid", "pairs")
 SCENES = ("corridor", "atrium", "room")  # tidy.sim.scene.SCENES (not imported for --help speed)
 TRAJECTORIES = ("circle", "linear", "eight", "static", "walk")
-EXTRINSICS = ("obv_axes", "kalibr", "identity")  # harness.datasets.imu_sim.EXTRINSICS
+EXTRINSICS = ("obv_axes", "kalibr", "identity")  # harness.datasets.synthetic.imu_sim.EXTRINSICS
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -90,7 +90,7 @@ def write_sequence(seq, fmt: str, out: Path, name: str, progress=None) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
-    from harness.datasets.synthetic import SyntheticSequence
+    from harness.datasets.synthetic.sequence import SyntheticSequence
 
     seq = SyntheticSequence(
         scene=args.scene, trajectory=args.trajectory, frames=args.frames, noise=args.noise, seed=args.seed,

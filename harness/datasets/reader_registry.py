@@ -30,7 +30,7 @@ BUILTIN_READERS: dict[str, str] = {
     "vivid_folder": "harness.datasets.vivid.adapter:VividFolderReader",
     "scantir_raw": "harness.datasets.scantir.adapter:ScanTirRawReader",
     "vivid_bag": "harness.datasets.vivid.adapter:VividBagReader",
-    "synthetic": "harness.datasets.readers.synthetic:SyntheticReader",
+    "synthetic": "harness.datasets.synthetic.adapter:SyntheticReader",
 }
 
 #: Tried in this order after every registered reader declined a path.

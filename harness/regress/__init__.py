@@ -2,7 +2,7 @@
 
 A **suite** (YAML, loaded into :class:`SuiteConfig`) lists runs: a pipeline, the sequences it runs
 on (a registry name such as ``synthetic/corridor_circle``, or a ``synthetic:`` spec that builds a
-:class:`~harness.datasets.synthetic.SyntheticSequence` directly, so CI can use small frames), the
+:class:`~harness.datasets.synthetic.sequence.SyntheticSequence` directly, so CI can use small frames), the
 variants to compare, the trials, and optional stage-parameter overrides (smaller images want
 smaller pixel thresholds). Every (pipeline, sequence, variant) is one **row**, keyed
 ``"<pipeline>/<sequence label>/<variant>"``.

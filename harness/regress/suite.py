@@ -143,7 +143,7 @@ class SequenceSpec:
     def open(self):
         """The :class:`~harness.core.sequence.Sequence` this spec describes."""
         if self.synthetic is not None:
-            from harness.datasets.synthetic import SyntheticSequence
+            from harness.datasets.synthetic.sequence import SyntheticSequence
 
             _check_synthetic_keys(self)
             return SyntheticSequence(**self.synthetic)
@@ -153,7 +153,7 @@ class SequenceSpec:
 
 
 def _check_synthetic_keys(spec: SequenceSpec) -> None:
-    from harness.datasets.synthetic import SyntheticConfig
+    from harness.datasets.synthetic.sequence import SyntheticConfig
 
     valid = [f.name for f in dataclasses.fields(SyntheticConfig)]
     bad = sorted(set(spec.synthetic or {}) - set(valid))

@@ -1,6 +1,6 @@
 """Smooth camera paths through a synthetic scene (the camera half of the synthetic world).
 
-Their IMU readings are simulated in the harness (``harness.datasets.imu_sim``).
+Their IMU readings are simulated in the harness (``harness.datasets.synthetic.imu_sim``).
 
 Conventions:
 

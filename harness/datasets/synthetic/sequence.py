@@ -15,7 +15,7 @@ cast, ``gt_pose`` ``T_world_cam``, ``imu`` the IMU samples in ``(previous frame 
 Everything is deterministic in ``seed`` (scene textures, camera fixed pattern and temporal noise,
 IMU noise and bias). The world itself (scenes, camera paths, rendering) is :mod:`tidy.sim`, which
 training renders from too; this module adds the noisy camera's stream, the IMU
-(:mod:`harness.datasets.imu_sim`), stereo and the ground truth.
+(:mod:`harness.datasets.synthetic.imu_sim`), stereo and the ground truth.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from typing import Iterator
 import numpy as np
 
 from harness.core.sequence import CameraModel, Frame, ImuBatch, Pose, Sequence, SequenceInfo, StereoExtrinsics, Trajectory
-from harness.datasets.imu_sim import EXTRINSICS, IMU_NOISE_OFF, ImuModel, ImuNoiseConfig, rig_extrinsic, scaled_bias, stated_noise
+from harness.datasets.synthetic.imu_sim import EXTRINSICS, IMU_NOISE_OFF, ImuModel, ImuNoiseConfig, rig_extrinsic, scaled_bias, stated_noise
 from harness.errors import HarnessError
 from tidy.errors import TidyError
 from tidy.sim.render import Renderer
@@ -72,7 +72,7 @@ class SyntheticConfig:
     imu_bias_scale: float = 1.0
     """Scales the simulated IMU's gyro and accelerometer biases (constant and slow parts)."""
     extrinsic: str = "obv_axes"
-    """The camera -> IMU rotation (harness.datasets.imu_sim.EXTRINSICS): obv_axes (the OBV handheld
+    """The camera -> IMU rotation (harness.datasets.synthetic.imu_sim.EXTRINSICS): obv_axes (the OBV handheld
     Kalibr result rounded to an axis permutation), kalibr (that result unrounded), identity."""
     lever_arm_m: float | None = None
     """The IMU's offset from the camera (m) along the extrinsic's own direction (None: the

@@ -1,10 +1,10 @@
-"""The synthetic reader: rendered sequences, cached as OBV-style bags and read back through the OBV reader.
+"""The cache of rendered synthetic sequences: each written once as an OBV-style bag, then read back.
 
-A sequence is rendered on first use by :class:`harness.datasets.synthetic.SyntheticSequence` from
-its ``datasets.yaml`` parameters, written with :func:`harness.datasets.obv.writer.write_obv_bag` into
-``<root>/<name>-<params hash>/`` (root ``${TIDY_CACHE:-~/.cache/tidy-harness}/synthetic``; built
-in a temporary folder and renamed, so an interrupted first use leaves no broken cache), and then
-read back as an OBV bag, so the real reader path is exercised.
+A sequence is rendered on first use by :class:`~harness.datasets.synthetic.sequence.SyntheticSequence`
+from its ``datasets.yaml`` parameters and written with
+:func:`~harness.datasets.obv.writer.write_obv_bag` into ``<root>/<name>-<params hash>/`` (root
+``${TIDY_CACHE:-~/.cache/tidy-harness}/synthetic``); it is built in a temporary folder and renamed,
+so an interrupted first use leaves no broken cache.
 """
 
 from __future__ import annotations
@@ -15,37 +15,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
 from harness.core.sequence import Sequence
-from harness.datasets.reader import OpenOptions, ReaderBase
 from harness.errors import HarnessError
 
 if TYPE_CHECKING:
     from harness.datasets.schema import DatasetConfig, SequenceConfig
-
-
-class SyntheticReader(ReaderBase):
-    """:meth:`locate` finds the cached bag only; :meth:`open` renders it first when missing."""
-
-    def locate(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None) -> Path:
-        bag = synthetic_dir(ds, seq, root) / f"{seq.name}.bag"
-        if not bag.is_file():
-            raise HarnessError(f"{ds.name}/{seq.name}: not rendered yet (looked for {bag}); opening it renders it")
-        return bag
-
-    def open(self, ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None, options: OpenOptions) -> Sequence:
-        from harness.datasets.obv.bag import ObvBagSequence
-        from harness.datasets.obv.calibration import load_calibration
-        from harness.datasets.obv.topics import ObvTopics
-
-        bag = ensure_synthetic(ds, seq, root, progress=options.progress)
-        cal = load_calibration(bag, None, None, None)  # the calibration text written beside the bag
-        from harness.datasets.imu_sim import stated_noise
-        from harness.datasets.synthetic import SyntheticConfig
-
-        # The synthetic bag's GT topic holds the camera pose itself: no body-to-camera transform.
-        out = ObvBagSequence(bag, cal, ObvTopics(), name=seq.name, dataset=ds.name, T_body_cam=None, gt_frame="camera")
-        params = {k: v for k, v in seq.params.items() if k != "depth"}
-        out.imu_noise = stated_noise(SyntheticConfig(**params).imu_noise_config())
-        return out
 
 
 def synthetic_dir(ds: DatasetConfig, seq: SequenceConfig, root: str | Path | None = None) -> Path:
@@ -89,7 +62,7 @@ def ensure_synthetic(ds: DatasetConfig, seq: SequenceConfig, root: str | Path | 
     if bag.is_file():
         return bag
     try:
-        from harness.datasets.synthetic import SyntheticSequence
+        from harness.datasets.synthetic.sequence import SyntheticSequence
     except ImportError as exc:
         raise HarnessError(f"synthetic/{seq.name}: the synthetic world is not available ({exc})") from None
     params = dict(seq.params)
