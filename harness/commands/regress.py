@@ -15,6 +15,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from harness.commands._args import comma_list
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--suite", default="default",
@@ -49,13 +51,11 @@ def _pairs(text: str, flag: str) -> dict[str, str]:
     from harness.errors import HarnessUsageError
 
     out = {}
-    for item in (x.strip() for x in text.split(",") if x.strip()):
+    for item in comma_list(text, flag):
         a, sep, b = item.partition("=")
         if not sep or not a.strip() or not b.strip():
             raise HarnessUsageError(f"{flag}: expected ROW=VARIANT, got {item!r}")
         out[a.strip()] = b.strip()
-    if not out:
-        raise HarnessUsageError(f"{flag} is empty")
     return out
 
 
@@ -92,9 +92,7 @@ def run(args: argparse.Namespace) -> int:
     if args.param:
         suite = with_params(suite, _stage_params(args.param))
     if args.worsen:
-        names = [v.strip() for v in args.worsen.split(",") if v.strip()]
-        if not names:
-            raise HarnessUsageError("--worsen is empty")
+        names = comma_list(args.worsen, "--worsen")
         if args.update:
             raise HarnessUsageError("--worsen with --update would record a worsened baseline")
         suite = worsen(suite, names)

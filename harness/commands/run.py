@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from harness.commands._args import comma_list
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("pipeline", help="pipeline preset (tio, depth, ...) or a path to a pipeline YAML")
@@ -35,21 +37,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from harness.errors import HarnessUsageError
     from harness.pipeline import load_pipeline
     from harness.runner import run as run_pipeline
 
     cfg = load_pipeline(args.pipeline)
-    variants = None
-    if args.variants:
-        variants = [v.strip() for v in args.variants.split(",") if v.strip()]
-        if not variants:
-            raise HarnessUsageError("--variants is empty")
+    variants = comma_list(args.variants, "--variants") if args.variants else None
     compare = None
     if args.compare is not None:
-        compare = "all" if args.compare.strip() == "all" else [v.strip() for v in args.compare.split(",") if v.strip()]
-        if not compare:
-            raise HarnessUsageError("--compare is empty")
+        compare = "all" if args.compare.strip() == "all" else comma_list(args.compare, "--compare")
     sinks = [s.name for s in cfg.sinks]
     if args.no_rerun and "rerun" in sinks:
         sinks.remove("rerun")

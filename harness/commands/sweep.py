@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from harness.commands._args import comma_list
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pipeline", required=True, help="pipeline preset (tio, depth, ...) or a pipeline YAML")
@@ -30,8 +32,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.split and not args.dataset:
         raise HarnessUsageError("--split needs --dataset")
-    seqs = [s.strip() for s in args.seqs.split(",") if s.strip()] if args.seqs else dataset_sequences(args.dataset, args.split)
-    variants = [v.strip() for v in args.variants.split(",") if v.strip()] if args.variants else None
+    seqs = comma_list(args.seqs) if args.seqs else dataset_sequences(args.dataset, args.split)
+    variants = comma_list(args.variants) if args.variants else None
     cfg = SweepConfig(pipeline=args.pipeline, sequences=seqs, out=args.out, dataset=args.dataset, root=args.root,
                       variants=variants, trials=args.trials, seed=args.seed, max_frames=args.max_frames,
                       sinks=bool(args.sinks), workers=args.workers, ray=args.ray)  # fmt: skip
