@@ -1,25 +1,24 @@
 """Temporal TIDY on real thermal content: panning crops of real frames and real still-camera sequences.
 
-Two kinds of real footage, each with a static fixed pattern plus temporal noise added
-(:func:`video_pattern`: this file's own model, written apart from the training generator and never
-trained on: smoothed column offsets, row offsets, per-pixel offsets, hot and dead pixels, a column
-gain, per-frame Gaussian noise):
+Two kinds of real footage (:mod:`tidy.video_real`), each with a static fixed pattern plus temporal
+noise added (:mod:`tidy.noise.video_pattern`: a model written apart from the training generator and
+never trained on: smoothed column offsets, row offsets, per-pixel offsets, hot and dead pixels, a
+column gain, per-frame Gaussian noise):
 
-* **Panning** (:func:`pan_frames`): a 360x270 window slides over one real frame of
-  ``clean/roadscene`` (the reported set) or ``clean/infrared100`` (the set the gate and update were
-  tuned on) at about 3 px a frame, its vertical speed varying: real content with a known motion. At
-  full contrast (temporal sigma 4) and squeezed to 0.3 of its contrast (sigma 8: the low-contrast
-  pan under strong noise where the earlier gate stayed shut).
+* **Panning**: a window slides over one real frame of ``clean/roadscene`` (the reported set) or
+  ``clean/infrared100`` (the set the gate and update were tuned on), its vertical speed varying:
+  real content with a known motion. At full contrast under moderate noise, and squeezed to a
+  fraction of its contrast under strong noise (a low-contrast pan the gate must still open on).
 * **Still camera** (``seq/tno_fire``, ``seq/tno_fire_heli``; ``seq/tno_tree`` moves a little):
   smoke, a helicopter and people move in front of a camera that stands still. The gate must stay
   shut (no burn-in): ``tidy_video`` then equals ``tidy``.
 
 Each case runs ``--trials`` pattern/noise seeds. PSNR is against the frames as they were before the
 pattern and noise (the real frames' own mild noise included), averaged over the frames from
-``--start`` (20) on; ``warm-up`` is ``tidy_video - tidy`` over the frames before. The baselines are
-the destriper and, on every ``--bm3d-every``-th evaluated frame (BM3D takes seconds a frame), BM3D
-and destripe + BM3D. ``*_hp`` rows are the earlier estimator (``register=False, block_gate=True``:
-the high-pass update and the block gate alone), the ablation.
+``--start`` on; ``warm-up`` is ``tidy_video - tidy`` over the frames before. The baselines are the
+destriper and, on every ``--bm3d-every``-th evaluated frame (BM3D is slow), BM3D and destripe +
+BM3D. ``*_hp`` rows are the earlier estimator (``register=False, block_gate=True``: the high-pass
+update and the block gate alone), the ablation.
 
     .venv/bin/python bench/video_real.py [--data ../shared/data/thermal] [--images 3] [--trials 3]
         [--sets roadscene,infrared100] [--still tno_fire,tno_fire_heli,tno_tree] [--json out.json]
@@ -29,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -41,63 +39,11 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 from machine import machine_line  # noqa: E402
 
+from tidy.noise.video_pattern import add_noise  # noqa: E402
+from tidy.video_real import pan_frames, psnr, still_frames  # noqa: E402
+
 DATA = ROOT.parent / "shared" / "data" / "thermal"
 STILL = ("tno_fire", "tno_fire_heli", "tno_tree")
-
-
-def pan_frames(image: np.ndarray, n: int = 40, size: tuple[int, int] = (360, 270), speed: float = 3.0,
-               contrast: float = 1.0) -> list[np.ndarray]:
-    """``n`` float32 windows of ``size`` (w, h) sliding over ``image`` (its contrast scaled about its mean)."""
-    import cv2
-
-    img = image.astype(np.float32)
-    m = float(img.mean())
-    img = m + contrast * (img - m)
-    w, h = size
-    out = []
-    for k in range(n):
-        x = 20.0 + speed * k * math.cos(0.3)
-        y = 20.0 + 0.9 * speed * k * math.sin(k / 15.0)
-        M = np.float32([[1, 0, -x], [0, 1, -y]])
-        out.append(cv2.warpAffine(img, M, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT))
-    return out
-
-
-def video_pattern(h: int, w: int, seed: int, column: float = 8.0, row: float = 3.0, pixel: float = 3.0,
-                  gain: float = 0.03, hot: int = 30) -> tuple[np.ndarray, np.ndarray]:
-    """A static fixed pattern ``(offset [h, w], gain [w])``: smoothed column offsets (std ``column``),
-    row offsets, per-pixel offsets, ``hot`` hot or dead pixels (+-80) and a per-column gain."""
-    import cv2
-
-    r = np.random.default_rng(seed)
-    c = cv2.GaussianBlur(r.normal(0, 1, (1, w)).astype(np.float32), (0, 0), 0.7).ravel()
-    c = column * c / (c.std() + 1e-9)
-    p = c[None, :] + r.normal(0, row, h)[:, None] + r.normal(0, pixel, (h, w))
-    idx = r.choice(h * w, hot, replace=False)
-    p.flat[idx] += r.choice([-80.0, 80.0], hot)
-    return p.astype(np.float32), (1.0 + r.normal(0, gain, w)).astype(np.float32)
-
-
-def add_noise(clean: list[np.ndarray], seed: int, sigma: float) -> list[np.ndarray]:
-    """``clean`` frames with one static :func:`video_pattern` and per-frame Gaussian noise, as uint8."""
-    h, w = clean[0].shape
-    offset, gain = video_pattern(h, w, seed)
-    r = np.random.default_rng(seed + 1000)
-    m = float(np.mean(clean[0]))
-    return [np.clip(np.rint(m + gain[None, :] * (c - m) + offset + r.normal(0, sigma, c.shape)), 0, 255).astype(np.uint8)
-            for c in clean]
-
-
-def still_frames(data: Path, name: str) -> list[np.ndarray]:
-    import cv2
-
-    files = sorted((data / "seq" / name).glob("*.png"))
-    return [cv2.imread(str(f), cv2.IMREAD_GRAYSCALE).astype(np.float32) for f in files]
-
-
-def psnr(a: np.ndarray, b: np.ndarray) -> float:
-    mse = float(np.mean((np.asarray(a, np.float64) - np.clip(b, 0, 255)) ** 2))
-    return 10.0 * math.log10(255.0 ** 2 / max(mse, 1e-10))
 
 
 def variants(den, bm3d: bool = True) -> dict:

@@ -1,7 +1,7 @@
 """What temporal TIDY's pattern estimate leaves on the real-content pans, and what that costs the network.
 
 The pans of ``bench/video_real.py`` (a window sliding over a real frame, its static pattern and
-temporal noise from that file's own model). Per case and trial, over the frames from ``--start``
+temporal noise from :mod:`tidy.noise.video_pattern`). Per case and trial, over the frames from ``--start``
 (20) on, PSNR minus single-frame TIDY's for:
 
 * ``tidy_video``: the estimate, then TIDY;
@@ -29,7 +29,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 from machine import machine_line  # noqa: E402
-from video_real import DATA, add_noise, pan_frames, psnr, video_pattern  # noqa: E402
+from video_real import DATA  # noqa: E402
+
+from tidy.noise.video_pattern import add_noise, video_pattern  # noqa: E402
+from tidy.video_real import pan_frames, psnr  # noqa: E402
 
 
 def column_scales(err: np.ndarray) -> tuple[float, float, float, float]:

@@ -1,7 +1,7 @@
-"""Temporal TIDY on real thermal content (bench/video_real.py's streams; skipped without the real data).
+"""Temporal TIDY on real thermal content (tidy.video_real's streams; skipped without the real data).
 
 A window panning over a real frame, and real still-camera sequences with smoke, a helicopter and
-people moving, each with a static pattern and temporal noise added (bench/video_real.py's own model,
+people moving, each with a static pattern and temporal noise added (tidy.noise.video_pattern,
 never trained on). Each claim fails for the simplest alternative: single-frame TIDY and the pattern
 estimate alone for the temporal gain, a gate always open for the still cameras, a gate always shut
 for the low-contrast pan.
@@ -9,18 +9,15 @@ for the low-contrast pan.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import missing_data
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
-
-from video_real import add_noise, pan_frames, psnr, still_frames  # noqa: E402
-
-from tidy.video import FpnEstimator, VideoDenoiser  # noqa: E402
+from tidy.noise.video_pattern import add_noise
+from tidy.video import FpnEstimator, VideoDenoiser
+from tidy.video_real import pan_frames, psnr, still_frames
 
 
 @pytest.fixture(scope="module")

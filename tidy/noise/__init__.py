@@ -17,7 +17,9 @@ each other, so that a score on them is not a score on the training distribution:
   ``indep_v1`` presets);
 * :mod:`tidy.noise.heldout`: the held-out 8-bit families ``readout`` and ``lowcontrast``;
 * :mod:`tidy.noise.real_pattern`: the column patterns of real stripe-noisy images moved onto
-  clean images.
+  clean images;
+* :mod:`tidy.noise.video_pattern`: a static pattern plus per-frame noise for the real-footage
+  streams of :mod:`tidy.video_real`.
 
 The import-linter contracts in ``pyproject.toml`` keep the two sides apart: no evidence family
 imports a training family, :mod:`tidy.data` or :mod:`tidy.train`, none of those imports an
