@@ -39,11 +39,9 @@ def main() -> int:
 
     class InMemory(Sequence):
         def __init__(self):
-            for k in ("name", "dataset", "camera", "stereo", "T_imu_cam", "bit_depth", "has_imu", "has_depth", "source"):
+            for k in ("name", "dataset", "camera", "stereo", "T_imu_cam", "bit_depth", "has_imu", "has_depth", "source",
+                      "n_frames"):
                 setattr(self, k, getattr(syn, k))
-
-        def __len__(self):
-            return len(frames)
 
         def frames(self, max_frames=None):
             yield from frames[:max_frames]

@@ -40,7 +40,7 @@ import numpy as np
 from harness.config import from_dict, to_dict
 from harness.core.results import RunResult, VariantResult
 from harness.core.run_types import FrameData, RunContext
-from harness.core.sequence import Sequence, Trajectory
+from harness.core.sequence import NO_GT_REASON, Sequence, Trajectory
 from harness.errors import HarnessError
 from harness.pipeline import PipelineConfig, VariantSpec, load_pipeline
 from harness.prefetch import lookahead_map
@@ -226,7 +226,7 @@ def plan_run(pipeline: str | Path | PipelineConfig, seq: str | Sequence | None, 
     sequence = _open_sequence(seq, dataset, root, **(sequence_options or {}))
     gt = sequence.ground_truth()
     if require_gt and (gt is None or len(gt) < 2):
-        why = getattr(sequence, "gt_missing_reason", None) or "the reader has no ground truth"
+        why = sequence.gt_missing_reason or NO_GT_REASON
         raise HarnessError(f"{sequence.dataset}/{sequence.name}: no ground truth ({why}); this run needs it")
     where = cfg.source or cfg.name
     stage_classes = [(spec, get_stage_class(spec.name, where)) for spec in cfg.stages]
@@ -440,7 +440,7 @@ def _check_frame(seq: Sequence, frame, shape: tuple | None) -> tuple:
 
 
 def _frame_total(seq: Sequence, max_frames: int | None) -> int | None:
-    total = len(seq) if _has_len(seq) else None
+    total = seq.n_frames
     if total is not None and max_frames is not None:
         total = min(total, max_frames)
     return total
@@ -482,7 +482,7 @@ def summarise(plan: RunPlan, branches: Branches, streamed: Streamed, out_dir: Pa
         image_size=(int(plan.sequence.camera.width), int(plan.sequence.camera.height)),
         comparisons=compare_results(results, plan.cfg.compare),
         gt_missing=None if gt is not None and len(gt) >= 2 else (
-            getattr(plan.sequence, "gt_missing_reason", None) or "the reader has no ground truth"),
+            plan.sequence.gt_missing_reason or NO_GT_REASON),
     )  # fmt: skip
 
 
@@ -534,11 +534,3 @@ def summarise_variant(plan: RunPlan, name: str, trials: list[list], denoise_ms: 
     combined["denoise_ms_median"] = float(np.median(ms)) if ms.size else math.nan
     return VariantResult(name=name, denoiser=plan.vspecs[name].denoiser, metrics=combined, trials=summaries,
                          artifacts=arts)
-
-
-def _has_len(seq: Sequence) -> bool:
-    try:
-        len(seq)
-        return True
-    except TypeError:
-        return False

@@ -173,7 +173,7 @@ class TinySequence(Sequence):
     def __init__(self, n: int = 4, stereo: bool = False, dtype=np.uint16):
         self.name = "tiny"
         self.dataset = "test"
-        self.n = n
+        self.n = self.n_frames = n
         self.dtype = dtype
         self.camera = CameraModel(W, H, np.array([[50.0, 0, 31.5], [0, 51.0, 23.5], [0, 0, 1]]),
                                   np.array([-0.1, 0.01, 0.001, -0.002, 0.0]))
@@ -186,9 +186,6 @@ class TinySequence(Sequence):
         self.has_imu = True
         self.has_depth = True
         self.source = "tiny"
-
-    def __len__(self) -> int:
-        return self.n
 
     def pose(self, i: int) -> Pose:
         th = 0.1 * i

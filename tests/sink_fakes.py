@@ -43,7 +43,7 @@ class FakeSequence(Sequence):
     source = "fake:circle"
 
     def __init__(self, n: int = 10) -> None:
-        self.n = n
+        self.n = self.n_frames = n
         self.camera = CameraModel(W, H, K)
 
     def ground_truth(self) -> Trajectory:
@@ -57,9 +57,6 @@ class FakeSequence(Sequence):
         gt = self.ground_truth()
         for i in range(self.n if max_frames is None else min(self.n, max_frames)):
             yield Frame(index=i, t_ns=int(gt.t_ns[i]), image=np.zeros((H, W), np.uint16), gt_pose=gt.pose_at(i))
-
-    def __len__(self) -> int:
-        return self.n
 
 
 @lru_cache(maxsize=1)

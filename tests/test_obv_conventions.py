@@ -71,14 +71,12 @@ class _PulseRig(Sequence):
     dataset = "test"
     has_imu = True
     bit_depth = 16
+    n_frames = N_FRAMES
 
     def __init__(self, shift_s: float = SHIFT_S):
         self.camera = CameraModel(W, H, np.array([[50.0, 0, 31.5], [0, 50.0, 23.5], [0, 0, 1]]), np.zeros(5))
         self.T_imu_cam = _truth()
         self.imu_time_offset_s = shift_s
-
-    def __len__(self) -> int:
-        return N_FRAMES
 
     def imu_stamps(self) -> np.ndarray:
         return np.arange(T0 - 3 * IMU_DT, T0 + (N_FRAMES - 1) * DT + 1, IMU_DT, dtype=np.int64)

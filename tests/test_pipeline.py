@@ -89,10 +89,8 @@ class ToySequence(Sequence):
         self.name, self.dataset, self.source = "toy", "test", "<memory>"
         self.camera = CameraModel(w, h, np.array([[30.0, 0, w / 2], [0, 30.0, h / 2], [0, 0, 1]]))
         self.n, self.h, self.w = n, h, w
+        self.n_frames = n
         self.bit_depth = 16
-
-    def __len__(self):
-        return self.n
 
     def frames(self, max_frames=None) -> Iterator[Frame]:
         for i in range(self.n if max_frames is None else min(self.n, max_frames)):

@@ -29,11 +29,8 @@ class NpyStackSequence(Sequence):
     def __init__(self, path: Path, name: str, dataset: str):
         self.path, self.name, self.dataset, self.source = path, name, dataset, str(path)
         self.stack = np.load(path)
-        n, h, w = self.stack.shape
+        self.n_frames, h, w = self.stack.shape
         self.camera = CameraModel(w, h, np.array([[100.0, 0, w / 2], [0, 100.0, h / 2], [0, 0, 1]]))
-
-    def __len__(self) -> int:
-        return len(self.stack)
 
     def frames(self, max_frames=None):
         for i, img in enumerate(self.stack[:max_frames]):

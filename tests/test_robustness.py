@@ -50,10 +50,8 @@ class ListSequence(Sequence):
         self.stamps = list(stamps) if stamps is not None else [i * 33_000_000 for i in range(len(images))]
         self.camera = CameraModel(w, h, np.array([[40.0, 0, w / 2], [0, 40.0, h / 2], [0, 0, 1]]))
         self.bit_depth = 16
+        self.n_frames = len(images)
         self._gt = gt
-
-    def __len__(self):
-        return len(self.images)
 
     def frames(self, max_frames=None) -> Iterator[Frame]:
         for i, (t, img) in enumerate(zip(self.stamps, self.images)):

@@ -19,13 +19,10 @@ class StopsHalfWay(Sequence):
     def __init__(self, inner, exc: BaseException) -> None:
         self.inner, self.exc = inner, exc
         self.name, self.dataset, self.source = inner.name, inner.dataset, inner.source
-        self.camera, self.T_imu_cam = inner.camera, inner.T_imu_cam
+        self.camera, self.T_imu_cam, self.n_frames = inner.camera, inner.T_imu_cam, inner.n_frames
 
     def ground_truth(self):
         return self.inner.ground_truth()
-
-    def __len__(self) -> int:
-        return len(self.inner)
 
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
         for k, fr in enumerate(self.inner.frames(max_frames)):

@@ -15,6 +15,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from harness.core.sequence import NO_GT_REASON
     from harness.datasets import open_sequence
 
     opts = {"image_topic": args.topic} if args.topic else {}
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  GT          {info.gt_poses} poses, {f(info.gt_length_m)} m (poses of: {d['gt_frame']})"
               + (f" from {src}" if src and src != str(info.source) else ""))
     else:
-        print(f"  GT          no GT: {info.gt_missing or 'the reader has no ground truth'}")
+        print(f"  GT          no GT: {info.gt_missing or NO_GT_REASON}")
     print(f"  IMU         {f(info.imu_rate_hz, '{:.1f}')} Hz")
     print(f"  depth GT    {'yes' if info.has_depth else 'no'}; stereo {'yes' if info.has_stereo else 'no'}")
     return 0

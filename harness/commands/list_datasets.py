@@ -67,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _gt_status(reg, ds, seq, root) -> str:
     """``"GT"`` or ``"no GT: <why>"`` for a sequence on disk (synthetic ones always carry GT)."""
+    from harness.core.sequence import NO_GT_REASON
     from harness.datasets import open_sequence
     from harness.errors import HarnessError
 
@@ -79,4 +80,4 @@ def _gt_status(reg, ds, seq, root) -> str:
         return f"unreadable: {exc}"
     if gt is not None and len(gt) >= 2:
         return "GT"
-    return f"no GT: {getattr(s, 'gt_missing_reason', None) or 'the reader has no ground truth'}"
+    return f"no GT: {s.gt_missing_reason or NO_GT_REASON}"

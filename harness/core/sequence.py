@@ -279,6 +279,10 @@ class SequenceInfo:
         return dataclasses.asdict(self)
 
 
+#: Why a sequence has no ground truth when its reader gives no reason of its own.
+NO_GT_REASON = "the reader has no ground truth"
+
+
 class Sequence(abc.ABC):
     """A thermal sequence: calibration plus a re-iterable, streaming iterator of :class:`Frame`.
 
@@ -297,10 +301,14 @@ class Sequence(abc.ABC):
     has_imu: bool = False
     has_depth: bool = False
     source: str = ""  # the file or folder it reads, for messages
+    n_frames: int | None = None
+    """How many frames :meth:`frames` yields, when the reader knows it without reading them;
+    ``None`` for a stream whose length is unknown. Readers set it; ``len()`` gives it."""
     gt_missing_reason: str | None = None
     """Why :meth:`ground_truth` is ``None`` (e.g. "no /aft_mapped_to_init topic in X.bag and no
     gt/gt_44.bag beside it"), so that ``harness list``/``info`` and a run that needs GT can say
-    so; readers set it. ``None`` while GT exists (or when the reader cannot tell)."""
+    so; readers set it. ``None`` while GT exists, or when the reader cannot tell: callers then say
+    :data:`NO_GT_REASON`."""
 
     @abc.abstractmethod
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
@@ -311,8 +319,10 @@ class Sequence(abc.ABC):
         """The whole ground-truth trajectory (``T_world_cam``), or ``None`` when unknown."""
 
     def __len__(self) -> int:
-        """Number of frames when cheaply known; readers override."""
-        raise TypeError(f"{type(self).__name__} does not know its length without reading")
+        """:attr:`n_frames`; a TypeError for a stream whose length is unknown."""
+        if self.n_frames is None:
+            raise TypeError(f"{type(self).__name__} does not know its length without reading")
+        return self.n_frames
 
     def info(self) -> SequenceInfo:
         """Summary for ``harness info``; readers may override with a cheaper version."""
@@ -348,5 +358,5 @@ class Sequence(abc.ABC):
             has_depth=depth,
             has_stereo=self.stereo is not None,
             source=str(self.source),
-            gt_missing=None if gt is not None else (self.gt_missing_reason or "the reader has no ground truth"),
+            gt_missing=None if gt is not None else (self.gt_missing_reason or NO_GT_REASON),
         )

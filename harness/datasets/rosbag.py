@@ -246,12 +246,9 @@ class BagSequence(Sequence):
         self.source = str(self.path)
         self.name = name or self.path.stem
         self.dataset = dataset
-        self._count, w, h, dtype = scan_image_topic(self.path, image_topic)
+        self.n_frames, w, h, dtype = scan_image_topic(self.path, image_topic)
         self.bit_depth = bit_depth or (8 if dtype == np.uint8 else 16)
         self.camera = camera or nominal_camera(w, h)
-
-    def __len__(self) -> int:
-        return self._count
 
     def frames(self, max_frames: int | None = None) -> Iterator[Frame]:
         with open_bag(self.path) as reader:

@@ -134,7 +134,7 @@ class OdometryStage(Stage):
             pad = int(self.config.max_diff_s * 1e9)
             gt = gt.between(self._t_span[0] - pad, self._t_span[1] + pad)
         if gt is None or len(gt) < 2:
-            why = getattr(self.ctx.sequence, "gt_missing_reason", None)
+            why = self.ctx.sequence.gt_missing_reason
             tm = TrajectoryMetrics(failed=False, reason=f"no ground truth ({why})" if why else "no ground truth")
             out.update(tm.as_dict())
             out["evaluated"] = False

@@ -62,6 +62,7 @@ class MS2Sequence(Sequence):
         self._files = sorted(self.left_dir.glob("*.png"))
         if not self._files:
             raise HarnessError(f"{self.left_dir}: no PNG images")
+        self.n_frames = len(self._files)
         ts_file = self.seq_dir / "thr" / "img_left_timestamp.txt"
         if ts_file.is_file():
             self._t = read_timestamps(ts_file, len(self._files))
@@ -88,9 +89,6 @@ class MS2Sequence(Sequence):
         self.depth_dir = self.root / "proj_depth" / seq / "thr" / depth_kind
         self.has_depth = self.depth_dir.is_dir()
         self.odom_dir = self.root / "odom" / seq / "thr"
-
-    def __len__(self) -> int:
-        return len(self._files)
 
     def _pose_file(self, stem: str) -> Path:
         return self.odom_dir / f"{stem}.txt"

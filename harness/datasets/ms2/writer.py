@@ -35,10 +35,7 @@ def write_ms2(seq: Sequence, root: str | Path, seq_name: str, progress: Callable
         p.parent.mkdir(parents=True, exist_ok=True)
         shutil.rmtree(tmps[k], ignore_errors=True)
         tmps[k].mkdir(parents=True)
-    try:
-        total = len(seq)
-    except TypeError:
-        total = 0
+    total = seq.n_frames or 0
     left = tmps["sync"] / "thr" / "img_left"
     right = tmps["sync"] / "thr" / "img_right"
     left.mkdir(parents=True)

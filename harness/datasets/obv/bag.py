@@ -63,7 +63,7 @@ class ObvBagSequence(Sequence):
             if "image" not in self._present:
                 rb.connections_for(reader, self.path, self.topics.image)  # raises with the topic list
             img_conns = rb.connections_for(reader, self.path, self.topics.image)
-            self._count = sum(int(c.msgcount) for c in img_conns)
+            self.n_frames = sum(int(c.msgcount) for c in img_conns)
             first = next(rb.iter_messages(reader, self.path, img_conns), None)
             if first is None:
                 raise HarnessError(f"{self.path}: topic {self.topics.image} holds no images")
@@ -82,9 +82,6 @@ class ObvBagSequence(Sequence):
             R = calibration.stereo_R if calibration.stereo_R is not None else np.eye(3)
             t = calibration.stereo_t if calibration.stereo_t is not None else np.zeros(3)
             self.stereo = StereoExtrinsics(R, t, self.camera)
-
-    def __len__(self) -> int:
-        return self._count
 
     # -- ground truth -------------------------------------------------------------------------
     def ground_truth(self) -> Trajectory | None:

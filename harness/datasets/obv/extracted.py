@@ -103,6 +103,7 @@ class ObvExtractedSequence(Sequence):
             raise HarnessError(f"{tdir}: no thermal/<ns>.png images")
         files.sort()
         self._files = files
+        self.n_frames = len(files)
         img = cv2.imread(str(files[0][1]), cv2.IMREAD_UNCHANGED)
         if img is None or img.ndim != 2:
             raise HarnessError(f"{files[0][1]}: unreadable or not a single-channel image")
@@ -111,9 +112,6 @@ class ObvExtractedSequence(Sequence):
         self.camera = CameraModel(img.shape[1], img.shape[0], calibration.K, calibration.dist)
         self._imu_csv = self.folder / topic_csv_name(self.topics.imu) if self.topics.imu else None
         self.has_imu = bool(self._imu_csv and self._imu_csv.is_file())
-
-    def __len__(self) -> int:
-        return len(self._files)
 
     def ground_truth(self) -> Trajectory | None:
         """The GT topic's CSV in the folder, else the separate GT bag (``gt_bag``), else None with

@@ -42,10 +42,7 @@ def write_obv_bag(seq: Sequence, path: str | Path, progress: Progress = None, to
     ts = rb.typestore_for(False)
     offset_s = float(getattr(seq, "imu_time_offset_s", 0.0) or 0.0)
     off_ns = int(round(offset_s * 1e9))
-    try:
-        total = len(seq)
-    except TypeError:
-        total = 0
+    total = seq.n_frames or 0
     if max_frames is not None:
         total = min(total, max_frames) if total else max_frames
     conns: dict[str, object] = {}

@@ -49,6 +49,7 @@ class FolderSequence(Sequence):
         self._files = list_images(self.folder)
         if not self._files:
             raise HarnessError(f"{self.folder}: no images ({', '.join(IMAGE_SUFFIXES)})")
+        self.n_frames = len(self._files)
         first = cv2.imread(str(self._files[0]), cv2.IMREAD_UNCHANGED)
         if first is None or first.ndim != 2:
             raise HarnessError(f"{self._files[0]}: unreadable or not a single-channel image")
@@ -61,9 +62,6 @@ class FolderSequence(Sequence):
             self._t = np.array([int(p.stem) for p in self._files], np.int64)
         else:
             self._t = np.round(np.arange(len(self._files)) * 1e9 / fps).astype(np.int64)
-
-    def __len__(self) -> int:
-        return len(self._files)
 
     def ground_truth(self) -> Trajectory | None:
         return None

@@ -36,10 +36,7 @@ def write_pairs(seq: Sequence, folder: str | Path, progress: Callable[[int, int]
     folder = Path(folder)
     if folder.exists():
         raise HarnessError(f"{folder}: already exists; remove it or choose another folder")
-    try:
-        total = len(seq)
-    except TypeError:
-        total = 0
+    total = seq.n_frames or 0
     n = 0
     with atomic_folder(folder) as tmp:
         (tmp / CLEAN_DIR).mkdir(parents=True)

@@ -33,13 +33,10 @@ class _NoDepth(Sequence):
     def __init__(self, inner: Sequence):
         self.inner = inner
         for k in ("name", "dataset", "camera", "stereo", "T_imu_cam", "bit_depth", "has_imu", "source",
-                  "imu_time_offset_s"):
+                  "imu_time_offset_s", "n_frames"):
             if hasattr(inner, k):
                 setattr(self, k, getattr(inner, k))
         self.has_depth = False
-
-    def __len__(self) -> int:
-        return len(self.inner)
 
     def frames(self, max_frames=None):
         for fr in self.inner.frames(max_frames):

@@ -191,6 +191,7 @@ class SyntheticSequence(Sequence):
                                      stereo=bool(stereo), fps=float(fps), imu_rate_hz=float(imu_rate_hz),
                                      width=int(width), height=int(height), distortion=bool(distortion), **extra)  # fmt: skip
         self.config = c = config
+        self.n_frames = c.frames
         self.name = f"{c.scene}_{c.trajectory}"
         self.source = f"synthetic:{c.scene}/{c.trajectory}/seed={c.seed}/noise={c.noise}" + (
             f"/pattern_gain={c.pattern_gain:g}" if c.pattern_gain != 1.0 else "") + (
@@ -291,9 +292,6 @@ class SyntheticSequence(Sequence):
             pose = Pose(t_ns, p.copy(), _rot_to_quat_wxyz(R))
             yield Frame(index=i, t_ns=t_ns, image=image, bit_depth=16, right=right, imu=imu, gt_pose=pose,
                         gt_depth=depth, clean=clean, clean_right=clean_right)  # fmt: skip
-
-    def __len__(self) -> int:
-        return self.config.frames
 
     def info(self) -> SequenceInfo:
         """Analytic summary (renders nothing)."""

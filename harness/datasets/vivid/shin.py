@@ -65,6 +65,7 @@ class ShinVividSequence(Sequence):
             raise HarnessError(f"{tdir}: frame number {dup[0][0]} appears twice ({dup[0][1].name})")
         self._numbers = [n for n, _ in numbered]
         self._files = [p for _, p in numbered]
+        self.n_frames = len(self._files)
         #: 1: file numbers are the raw 1-based frame index (the real layout); 0: a 0-based folder
         self.number_base = 0 if self._numbers[0] == 0 else 1
         first = cv2.imread(str(self._files[0]), cv2.IMREAD_UNCHANGED)
@@ -83,9 +84,6 @@ class ShinVividSequence(Sequence):
         self.depth_dir = self.folder / "Depth_T"
         self.has_depth = self.depth_dir.is_dir() and any(self.depth_dir.glob("*.npy"))
         self._gt: Trajectory | None | bool = False
-
-    def __len__(self) -> int:
-        return len(self._files)
 
     def _stamp(self, i: int) -> int:
         return int(round((self._numbers[i] - self.number_base) * 1e9 / self.fps))

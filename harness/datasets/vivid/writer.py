@@ -22,10 +22,7 @@ def write_vivid(seq: Sequence, folder: str | Path, progress: Callable[[int, int]
     folder = Path(folder)
     if folder.exists():
         raise HarnessError(f"{folder}: already exists; remove it or choose another folder")
-    try:
-        total = len(seq)
-    except TypeError:
-        total = 0
+    total = seq.n_frames or 0
     poses = []
     n = 0
     with atomic_folder(folder) as tmp:
