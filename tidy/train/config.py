@@ -52,7 +52,7 @@ class DataConfig:
     noise_mix: dict[str, float] = field(
         default_factory=lambda: {"raw16": 0.5, "stripe8": 0.3, "gaussian": 0.15, "clean": 0.05}
     )
-    """Relative weights of the noise kinds (raw16, stripe8, gaussian, clean, paired); see tidy/data.py."""
+    """Relative weights of the noise kinds (raw16, stripe8, wide8, gaussian, clean, paired); see tidy/data/training.py."""
     wide8: dict[str, Any] = field(default_factory=dict)
     """Overrides of the ``wide8`` family's ranges (fields of tidy.noise.wide.WideNoiseConfig,
     e.g. ``strength: [0.01, 4.0]``); empty: the defaults."""
