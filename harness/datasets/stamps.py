@@ -16,7 +16,7 @@ from harness.errors import HarnessError
 def stamp_to_ns(text: str) -> int:
     """A stamp string -> int ns, exactly: values >= 1e12 are ns, smaller ones decimal seconds.
 
-    Parsed with :class:`decimal.Decimal`: float64 seconds near 1.6e9 only resolve ~240 ns.
+    Parsed with :class:`decimal.Decimal`: float64 seconds since the epoch do not resolve nanoseconds.
     """
     from decimal import Decimal, InvalidOperation
 

@@ -67,9 +67,10 @@ def load_calibration(bag: Path, calib_file: str | Path | None, imu_cam_file: str
 
 
 def _thermal_in_imu(cal: ThermalCalibration, kalibr: Path) -> ThermalCalibration:
-    """Kalibr's cam0 in OBV's ``Handheld_imu_cam.txt`` has f ~585 px: the RGB camera, not the thermal
-    one (f ~418). When its focal length differs from the thermal K by more than 10 % and the thermal
-    calibration gives the RGB->thermal transform, compose: ``T_imu_thermal = T_imu_rgb T_rgb_thermal``."""
+    """Kalibr's cam0 in OBV's ``Handheld_imu_cam.txt`` is the RGB camera, not the thermal one, and
+    its focal length says so. When that focal length differs from the thermal K's by more than 10 %
+    and the thermal calibration gives the RGB->thermal transform, compose:
+    ``T_imu_thermal = T_imu_rgb T_rgb_thermal``."""
     from harness.datasets.calib import kalibr_cam0_focal
 
     f0 = kalibr_cam0_focal(kalibr)

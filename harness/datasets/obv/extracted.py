@@ -55,7 +55,7 @@ def read_topic_csv(path: Path) -> tuple[list[str], np.ndarray]:
 
 
 def csv_stamps(path: Path) -> np.ndarray:
-    """The ``rosbagTimestamp`` column as exact int64 ns (float64 would lose ~100 ns at 1.6e18)."""
+    """The ``rosbagTimestamp`` column as exact int64 ns (float64 cannot hold epoch nanoseconds exactly)."""
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
     j = [h.strip() for h in rows[0]].index("rosbagTimestamp")

@@ -1,11 +1,11 @@
 """Simulated IMU readings of a synthetic camera path (:mod:`tidy.sim.trajectories`).
 
 * IMU frame: the camera frame rotated as on the OdomBeyondVision handheld rig
-  (``T_IMU_CAM`` below, with a lever arm of ~12 cm); gyro = angular velocity of the IMU body in
+  (``T_IMU_CAM`` below, lever arm included); gyro = angular velocity of the IMU body in
   the IMU frame (rad/s); accel = specific force ``R_world_imu^T (a_imu_world - g_w)`` (m/s^2), so
   a resting IMU reads +9.81 along its world-up axis.
 * IMU noise: white noise with a density (per sqrt(Hz)) plus a slowly varying bias: a constant
-  drawn per seed plus three low-frequency sinusoids (periods 60-600 s). A sinusoidal bias rather
+  drawn per seed plus three low-frequency sinusoids. A sinusoidal bias rather
   than a random walk lets any sample be computed independently, which keeps streaming simple.
 
 The camera paths live in ``tidy`` (training renders from them); the IMU is the harness's alone.

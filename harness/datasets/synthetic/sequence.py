@@ -76,13 +76,13 @@ class SyntheticConfig:
     Kalibr result rounded to an axis permutation), kalibr (that result unrounded), identity."""
     lever_arm_m: float | None = None
     """The IMU's offset from the camera (m) along the extrinsic's own direction (None: the
-    extrinsic's own, 12 cm; 0: none). The IMU's specific force is simulated at the IMU."""
+    extrinsic's own; 0: none). The IMU's specific force is simulated at the IMU."""
     imu_time_shift_s: float = 0.0
     """Camera-IMU time shift the IMU stamps carry, as a Kalibr calibration states it
     (``t_imu = t_cam + shift``): the IMU samples on its own clock's grid, the sequence states the
     shift as ``imu_time_offset_s`` and delivers the stamps on the camera clock, as a reader does."""
     supersample: int = 1
-    """1, or 2 for 2x2 anti-aliasing (about 4x slower)."""
+    """1, or 2 for 2x2 anti-aliasing (four rays a pixel)."""
     psf_sigma_px: float = 0.5
     """Optical blur (Gaussian sigma, pixels)."""
     pattern_gain: float = 1.0

@@ -23,7 +23,7 @@ CALIBRATION_ZIP = "calibration_results.zip"
 #:    [w, h]`` (``T_cn_cnm1`` / ``T_cam_imu`` are extrinsics and not used here). The thermal camera is
 #:    the ``camN`` whose ``rostopic`` is the configured image topic or names thermal/flir.
 #: 2. Otherwise any ``*.yaml`` (files with "therm" in the name first) holding one of the keys in
-#:    :data:`THERMAL_K_KEYS` (9 numbers; ``key: n n n ...`` lines as in ViViD's 2019
+#:    :data:`THERMAL_K_KEYS` (9 numbers; ``key: n n n ...`` lines as in ViViD's
 #:    ``calib_ther_to_rgb.yaml`` ``K_Thermal``), or, in a file named for the thermal camera, a ROS /
 #:    OpenCV ``camera_matrix``/``K`` with ``distortion_coefficients``/``D``.
 THERMAL_K_KEYS = ("k_thermal", "k_ther", "k_thr", "thermal_k", "k_t")
