@@ -53,7 +53,8 @@ def benchmark_noisy(clean: np.ndarray, preset: str, seed: int | str) -> np.ndarr
 def benchmark_pair(clean: np.ndarray, preset: str, seed: int | str) -> tuple[np.ndarray, np.ndarray]:
     """``(clean_u8, noisy_u8)`` for a benchmark preset (see :func:`benchmark_noisy`)."""
     if clean.ndim != 2 or clean.dtype != np.uint8:
-        raise TidyError(f"tidy/data/benchmark.py: benchmark images must be uint8 [H, W], got {clean.dtype} {clean.shape}")
+        raise TidyError(f"tidy/data/benchmark.py: benchmark images must be uint8 [H, W], got {clean.dtype} "
+                        f"{clean.shape}")
     rng = np.random.default_rng(_seed_of("benchmark", preset, seed))
     x = clean.astype(np.float64) / 255.0
     h, w = clean.shape
@@ -72,4 +73,5 @@ def benchmark_pair(clean: np.ndarray, preset: str, seed: int | str) -> tuple[np.
         return clean, to_u8(x + rng.normal(0.0, 2.0 / 255.0, size=x.shape))
     if preset == "wide8":
         return synth_wide8(clean, rng)
-    raise TidyError(f"tidy/data/benchmark.py: unknown benchmark preset {preset!r}; choose one of {list(VALIDATION_PRESETS)}")
+    raise TidyError(f"tidy/data/benchmark.py: unknown benchmark preset {preset!r}; "
+                    f"choose one of {list(VALIDATION_PRESETS)}")

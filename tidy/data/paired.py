@@ -1,4 +1,4 @@
-"""Real (clean, noisy) pairs from folders in the SCaN-TIR layout (``left_clean/``, ``right_noisy/``, same file names)."""
+"""Real (clean, noisy) pairs from folders in the SCaN-TIR layout: ``left_clean/`` and ``right_noisy/``, same names."""
 
 from __future__ import annotations
 

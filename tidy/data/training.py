@@ -69,7 +69,8 @@ class TrainingPairs(Dataset):
         mix = dict(DEFAULT_NOISE_MIX if noise_mix is None else noise_mix)
         bad = sorted(set(mix) - set(NOISE_KINDS))
         if bad:
-            raise TidyError(f"tidy/data/training.py: unknown noise kind(s) {bad} in noise_mix; valid: {list(NOISE_KINDS)}")
+            raise TidyError(f"tidy/data/training.py: unknown noise kind(s) {bad} in noise_mix; "
+                            f"valid: {list(NOISE_KINDS)}")
         if any(v < 0 for v in mix.values()) or sum(mix.values()) <= 0:
             raise TidyError(f"tidy/data/training.py: noise_mix weights must be >= 0 with a positive sum, got {mix}")
         if mix.get("paired", 0) > 0 and source.paired is None:
@@ -79,7 +80,8 @@ class TrainingPairs(Dataset):
         small = [n for n, im in zip(source.names or [""] * len(source.images), source.images)
                  if min(im.shape) < crop]
         if small:
-            raise TidyError(f"tidy/data/training.py: {len(small)} clean image(s) smaller than crop {crop}, e.g. {small[0]}")
+            raise TidyError(f"tidy/data/training.py: {len(small)} clean image(s) smaller than crop {crop}, "
+                            f"e.g. {small[0]}")
         if tone_source not in ("noisy", "clean"):
             raise TidyError(f"tidy/data/training.py: tone_source must be 'noisy' or 'clean', got {tone_source!r}")
         self.source, self.crop, self.flips, self.seed, self.tone_source = source, crop, flips, seed, tone_source

@@ -43,7 +43,8 @@ class ValidationSet:
             files = [files[i] for i in idx]
         bad = [p for p in presets if p not in VALIDATION_PRESETS]
         if bad:
-            raise TidyError(f"tidy/data/validation.py: unknown validation preset(s) {bad}; choose from {list(VALIDATION_PRESETS)}")
+            raise TidyError(f"tidy/data/validation.py: unknown validation preset(s) {bad}; "
+                            f"choose from {list(VALIDATION_PRESETS)}")
         self.files, self.presets, self.crop = files, list(presets), crop
         self.items: list[ValidationItem] = []
         images: list[np.ndarray] = []

@@ -1,4 +1,4 @@
-"""Uncooled microbolometer noise model on raw counts: one seeded camera whose fixed pattern stays and whose drift evolves.
+"""Uncooled microbolometer noise on raw counts: a seeded camera, its fixed pattern constant, its drift evolving.
 
 Raw-count model (per frame at sensor time ``t``; all terms in counts)::
 
