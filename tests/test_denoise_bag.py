@@ -68,6 +68,7 @@ def _obv(bag, image_topic=TOPIC):
 _TIMING = {"denoise_ms_mean", "denoise_ms_median", "trials"}
 
 
+@pytest.mark.slow
 def test_obv_bag_acceptance(env, monkeypatch):
     """Counts and stamps kept; tio on the new topic == the in-harness tidy variant on IN."""
     src, ckpt = env["bag"], env["ckpt"]
@@ -243,6 +244,7 @@ def test_cli(env, tmp_path, capsys):
     assert rc == 1 and err.count("\n") == 1 and "exists; pass --force" in err
 
 
+@pytest.mark.slow
 def test_temporal_denoises_in_time_order_with_the_pattern_removed(env, tmp_path, capsys):
     """--temporal: the VideoDenoiser's output over the bag's tone-mapped frames, in order."""
     from harness.datasets.rosbag import decode_image

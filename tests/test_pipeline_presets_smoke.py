@@ -27,6 +27,7 @@ def small_stereo():
                              stereo=True, width=160, height=128)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", available_pipelines())
 def test_every_preset_runs_on_a_few_frames(name, small_stereo, tmp_path):
     cfg = load_pipeline(name)

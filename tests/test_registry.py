@@ -260,6 +260,7 @@ SYNTH_SMALL = SYNTH.replace("tiny: {scene: corridor, trajectory: circle, noise: 
                             "small: {scene: corridor, trajectory: circle, noise: indoor_severe, frames: 90, seed: 0, width: 320, height: 256}")
 
 
+@pytest.mark.slow
 def test_synthetic_sequence_and_its_cached_bag_give_the_same_tio_trial(tmp_path, monkeypatch):
     """``harness.run`` on the in-memory sequence and on the bag it caches (what ``harness run tio``
     reads) must give the same trial to the last digit: the same frames, IMU samples and the same

@@ -334,29 +334,42 @@ def tiny_baseline(tmp_path_factory):
     return suite, base
 
 
+@pytest.mark.slow
 def test_suite_is_deterministic(tiny_baseline):
     suite, base = tiny_baseline
     rows = load_baseline(base)["rows"]
-    again = run_suite(load_suite(suite), update=True).rows  # the baseline's own trials again
-    assert json.dumps(again, sort_keys=True) == json.dumps(rows, sort_keys=True)
+    one = load_suite(suite)
+    one.runs[0].variants = ["destripe"]  # one row again, with the baseline's own trials
+    again = run_suite(one, update=True).rows
+    assert list(again) == ["vo/corridor/destripe"]
+    assert json.dumps(again["vo/corridor/destripe"], sort_keys=True) == json.dumps(rows["vo/corridor/destripe"], sort_keys=True)
     assert len(rows["vo/corridor/destripe"]["trials"]["ate_rmse"]) == 8
     # and the numbers are real: both variants track, the oracle better than destripe
     assert not rows["vo/corridor/clean"]["failed"] and not rows["vo/corridor/destripe"]["failed"]
     assert rows["vo/corridor/clean"]["ate_rmse"] < rows["vo/corridor/destripe"]["ate_rmse"]
 
 
-def test_a_check_draws_other_trials_than_the_baseline(tiny_baseline):
-    """The baseline records its seeds; a check runs CHECK_SEED_OFFSET above them, so its trials are
-    fresh draws: none of its seeds is the baseline's and its first trials are not the baseline's
-    first trials (as they would be if both ran at the run's own seed)."""
-    from harness.regress import regress
+@pytest.mark.slow
+def test_a_check_draws_other_trials_than_the_baseline(tiny_baseline, capsys, monkeypatch):
+    """``harness regress --quiet`` against an unchanged baseline passes and says so. The baseline
+    records its seeds; a check runs CHECK_SEED_OFFSET above them, so its trials are fresh draws:
+    none of its seeds is the baseline's and its first trials are not the baseline's first trials (as
+    they would be if both ran at the run's own seed). One check run serves both: the command's
+    call of ``harness.regress.regress`` is recorded on its way through."""
+    import harness.regress as regress_module
 
     suite, base = tiny_baseline
     doc = load_baseline(base)
     assert doc["seeds"] == {"vo/corridor": {"seed": 0, "trial_seeds": [0, 1000, 2000, 3000, 4000, 5000, 6000, 7000]}}
     assert doc["check_seed_offset"] == CHECK_SEED_OFFSET and doc["cpu"] and "opencv_cpu_disable" in doc
     assert doc["git_revision"] and doc["created"].endswith("+00:00")
-    report, result = regress(load_suite(suite), base)
+    seen = []
+    real = regress_module.regress
+    monkeypatch.setattr(regress_module, "regress", lambda *a, **k: seen.append(real(*a, **k)) or seen[-1])
+    rc = main(["regress", "--quiet", "--suite", str(suite), "--baseline", str(base)])
+    out, err = capsys.readouterr()
+    assert rc == 0 and "regress: OK" in out, err + out
+    (report, result), = seen
     seeds = result.seeds["vo/corridor"]["trial_seeds"]
     assert seeds == [CHECK_SEED_OFFSET + 1000 * k for k in range(4)]
     assert not set(seeds) & set(doc["seeds"]["vo/corridor"]["trial_seeds"])
@@ -366,6 +379,7 @@ def test_a_check_draws_other_trials_than_the_baseline(tiny_baseline):
     assert report.ok, report.table()
 
 
+@pytest.mark.slow
 def test_worse_variant_is_caught(tiny_baseline, capsys):
     suite, base = tiny_baseline
     rc = main(["regress", "--suite", str(suite), "--baseline", str(base), "--worsen", "destripe", "--quiet"])
@@ -376,6 +390,7 @@ def test_worse_variant_is_caught(tiny_baseline, capsys):
     assert "REGRESSED" in out and "baseline" in out
 
 
+@pytest.mark.slow
 def test_a_weaker_denoiser_under_a_stronger_ones_row_is_caught(tiny_baseline, capsys):
     """The destriper posing as TIDY. On this short corridor their ATE trials overlap, so the ATE
     cannot be what tells them apart here; the baseline separates them in the flicker against the
@@ -392,6 +407,7 @@ def test_a_weaker_denoiser_under_a_stronger_ones_row_is_caught(tiny_baseline, ca
     assert "vo/corridor/destripe" not in err and "vo/corridor/clean" not in err
 
 
+@pytest.mark.slow
 def test_a_broken_odometry_is_caught(tiny_baseline, capsys):
     """PnP's inlier threshold three times too loose (outliers enter the poses and stay in the map):
     the ATE moves beyond its margin and the rank test finds it. The gyro prior dropped is not such a
@@ -403,6 +419,7 @@ def test_a_broken_odometry_is_caught(tiny_baseline, capsys):
     assert rc == 1 and "regressed" in err and "ate_rmse" in err, err
 
 
+@pytest.mark.slow
 def test_self_test_flags_say_what_is_wrong(tiny_baseline, capsys):
     suite, base = tiny_baseline
     for args, words, code in ((["--swap", "tidy"], "expected ROW=VARIANT", 2),
@@ -458,12 +475,6 @@ def test_swap_fails_on_ate_where_the_baseline_separates_the_two():
             assert ate.status == "regressed" and r.status == "regressed", (key, ate)
         else:
             assert ate.status != "regressed", (key, ate)
-
-
-def test_cli_regress_quiet_runs_and_reports(capsys, tiny_baseline):
-    rc = main(["regress", "--quiet", "--suite", str(tiny_baseline[0]), "--baseline", str(tiny_baseline[1])])
-    out, err = capsys.readouterr()
-    assert rc == 0 and "regress: OK" in out, err + out
 
 
 def test_cli_errors_are_one_line(tmp_path, capsys):

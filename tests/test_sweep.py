@@ -175,6 +175,7 @@ def test_a_rerun_of_some_variants_replaces_them_and_recomputes_the_comparisons()
     assert base.units["s"]["metrics"]["variants"]["tidy"]["ate_trials"] == high  # base untouched
 
 
+@pytest.mark.slow
 def test_ray_local_mode_gives_the_same_results():
     import math
 

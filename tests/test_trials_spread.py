@@ -78,6 +78,7 @@ def corridor_run():
     return seq, harness.run("tio", seq, variants=["destripe", "clean"], trials=2, max_frames=150, sinks=False)
 
 
+@pytest.mark.slow
 def test_gt_length_and_coverage_are_of_the_processed_frames(corridor_run):
     seq, res = corridor_run
     gt = seq.ground_truth()
@@ -90,6 +91,7 @@ def test_gt_length_and_coverage_are_of_the_processed_frames(corridor_run):
     assert not clean["failed"] and clean["coverage"] > 0.9  # of the 150 frames, not of 600
 
 
+@pytest.mark.slow
 def test_each_trial_tracks_its_own_perturbed_frames(corridor_run):
     _, res = corridor_run
     t0, t1 = res.variants["destripe"].trials
@@ -102,6 +104,7 @@ def test_each_trial_tracks_its_own_perturbed_frames(corridor_run):
     assert m["ate_lo"] <= m["ate_rmse"] <= m["ate_hi"]
 
 
+@pytest.mark.slow
 def test_without_dither_the_trials_differ_only_in_their_seeds():
     """``dither_fraction: 0`` and one trial reproduce the tracker exactly; the flicker metric reads
     the undithered frames, so it is the same with and without the dither."""

@@ -42,6 +42,7 @@ def independent():
     return _depth("indep_v1")
 
 
+@pytest.mark.slow
 def test_tidy_video_beats_single_frame_methods_and_its_stateless_self(own):
     # v1 network: the temporal path beats every single-frame method and its stateless self
     a = {v: m["abs_rel"] for v, m in own.items()}
@@ -55,6 +56,7 @@ def test_tidy_video_beats_single_frame_methods_and_its_stateless_self(own):
     assert own["tidy_video"]["density"] > own["tidy_video_nostate"]["density"]
 
 
+@pytest.mark.slow
 def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(independent):
     # v1 network: the temporal path beats the single-frame methods and its stateless self
     a = {v: m["abs_rel"] for v, m in independent.items()}
@@ -71,6 +73,7 @@ def test_on_the_independent_family_the_pattern_estimate_carries_the_gain(indepen
         assert a["tidy_video"] < 0.9 * a[other], (other, a)
 
 
+@pytest.mark.slow
 def test_v2_generalises_better_than_v1_on_the_independent_family(independent, own):
     """Single-frame TIDY-lite v2 against v1 on the noise family written apart from both generators:
     AbsRel more than 15 % lower and delta1 higher; on the project's own camera model, where v1's

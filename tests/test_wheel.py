@@ -36,8 +36,10 @@ def installed(tmp_path_factory) -> dict:
                    capture_output=True, text=True, timeout=300)  # fmt: skip
     outside = tmp / "elsewhere"
     outside.mkdir()
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "TIDY_CACHE")}
-    env.update(PYTHONPATH=str(site), TIDY_CACHE=str(tmp / "cache"), PYTHONDONTWRITEBYTECODE="1")
+    # The rendered-sequence cache is the session's own (TIDY_CACHE or ~/.cache/tidy-harness), shared
+    # with the demo and the other tests: the installed copy renders nothing the checkout has rendered.
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env.update(PYTHONPATH=str(site), PYTHONDONTWRITEBYTECODE="1")
     return {"tmp": tmp, "wheel": wheels[0], "site": site, "cwd": outside, "env": env}
 
 
