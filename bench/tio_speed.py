@@ -31,6 +31,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from result import Table, write_result  # noqa: E402
 
 
 def main() -> int:
@@ -44,6 +46,7 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=290)
     ap.add_argument("--warmup", type=int, default=10)
     ap.add_argument("--prefetch", action="store_true", help="denoise on a worker thread one frame ahead")
+    ap.add_argument("--no-result", action="store_true", help="do not write docs/results/tio_speed_*.json")
     ap.add_argument("--spin", choices=["on", "off"], default=None,
                     help="onnxruntime thread spinning (default: the variant's setting)")
     args = ap.parse_args()
@@ -142,10 +145,31 @@ def main() -> int:
         else:
             print(f"vio back-end: never initialised in {r.frames} frames")
     if args.prefetch:
-        print(f"end to end: {len(a) / wall:.1f} frames/s ({len(a)} frames in {wall:.2f} s wall, denoise on a worker thread)")
+        end = f"end to end: {len(a) / wall:.1f} frames/s ({len(a)} frames in {wall:.2f} s wall, denoise on a worker thread)"
     else:
-        print(f"end to end: {1000 / np.median(total):.1f} frames/s (median frame), {1000 / total.mean():.1f} frames/s (mean), "
-              f"{len(a) / wall:.1f} frames/s over the wall time")
+        end = (f"end to end: {1000 / np.median(total):.1f} frames/s (median frame), {1000 / total.mean():.1f} frames/s "
+               f"(mean), {len(a) / wall:.1f} frames/s over the wall time")
+    print(end)
+    if not args.no_result:
+        rows_t = [[n, float(np.median(a[:, i])), float(a[:, i].mean()), 100 * a[:, i].mean() / total.mean()]
+                  for i, n in enumerate(names)] + [["total", float(np.median(total)), float(total.mean()), 100.0]]
+        name = f"tio_speed_{args.variant}" + ("_prefetch" if args.prefetch else "") + ("_vo" if args.estimator == "vo" else "")
+        notes = [end]
+        if args.estimator == "vio" and len(odo.stats.update_ms):
+            u = np.asarray(odo.stats.update_ms)
+            notes.append(f"vio back-end: {len(u)} keyframe updates, median {np.median(u):.1f} ms, 90th percentile "
+                         f"{np.percentile(u, 90):.1f} ms a keyframe")
+        write_result(name, f"How fast does the {'tio' if args.estimator == 'vio' else 'vo'} pipeline run with "
+                           f"`{args.variant}` at {seq.camera.width}x{seq.camera.height}?",
+                     [Table(f"{seq.dataset}/{seq.name}, {len(a)} frames after {args.warmup} warm-up, "
+                            f"{'denoise on a worker thread' if args.prefetch else 'stages in turn'}",
+                            ["stage", "median ms", "mean ms", "share of mean total %"], rows_t,
+                            digits={"median ms": 1, "mean ms": 1, "share of mean total %": 0})],
+                     threads=os.cpu_count() or 1, notes=notes,
+                     method=("Per frame: decode (the frame from the sequence's bag), tone map, denoise (the variant), "
+                             "track (KLT) and odometry (one trial of the back-end). Without `--prefetch` the stages "
+                             "run in turn; with it the denoiser runs one frame ahead on a worker thread and the "
+                             "per-stage times, measured inside each thread, no longer add up."))
     return 0
 
 

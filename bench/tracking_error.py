@@ -42,6 +42,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import machine_info  # noqa: E402
+from result import Table, write_result  # noqa: E402
 
 SCALES = ((1, 2), (2, 8), (8, 32), (32, None))
 
@@ -302,6 +303,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--frames", type=int, default=120, help="first frames of each sequence")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--transfer", action="store_true", help="the column-offset transfer table on held-out images")
+    ap.add_argument("--no-result", action="store_true", help="do not write docs/results/tracking_*.json")
     ap.add_argument("--data", type=Path, default=Path(__file__).resolve().parents[1].parent / "shared" / "data" / "thermal")
     a = ap.parse_args(argv)
     print(json.dumps(machine_info(2)))
@@ -311,6 +313,17 @@ def main(argv: list[str] | None = None) -> int:
         print_transfer(res)
         if a.json:
             a.json.write_text(json.dumps(res, indent=1))
+        if not a.no_result:
+            bands = [f"{lo}-{hi}" for lo, hi in TRANSFER_BANDS]
+            tables = [Table(f"Share of the column offsets left, temporal noise sigma {sigma} grey levels",
+                            ["variant", *[f"{b} cols" for b in bands]], [[v, *[r[b] for b in bands]] for v, r in rows.items()],
+                            digits={f"{b} cols": 2 for b in bands}) for sigma, rows in res.items()]
+            write_result("tracking_transfer", "How much of a column-offset pattern of each width does a denoiser pass?",
+                         tables, threads=2,
+                         method=("Band-limited column offsets (a difference of Gaussians across columns, 4 grey levels "
+                                 "RMS) added to held-out real images (256-px crops of the fixed split), with and "
+                                 "without temporal noise; the share of the pattern's column means left in "
+                                 "`denoise(image + pattern) - denoise(image)`. 1: passed whole; 0: removed."))
         return 0
     res = {}
     for name in a.seq.split(","):
@@ -318,6 +331,11 @@ def main(argv: list[str] | None = None) -> int:
         print_table(name, res[name])
         if a.json:
             a.json.write_text(json.dumps(res, indent=1))
+    if not a.no_result:
+        tables = [Table(f"{name}, first {a.frames} frames", ["variant", *[c[1] for c in COLUMNS]],
+                        [[v, *[r[k] for k, _ in COLUMNS]] for v, r in rows.items()]) for name, rows in res.items()]
+        write_result("tracking_error", "What in a denoiser's output costs the tracker?", tables, threads=2,
+                     method=(__doc__.split("\n\n")[1].replace("\n", " ") if "\n\n" in (__doc__ or "") else ""))
     return 0
 
 

@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 from machine import machine_line  # noqa: E402
+from result import Table, write_result  # noqa: E402
 
 from tidy.noise.video_pattern import add_noise  # noqa: E402
 from tidy.video_real import pan_frames, psnr, still_frames  # noqa: E402
@@ -101,6 +102,7 @@ def main() -> int:
     ap.add_argument("--sets", default="roadscene,infrared100", help="clean sets to pan over ('' for none)")
     ap.add_argument("--still", default=",".join(STILL), help="still-camera sequences ('' for none)")
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--no-result", action="store_true", help="do not write docs/results/video_real.json")
     args = ap.parse_args()
     if not (args.data / "clean").is_dir():
         print(f"{args.data}: no real thermal data here (clean/, seq/); pass --data", file=sys.stderr)
@@ -144,24 +146,40 @@ def main() -> int:
         print(f"{label:44s} tidy {m['tidy']:6.2f}  tidy_video {m['tidy_video']:6.2f} "
               f"(gain {min(gain):+.2f}..{max(gain):+.2f})  fpn_video {m['fpn_video']:6.2f}  "
               f"updates {m['tidy_video#updates']:.0f}/{len(clean) - 1}  [{time.time() - t_start:.0f} s]", flush=True)
-    _table(results)
+    table = _table(results, args.trials)
+    if not args.no_result:
+        write_result("video_real", "Does temporal TIDY beat single-frame TIDY on real thermal footage?", [table],
+                     threads=1,
+                     method=("Real footage with a static fixed pattern and temporal noise added (`tidy.noise.video_pattern`, "
+                             "a family written apart from the training generator): panning windows over real frames "
+                             "(`tidy.video_real.pan_frames`; full contrast with temporal sigma 4 and 0.3 of the contrast "
+                             "with sigma 8) and still-camera sequences, where the estimate must not burn the scene in. "
+                             f"PSNR over the frames from {args.start} on (pans); warm-up: tidy_video - tidy before them; "
+                             f"BM3D on every {args.bm3d_every}-th scored frame; updates: frames the pattern estimate "
+                             "learnt from."))
     if args.json:
         args.json.write_text(json.dumps({"machine": machine_line(1), "args": {k: str(v) for k, v in vars(args).items()},
                                          "results": results}, indent=1))
     return 0
 
 
-def _table(results: list[dict]) -> None:
-    cols = ["none", "destripe", "bm3d", "destripe_bm3d", "tidy", "fpn_video_hp", "fpn_video", "tidy_video_hp",
-            "tidy_video"]
-    print("\n| case | " + " | ".join(cols) + " | tidy_video - tidy (band) | warm-up | updates |")
-    print("|---" * (len(cols) + 4) + "|")
+COLS = ["none", "destripe", "bm3d", "destripe_bm3d", "tidy", "fpn_video_hp", "fpn_video", "tidy_video_hp", "tidy_video"]
+
+
+def _table(results: list[dict], trials: int) -> Table:
+    """The PSNR table (mean over the trials), printed and returned for the result page."""
+    header = ["case", *COLS, "tidy_video - tidy", "its band", "warm-up band", "updates"]
+    rows = []
     for r in results:
         m, g, wg = r["mean"], r["gain"], r["warmup_gain"]
-        cells = [f"{m[c]:.2f}" if c in m else "-" for c in cols]
-        warm = f"{min(wg):+.2f}..{max(wg):+.2f}" if wg else "-"
-        print(f"| {r['case']} | " + " | ".join(cells)
-              + f" | {np.mean(g):+.2f} ({min(g):+.2f}..{max(g):+.2f}) | {warm} | {m['tidy_video#updates']:.0f} |")
+        rows.append([r["case"], *[m.get(c) for c in COLS], float(np.mean(g)), f"{min(g):+.2f}..{max(g):+.2f}",
+                     f"{min(wg):+.2f}..{max(wg):+.2f}" if wg else "-", round(m["tidy_video#updates"])])
+    print("\n| " + " | ".join(header) + " |")
+    print("|---" * len(header) + "|")
+    for row in rows:
+        print("| " + " | ".join("-" if v is None else f"{v:.2f}" if isinstance(v, float) else str(v) for v in row) + " |")
+    return Table(f"PSNR dB against the frames before the pattern and noise (mean over {trials} seeds)", header, rows,
+                 digits={c: 2 for c in [*COLS, "tidy_video - tidy"]})
 
 
 if __name__ == "__main__":

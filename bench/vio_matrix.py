@@ -28,6 +28,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from machine import machine_line  # bench/machine.py (bench/ is on sys.path when run as a script)  # noqa: E402
+from result import Table, write_result  # noqa: E402
 
 OBV_WALK = dict(scene="corridor", trajectory="walk", frames=300, fps=20.0, imu_rate_hz=100.0, distortion=True,
                 extrinsic="kalibr", imu_time_shift_s=-0.0288, speed_mps=0.9)
@@ -178,6 +179,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cache", type=Path, default=Path.home() / ".cache" / "tidy-harness" / "vio_matrix")
     ap.add_argument("--vio", default="{}", help="VioConfig overrides as JSON, e.g. '{\"window_s\": 3.0}'")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
+    ap.add_argument("--no-result", action="store_true", help="do not write docs/results/vio_matrix.json")
     ap.add_argument("--keep-tracks", action="store_true",
                     help="cache each trial's tracks too (for comparing back-end settings on the same tracks)")
     a = ap.parse_args(argv)
@@ -202,6 +204,32 @@ def main(argv=None) -> int:
     if a.json:
         a.json.parent.mkdir(parents=True, exist_ok=True)
         a.json.write_text(json.dumps(rows, indent=1) + "\n")
+    if not a.no_result:
+        cols = ["cell", "held out", "path m", "ATE m", "ATE %", "band %", "RPE/dist %", "unaligned m", "success",
+                "back-end ms/keyframe", "ATE of each trial m"]
+        table = Table(f"Noise-free frames, {a.trials} trials a cell", cols,
+                      [[r["cell"], not r["tuned"], r["path_m"], r["ate_m"], r["ate_pct"], r["band_pct"], r["rpe_pct"],
+                        r["unaligned_m"], r["success"], r["backend_ms"],
+                        " ".join("fail" if v is None else f"{v:.3f}" for v in r["ate_trials"])] for r in rows],
+                      digits={"path m": 2, "ATE %": 2, "band %": 0, "RPE/dist %": 2, "success": 2,
+                              "back-end ms/keyframe": 1})
+        held = [r for r in rows if not r["tuned"]]
+        notes = []
+        if held:
+            pct = np.array([r["ate_pct"] for r in held])
+            notes.append(f"held-out cells: median ATE {np.nanmedian(pct):.3f} % of the path, worst {np.nanmax(pct):.3f} %, "
+                         f"worst band {np.nanmax([r['band_pct'] for r in held]):.1f} %, lowest success "
+                         f"{min(r['success'] for r in held):.2f}")
+        notes.append(f"VioConfig overrides: {overrides or 'none'}")
+        write_result("vio_matrix", "Does the VIO hold on camera/IMU rigs it was not tuned on?", [table], threads=1,
+                     notes=notes,
+                     method=("Each cell is a simulated camera/IMU rig (scene, motion, camera and IMU rates, distortion, "
+                             "camera-IMU rotation and lever arm, the time shift its IMU stamps carry, IMU biases) "
+                             "rendered noise-free. A trial has its own KLT and front-end seeds and a 1 % one-grey-level "
+                             "dither of the frames, as `harness run tio`'s trials. `held out`: the back-end's defaults "
+                             "were not chosen on this cell. ATE: 4-DoF, the median over the working trials; band: "
+                             "max - min over them, % of the median; success: the share of trials that initialised "
+                             "and were never lost for more than 30 frames."))
     return 0
 
 
