@@ -72,4 +72,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('bag_write_speed', 'Write speed of the OdomBeyondVision-style ROS1 bag writer, separated from rendering')(main)())

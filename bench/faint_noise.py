@@ -86,4 +86,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('faint_noise', 'Does a denoiser harm nearly clean frames? PSNR and corner count after it, at faint noise levels')(main)())

@@ -324,4 +324,7 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('instrument_sensitivity', "Where the tio front-end's sensitivity enters, one stage at a time")(main)())

@@ -15,6 +15,7 @@ import argparse
 import dataclasses
 import os
 import platform
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -104,4 +105,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('logging_cost', 'Cost of the recording sinks: ms per frame and file size, Rerun and MCAP, JPEG and lossless')(main)())

@@ -102,4 +102,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('render_speed', 'Synthetic rendering speed: frames/s at 640x512 for the ray caster and the full frame stream')(main)())

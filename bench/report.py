@@ -55,6 +55,8 @@ def render_tables(doc: dict) -> str:
             lines += [t["note"], ""]
     for n in doc.get("notes", []):
         lines.append(f"- {n}")
+    if doc.get("output"):
+        lines += ["As printed:", "", "```", doc["output"].rstrip("\n"), "```"]
     return "\n".join(lines).rstrip("\n") + "\n"
 
 

@@ -73,14 +73,15 @@ def provenance(threads: int) -> dict[str, Any]:
 
 
 def write_result(name: str, question: str, tables: list[Table], *, threads: int = 1, notes: list[str] | None = None,
-                 method: str = "", out_dir: Path | None = None) -> Path:
+                 method: str = "", output: str = "", out_dir: Path | None = None) -> Path:
     """Write ``<out_dir or docs/results>/<name>.json`` (atomically) and return its path.
 
     ``question``: the one question the page answers, as its title. ``method``: how the figures are
     made, in a paragraph (what the benchmark's docstring says, shortened). ``notes``: lines printed
-    under the tables (what a reader needs to read them; no figures that the tables do not hold)."""
+    under the tables (what a reader needs to read them; no figures that the tables do not hold).
+    ``output``: a script's printed report verbatim, for one that prints no markdown table."""
     doc = {"kind": "tables", "name": name, "question": question, "method": method, **provenance(threads),
-           "tables": [_plain(asdict(t)) for t in tables], "notes": list(notes or [])}
+           "tables": [_plain(asdict(t)) for t in tables], "notes": list(notes or []), "output": output}
     out = (out_dir or RESULTS) / f"{name}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".json.tmp")
@@ -88,3 +89,82 @@ def write_result(name: str, question: str, tables: list[Table], *, threads: int 
     tmp.replace(out)
     print(f"wrote {out} (render it with: python bench/report.py)", file=sys.stderr)
     return out
+
+
+def parse_markdown_tables(text: str) -> tuple[list[Table], list[str]]:
+    """The markdown tables in a script's printed ``text`` and its other non-empty lines, in order.
+    A table is titled by the last heading (``#`` line) printed since the previous table, else by
+    the last line printed before it."""
+    tables: list[Table] = []
+    rest: list[str] = []
+    lines = text.splitlines()
+    i, heading, last = 0, "", ""
+    while i < len(lines):
+        line = lines[i].rstrip()
+        if line.startswith("|") and i + 1 < len(lines) and set(lines[i + 1].replace("|", "").strip()) <= set("-: "):
+            cols = [c.strip() for c in line.strip("|").split("|")]
+            rows = []
+            i += 2
+            while i < len(lines) and lines[i].startswith("|"):
+                cells = [c.strip() for c in lines[i].rstrip().strip("|").split("|")]
+                rows.append((cells + [""] * len(cols))[: len(cols)])
+                i += 1
+            title = heading or last or f"table {len(tables) + 1}"
+            if title in rest:
+                rest.remove(title)
+            tables.append(Table(title.lstrip("#").strip(), cols, rows))
+            heading = last = ""
+            continue
+        if line.strip():
+            if line.startswith("#"):
+                heading = line
+            last = line
+            rest.append(line)
+        i += 1
+    return tables, [r.lstrip("#").strip() for r in rest]
+
+
+class _Tee:
+    def __init__(self, stream):
+        self.stream, self.parts = stream, []
+
+    def write(self, s: str) -> int:
+        self.parts.append(s)
+        return self.stream.write(s)
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+    def __getattr__(self, name):
+        return getattr(self.stream, name)
+
+
+def recorded(name: str, question: str, method: str = "", threads: int = 1):
+    """Wrap a benchmark's ``main``: what it prints goes to the terminal as before, and on success its
+    markdown tables (and the lines printed beside them), or else its whole printed report, become
+    ``docs/results/<name>.json``.
+    ``--no-result`` on the command line (removed before ``main`` sees it) writes nothing."""
+
+    def wrap(main):
+        def run(*args, **kwargs):
+            write = "--no-result" not in sys.argv
+            if not write:
+                sys.argv.remove("--no-result")
+            tee = _Tee(sys.stdout)
+            sys.stdout = tee
+            try:
+                rc = main(*args, **kwargs)
+            finally:
+                sys.stdout = tee.stream
+            if write and not rc:
+                tables, lines = parse_markdown_tables("".join(tee.parts))
+                title = question.replace("``", "`").replace(":mod:", "").replace(":class:", "").replace(":func:", "")
+                if tables:
+                    write_result(name, title, tables, threads=threads, notes=lines, method=method)
+                else:  # a fixed-width report: kept as printed
+                    write_result(name, title, [], threads=threads, method=method, output="".join(tee.parts))
+            return rc
+
+        return run
+
+    return wrap

@@ -98,4 +98,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('sink_memory', 'Max RSS of ``harness run`` with and without each recording sink, at several frame counts')(main)())

@@ -70,4 +70,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('sweep_speed', 'Wall time of one ``harness sweep`` with 1 and 2 local workers, and on a local Ray')(main)())

@@ -109,4 +109,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('tonemap_speed', 'Milliseconds per 640x512 frame for every tone map of :mod:`tidy.tonemap` (16-bit raw -> uint8)')(main)())

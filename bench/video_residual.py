@@ -97,4 +97,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('video_residual', "What temporal TIDY's pattern estimate leaves on the real-content pans, and what that costs the network")(main)())

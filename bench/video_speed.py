@@ -105,4 +105,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('video_speed', 'What temporal TIDY adds to single-frame TIDY: milliseconds per 640x512 frame and frames to converge')(main)())

@@ -73,4 +73,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('vio_memory', 'Memory and window size of the VIO (harness.vo.vio) over a long run: the fixed-lag window keeps them flat')(main)())

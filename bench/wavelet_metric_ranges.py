@@ -96,4 +96,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('wavelet_metric_ranges', 'WE and WDSI ranges (min / median / max, and the 5th/95th percentiles) over the real image folders')(main)())

@@ -102,4 +102,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from result import recorded
+
+    raise SystemExit(recorded('wdsi_halves', "WDSI's two halves on the real stripe-noisy images: what a denoiser leaves, and what the scenes hold")(main)())
