@@ -53,8 +53,9 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def provenance(threads: int) -> dict[str, Any]:
-    """The command, commit, machine, CPU code path and date of a run of this process."""
+def provenance(threads: int | None) -> dict[str, Any]:
+    """The command, commit, machine, CPU code path and date of a run of this process (``threads``:
+    what the benchmark used, None where its printed report says)."""
     from tidy.fileio import git_revision
 
     argv = [Path(sys.argv[0]).as_posix()] if sys.argv and sys.argv[0] else []
@@ -72,7 +73,7 @@ def provenance(threads: int) -> dict[str, Any]:
     }
 
 
-def write_result(name: str, question: str, tables: list[Table], *, threads: int = 1, notes: list[str] | None = None,
+def write_result(name: str, question: str, tables: list[Table], *, threads: int | None = 1, notes: list[str] | None = None,
                  method: str = "", output: str = "", out_dir: Path | None = None) -> Path:
     """Write ``<out_dir or docs/results>/<name>.json`` (atomically) and return its path.
 
@@ -139,7 +140,7 @@ class _Tee:
         return getattr(self.stream, name)
 
 
-def recorded(name: str, question: str, method: str = "", threads: int = 1):
+def recorded(name: str, question: str, method: str = "", threads: int | None = None):
     """Wrap a benchmark's ``main``: what it prints goes to the terminal as before, and on success its
     markdown tables (and the lines printed beside them), or else its whole printed report, become
     ``docs/results/<name>.json``.
