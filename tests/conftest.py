@@ -90,10 +90,12 @@ def isolated_registry(tmp_path, monkeypatch):
     clear_caches()
 
 
-# The two longest tests (the default regression suite, plainly and on the SSE4 code paths) start
-# first, one on each xdist worker (`--dist loadfile --no-loadscope-reorder` keeps this order), so
-# the rest of the suite fills the cores around them instead of waiting for them at the end.
-FIRST_FILES = ("test_regress_default.py", "test_regress_cross_cpu.py")
+# The longest test files run first, longest first (`--dist loadfile --no-loadscope-reorder` hands
+# files to the xdist workers in this order): the default regression suite plainly and on the SSE4
+# code paths, one on each worker, then the other downstream files, so the short files fill the
+# cores at the end instead of one long file running alone there.
+FIRST_FILES = ("test_regress_default.py", "test_regress_cross_cpu.py", "test_video_downstream.py", "test_regress.py",
+               "test_vio.py", "test_shipped_weights.py", "test_regress_calibration.py", "test_sweep.py", "test_wheel.py")
 
 
 def pytest_collection_modifyitems(config, items):
