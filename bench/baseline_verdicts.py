@@ -16,8 +16,10 @@ import json
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-RESULTS = ROOT / "docs" / "results"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from result import RESULTS, ROOT  # noqa: E402
+
+from tidy.fileio import atomic_write  # noqa: E402
 
 
 def judge(baseline: dict) -> list[dict]:
@@ -82,8 +84,8 @@ def main(argv: list[str] | None = None) -> int:
                "provenance": ", ".join(f"{k} {v}" for k, v in prov.items()) or "no provenance recorded",
                "rows": rows, "changed": changed}
         RESULTS.mkdir(parents=True, exist_ok=True)
-        js.write_text(json.dumps(doc, indent=1) + "\n")
-    (RESULTS / "baseline_verdicts.md").write_text(render(doc))
+        atomic_write(js, json.dumps(doc, indent=1) + "\n")
+    atomic_write(RESULTS / "baseline_verdicts.md", render(doc))
     print(render(doc))
     return 0
 

@@ -18,6 +18,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from result import RESULTS  # noqa: E402
 
+from tidy.fileio import atomic_write  # noqa: E402
+
 INDEX = "README.md"
 
 
@@ -86,7 +88,7 @@ def render(doc: dict) -> str:
     raise ValueError(f"unknown kind {k!r}")
 
 
-def _title(doc: dict, name: str) -> str:
+def _title(doc: dict) -> str:
     k = kind(doc)
     if k == "tables":
         return doc["question"]
@@ -100,8 +102,7 @@ def render_index(docs: dict[str, dict]) -> str:
              "do not edit by hand. Each page says the command that made it; run that command to remake its JSON, "
              "then `make results`.", "", "| page | question | made at | date |", "|---|---|---|---|"]
     for name, doc in sorted(docs.items()):
-        date = doc.get("date") or (doc.get("provenance", "") and "-")
-        lines.append(f"| [{name}]({name}.md) | {_title(doc, name)} | {doc.get('commit', '-')} | {date or '-'} |")
+        lines.append(f"| [{name}]({name}.md) | {_title(doc)} | {doc.get('commit', '-')} | {doc.get('date', '-')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -139,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1 if stale or orphans else 0
     for p, text in want.items():
         if not p.is_file() or p.read_text() != text:
-            p.write_text(text)
+            atomic_write(p, text)
             print(f"rendered {p}")
     for p in orphans:
         print(f"{p}: no JSON renders this page; left as it is", file=sys.stderr)

@@ -83,11 +83,11 @@ def write_result(name: str, question: str, tables: list[Table], *, threads: int 
     ``output``: a script's printed report verbatim, for one that prints no markdown table."""
     doc = {"kind": "tables", "name": name, "question": question, "method": method, **provenance(threads),
            "tables": [_plain(asdict(t)) for t in tables], "notes": list(notes or []), "output": output}
+    from tidy.fileio import atomic_write
+
     out = (out_dir or RESULTS) / f"{name}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(doc, indent=1) + "\n")
-    tmp.replace(out)
+    atomic_write(out, json.dumps(doc, indent=1) + "\n")
     print(f"wrote {out} (render it with: python bench/report.py)", file=sys.stderr)
     return out
 

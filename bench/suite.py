@@ -24,18 +24,15 @@ core, hours for the suite (bench/faint_noise.py compares them on one sequence).
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
-import os
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from machine import machine_info  # noqa: E402
+from result import RESULTS, ROOT, provenance  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
-RESULTS = ROOT / "docs" / "results"
+from tidy.fileio import atomic_write  # noqa: E402
 VARIANTS = "none,destripe,tidy,fpn_video,tidy_video,clean"
 
 
@@ -48,7 +45,6 @@ def run(pipeline: str, variants: str, trials: int, workers: int, out: Path, prev
     from harness.sweep import SweepConfig, dataset_sequences, run_sweep
     from harness.sweep.sweep import replace_variants
     from harness.sweep.tables import write_tables
-    from tidy.fileio import git_revision
 
     seqs = dataset_sequences("synthetic", "bench")
     cfg = SweepConfig(pipeline=pipeline, sequences=seqs, out=str(out), dataset="synthetic", variants=variants.split(","),
@@ -81,16 +77,16 @@ def run(pipeline: str, variants: str, trials: int, workers: int, out: Path, prev
     sweep = json.loads((out / "sweep.json").read_text())
     wall = time.perf_counter() - t0
     history = previous.get("history", []) if previous else []
+    prov = provenance(workers)
     if ran:  # an invocation that reused every sequence adds nothing to how the figures were made
-        history.append({"commit": git_revision(short=True), "date": dt.datetime.now(dt.timezone.utc).isoformat(
-            timespec="seconds"), "wall_s": wall, "ran": ran, "cpu_path": os.environ.get("OPENCV_CPU_DISABLE") or "default",
-            "loadavg_1_5_15": machine_info(workers)["loadavg_1_5_15"], "variants": rerun or cfg.variants})
+        history.append({"commit": prov["commit"], "date": prov["date"], "wall_s": wall, "ran": ran,
+                        "cpu_path": prov["cpu_path"], "loadavg_1_5_15": prov["machine"]["loadavg_1_5_15"],
+                        "variants": rerun or cfg.variants})
     return {
         "history": history,
-        "command": " ".join(["python", "bench/suite.py"] + sys.argv[1:]),
+        "command": prov["command"],
         "pipeline": pipeline, "variants": variants.split(","), "trials": trials, "sequences": seqs,
-        "commit": git_revision(short=True), "date": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
-        "machine": machine_info(workers), "cpu_path": os.environ.get("OPENCV_CPU_DISABLE") or "default",
+        "commit": prov["commit"], "date": prov["date"], "machine": prov["machine"], "cpu_path": prov["cpu_path"],
         "wall_s": time.perf_counter() - t0, "reused_units": res.skipped,
         "pooled": sweep["pooled"], "sweep_md": (out / "sweep.md").read_text(),
     }
@@ -132,9 +128,9 @@ def main(argv: list[str] | None = None) -> int:
                   args.out or ROOT / "runs" / f"bench_suite_{args.pipeline}", previous,
                   args.rerun.split(",") if args.rerun else None)
         RESULTS.mkdir(parents=True, exist_ok=True)
-        js.write_text(json.dumps(doc, indent=1) + "\n")
+        atomic_write(js, json.dumps(doc, indent=1) + "\n")
     md = RESULTS / f"suite_{args.pipeline}.md"
-    md.write_text(render(doc))
+    atomic_write(md, render(doc))
     print(md.read_text())
     return 0
 
