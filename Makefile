@@ -1,5 +1,5 @@
 # Two entry points (see README): `make demo` and `make test`. Both create .venv on first use.
-# `make test-fast` is the fast tier (no `slow` test: no pipeline run, no regression suite, no wheel);
+# `make test-fast` is the fast tier (no test marked `slow`: no regression suite, no wheel, no long run);
 # `make test` runs every tier. `make results` renders docs/results/*.md from their JSON.
 # torch==2.13.0 is installed first, alone: that is the CPU build on this machine's disk, and
 # installing it before the rest keeps pip from resolving a multi-GB CUDA build.
